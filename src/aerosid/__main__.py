@@ -1,0 +1,7 @@
+"""``python -m aerosid`` runs the command-line interface."""
+
+import sys
+
+from aerosid.cli import main
+
+sys.exit(main())

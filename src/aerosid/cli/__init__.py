@@ -1,0 +1,54 @@
+"""Command-line interface: ``aerosid <command>``.
+
+A thin layer over the library. Each sub-command lives in its own module of this
+package and exposes ``register(subparsers)`` which adds its parser and sets
+``func``; :func:`main` dispatches and turns every :class:`~aerosid.AerosidError`
+into a one-line message on stderr and exit status 2 (no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from aerosid import __version__
+from aerosid.errors import AerosidError
+
+# sub-command modules, in the order shown by --help
+_COMMANDS = ("demo", "inspect", "run")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="aerosid", description="Flight-vehicle system identification from flight data."
+    )
+    parser.add_argument("--version", action="version", version=f"aerosid {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in _COMMANDS:
+        try:
+            module = importlib.import_module(f"aerosid.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"aerosid.cli.{name}":
+                raise
+            continue
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``aerosid`` console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except AerosidError as exc:
+        print(f"aerosid {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"aerosid {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,322 @@
+"""FlightData: one maneuver of recorded flight data.
+
+A :class:`FlightData` holds a float64 time vector, strictly increasing, and named
+channels in SI units and radians, stored column-wise in one read-only array of
+shape ``(n_samples, n_channels)``. It is immutable: every operation (slicing,
+selection, resampling, adding channels) returns a new object. A multi-maneuver
+data set is simply a list of FlightData.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from aerosid.errors import ChannelError, TimeVectorError
+
+__all__ = ["Channel", "FlightData"]
+
+
+@dataclass(frozen=True)
+class Channel:
+    """Metadata of one channel.
+
+    Attributes
+    ----------
+    name : str
+        Channel name used throughout aerosid (``'alpha'``, ``'q'``, ``'de'``).
+    unit : str
+        SI unit of the stored values (``'rad'``, ``'m/s'``).
+    source_unit : str
+        Unit in the source file before conversion.
+    source_name : str
+        Name or column of the channel in the source file.
+    description : str
+        Free text.
+    """
+
+    name: str
+    unit: str = ""
+    source_unit: str = ""
+    source_name: str = ""
+    description: str = ""
+
+
+def _check_time(time, where: str) -> np.ndarray:
+    t = np.asarray(time, dtype=np.float64)
+    if t.ndim != 1 or t.size < 2:
+        raise TimeVectorError(f"{where}: time must be a 1-D vector of at least 2 samples")
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise TimeVectorError(f"{where}: time is not finite at sample {bad[0]} (row {bad[0] + 1})")
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0.0)
+    if bad.size:
+        k = bad[0]
+        kind = "duplicate" if dt[k] == 0.0 else "decreasing"
+        raise TimeVectorError(
+            f"{where}: time is not strictly increasing ({kind} time stamp {t[k + 1]!r} "
+            f"at sample {k + 1}, row {k + 2}, after {t[k]!r})"
+        )
+    return t
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=np.float64, copy=True)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class FlightData:
+    """One maneuver: time, channels (SI units, radians) and metadata.
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+        Time [s], float64, finite, strictly increasing.
+    values : array_like, shape (n, m)
+        Channel values in SI units and radians.
+    channels : sequence of Channel or str
+        Channel metadata (names must be unique), one per column of ``values``.
+    metadata : mapping, optional
+        Provenance: ``source`` (file), ``notes``, reader options, constants.
+    allow_nonfinite : bool, default False
+        Keep NaN/inf samples (for later gap handling) instead of raising.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = FlightData.from_arrays(np.arange(3) * 0.1, {"q": [0.0, 0.1, 0.2]}, units={"q": "rad/s"})
+    >>> d["q"][1]
+    0.1
+    """
+
+    time: np.ndarray
+    values: np.ndarray
+    channels: tuple[Channel, ...]
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+    allow_nonfinite: bool = False
+
+    def __post_init__(self):
+        where = str(self.metadata.get("source", "FlightData")) if self.metadata else "FlightData"
+        t = _check_time(self.time, where)
+        v = np.asarray(self.values, dtype=np.float64)
+        if v.ndim == 1:
+            v = v[:, None]
+        chans = tuple(c if isinstance(c, Channel) else Channel(str(c)) for c in self.channels)
+        if v.ndim != 2 or v.shape[0] != t.size:
+            raise ChannelError(
+                f"{where}: values must have shape (n_samples={t.size}, n_channels), got {v.shape}"
+            )
+        if v.shape[1] != len(chans):
+            raise ChannelError(
+                f"{where}: {v.shape[1]} value columns but {len(chans)} channel names"
+            )
+        names = [c.name for c in chans]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ChannelError(f"{where}: duplicate channel name(s) {dup}")
+        if not self.allow_nonfinite:
+            bad = ~np.isfinite(v)
+            if bad.any():
+                row, col = np.argwhere(bad)[0]
+                raise ChannelError(
+                    f"{where}: channel {names[col]!r} has {int(bad[:, col].sum())} non-finite "
+                    f"value(s), first at sample {row} (t = {t[row]:g} s); pass "
+                    "allow_nonfinite=True to keep them for gap handling"
+                )
+        object.__setattr__(self, "time", _readonly(t))
+        object.__setattr__(self, "values", _readonly(v))
+        object.__setattr__(self, "channels", chans)
+        object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+        object.__setattr__(self, "_index", {n: i for i, n in enumerate(names)})
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_arrays(
+        cls,
+        time,
+        channels: Mapping[str, Any],
+        *,
+        units: Mapping[str, str] | None = None,
+        metadata: Mapping[str, Any] | None = None,
+        allow_nonfinite: bool = False,
+    ) -> FlightData:
+        """Build from a time vector and a mapping ``name -> values`` (already SI)."""
+        units = dict(units or {})
+        names = list(channels)
+        cols = [np.asarray(channels[n], dtype=np.float64).reshape(-1) for n in names]
+        values = np.column_stack(cols) if cols else np.empty((np.size(time), 0))
+        chans = tuple(Channel(n, units.get(n, "")) for n in names)
+        return cls(time, values, chans, dict(metadata or {}), allow_nonfinite)
+
+    @classmethod
+    def from_pandas(cls, frame, *, units: Mapping[str, str] | None = None, metadata=None):
+        """Build from a DataFrame whose index is time [s] and whose columns are channels."""
+        return cls.from_arrays(
+            np.asarray(frame.index, dtype=np.float64),
+            {str(c): frame[c].to_numpy() for c in frame.columns},
+            units=units,
+            metadata=metadata,
+        )
+
+    def to_pandas(self):
+        """Return a :class:`pandas.DataFrame` indexed by time (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on environment
+            raise ImportError("to_pandas needs pandas: pip install 'aerosid[pandas]'") from exc
+        frame = pd.DataFrame(self.values, index=pd.Index(self.time, name="time"),
+                             columns=list(self.names))
+        frame.attrs["units"] = dict(zip(self.names, self.units, strict=True))
+        return frame
+
+    # ------------------------------------------------------------------ access
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Channel names in column order."""
+        return tuple(c.name for c in self.channels)
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """SI units of the channels in column order."""
+        return tuple(c.unit for c in self.channels)
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.time.size)
+
+    @property
+    def dt(self) -> float:
+        """Mean sample interval [s]."""
+        return float((self.time[-1] - self.time[0]) / (self.time.size - 1))
+
+    @property
+    def duration(self) -> float:
+        """Record length t[-1] − t[0] [s]."""
+        return float(self.time[-1] - self.time[0])
+
+    @property
+    def is_uniform(self) -> bool:
+        """True when the sample interval is constant to 1e-6 relative."""
+        d = np.diff(self.time)
+        return bool(np.all(np.abs(d - self.dt) <= 1e-6 * self.dt))
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._index
+
+    def __len__(self) -> int:
+        return self.n_samples
+
+    def _col(self, name: str) -> int:
+        try:
+            return self._index[name]
+        except KeyError:
+            src = self.metadata.get("source", "FlightData")
+            raise ChannelError(
+                f"{src}: no channel {name!r}; available: {', '.join(self.names)}"
+            ) from None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Values of channel ``name`` (read-only view, SI units)."""
+        return self.values[:, self._col(name)]
+
+    def channel(self, name: str) -> Channel:
+        """Metadata of channel ``name``."""
+        return self.channels[self._col(name)]
+
+    def matrix(self, names: Sequence[str]) -> np.ndarray:
+        """Columns ``names`` stacked into an array of shape (n, len(names))."""
+        return self.values[:, [self._col(n) for n in names]]
+
+    # ------------------------------------------------------------------ new objects
+    def _replace(self, time, values, channels, **meta) -> FlightData:
+        md = dict(self.metadata)
+        md.update(meta)
+        return FlightData(time, values, tuple(channels), md, self.allow_nonfinite)
+
+    def select(self, names: Iterable[str]) -> FlightData:
+        """Keep only channels ``names`` (in that order)."""
+        idx = [self._col(n) for n in names]
+        return self._replace(self.time, self.values[:, idx], [self.channels[i] for i in idx])
+
+    def rename(self, mapping: Mapping[str, str]) -> FlightData:
+        """Rename channels: ``mapping`` old -> new."""
+        for old in mapping:
+            self._col(old)
+        chans = [
+            Channel(mapping.get(c.name, c.name), c.unit, c.source_unit, c.source_name,
+                    c.description) for c in self.channels
+        ]
+        return self._replace(self.time, self.values, chans)
+
+    def with_channels(self, channels: Mapping[str, Any], *, units=None) -> FlightData:
+        """Add (or replace) channels given as ``name -> values`` in SI units."""
+        units = dict(units or {})
+        values = self.values.copy()
+        chans = list(self.channels)
+        for name, col in channels.items():
+            col = np.asarray(col, dtype=np.float64).reshape(-1)
+            if col.size != self.n_samples:
+                raise ChannelError(
+                    f"channel {name!r} has {col.size} samples, data has {self.n_samples}"
+                )
+            ch = Channel(name, units.get(name, ""))
+            if name in self._index:
+                values[:, self._index[name]] = col
+                chans[self._index[name]] = ch
+            else:
+                values = np.column_stack([values, col])
+                chans.append(ch)
+        return self._replace(self.time, values, chans)
+
+    def slice(self, t_start: float | None = None, t_end: float | None = None) -> FlightData:
+        """Samples with ``t_start <= t <= t_end`` (inclusive; None = record end)."""
+        lo = -np.inf if t_start is None else t_start
+        hi = np.inf if t_end is None else t_end
+        sel = (self.time >= lo - 1e-9 * abs(self.dt)) & (self.time <= hi + 1e-9 * abs(self.dt))
+        if sel.sum() < 2:
+            raise TimeVectorError(
+                f"slice [{t_start}, {t_end}] keeps fewer than 2 samples of the record "
+                f"[{self.time[0]:g}, {self.time[-1]:g}] s"
+            )
+        return self._replace(self.time[sel], self.values[sel], self.channels)
+
+    def resample(self, dt: float, *, method: str = "linear") -> FlightData:
+        """Interpolate onto the uniform grid ``t0, t0 + dt, ...`` within the record.
+
+        Parameters
+        ----------
+        dt : float
+            New sample interval [s].
+        method : {'linear', 'cubic'}
+            Linear interpolation or a cubic spline (scipy ``CubicSpline``). No
+            anti-alias filtering is applied here: filter first when decimating.
+        """
+        if not np.isfinite(dt) or dt <= 0:
+            raise TimeVectorError(f"resample: dt must be positive and finite, got {dt!r}")
+        n = int(np.floor(self.duration / dt + 1e-9)) + 1
+        t_new = self.time[0] + dt * np.arange(n)
+        if method == "linear":
+            v = np.column_stack(
+                [np.interp(t_new, self.time, self.values[:, j]) for j in range(self.values.shape[1])]
+            ) if self.values.shape[1] else np.empty((n, 0))
+        elif method == "cubic":
+            from scipy.interpolate import CubicSpline
+
+            v = CubicSpline(self.time, self.values, axis=0)(t_new)
+        else:
+            raise ValueError(f"resample: method must be 'linear' or 'cubic', got {method!r}")
+        return self._replace(t_new, v, self.channels)
+
+    def __repr__(self) -> str:
+        src = self.metadata.get("source", "")
+        return (
+            f"FlightData({self.n_samples} samples, dt={self.dt:g} s, "
+            f"{len(self.channels)} channels{', ' + str(src) if src else ''})"
+        )

@@ -1,0 +1,166 @@
+"""Unit conversion to SI and radians.
+
+aerosid keeps every quantity in SI units and radians inside the library; readers
+convert at load time with :func:`to_si` and keep the source unit in the channel
+metadata. The table :data:`UNITS` is explicit: each entry maps a unit spelling
+to ``(si_unit, factor, offset)`` so that ``value_si = value * factor + offset``.
+Unknown units raise :class:`~aerosid.errors.UnitError` rather than passing
+through silently.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerosid.errors import UnitError
+
+__all__ = ["UNITS", "UnitSpec", "from_si", "lookup", "si_unit", "to_si"]
+
+FT = 0.3048
+LBF = 4.4482216152605
+SLUG = 14.593902937206
+G0 = 9.80665
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class UnitSpec:
+    """One row of the conversion table: ``si = value * factor + offset``."""
+
+    si: str
+    factor: float
+    offset: float = 0.0
+
+
+_TABLE: dict[str, UnitSpec] = {
+    # dimensionless
+    "": UnitSpec("", 1.0),
+    "-": UnitSpec("", 1.0),
+    "1": UnitSpec("", 1.0),
+    "nd": UnitSpec("", 1.0),
+    "%": UnitSpec("", 0.01),
+    "percent": UnitSpec("", 0.01),
+    # time
+    "s": UnitSpec("s", 1.0),
+    "sec": UnitSpec("s", 1.0),
+    "ms": UnitSpec("s", 1e-3),
+    "us": UnitSpec("s", 1e-6),
+    "min": UnitSpec("s", 60.0),
+    "h": UnitSpec("s", 3600.0),
+    # angles
+    "rad": UnitSpec("rad", 1.0),
+    "deg": UnitSpec("rad", DEG),
+    "rad/s": UnitSpec("rad/s", 1.0),
+    "deg/s": UnitSpec("rad/s", DEG),
+    "dps": UnitSpec("rad/s", DEG),
+    "rad/s2": UnitSpec("rad/s^2", 1.0),
+    "rad/s^2": UnitSpec("rad/s^2", 1.0),
+    "deg/s2": UnitSpec("rad/s^2", DEG),
+    "deg/s^2": UnitSpec("rad/s^2", DEG),
+    "dps2": UnitSpec("rad/s^2", DEG),
+    "rpm": UnitSpec("rad/s", 2.0 * math.pi / 60.0),
+    "hz": UnitSpec("Hz", 1.0),
+    # length
+    "m": UnitSpec("m", 1.0),
+    "km": UnitSpec("m", 1e3),
+    "ft": UnitSpec("m", FT),
+    "in": UnitSpec("m", 0.0254),
+    "nmi": UnitSpec("m", 1852.0),
+    # area
+    "m2": UnitSpec("m^2", 1.0),
+    "m^2": UnitSpec("m^2", 1.0),
+    "ft2": UnitSpec("m^2", FT**2),
+    "ft^2": UnitSpec("m^2", FT**2),
+    # speed
+    "m/s": UnitSpec("m/s", 1.0),
+    "km/h": UnitSpec("m/s", 1.0 / 3.6),
+    "ft/s": UnitSpec("m/s", FT),
+    "fps": UnitSpec("m/s", FT),
+    "kt": UnitSpec("m/s", 1852.0 / 3600.0),
+    "kts": UnitSpec("m/s", 1852.0 / 3600.0),
+    "knot": UnitSpec("m/s", 1852.0 / 3600.0),
+    # acceleration
+    "m/s2": UnitSpec("m/s^2", 1.0),
+    "m/s^2": UnitSpec("m/s^2", 1.0),
+    "ft/s2": UnitSpec("m/s^2", FT),
+    "ft/s^2": UnitSpec("m/s^2", FT),
+    "g": UnitSpec("m/s^2", G0),
+    "gs": UnitSpec("m/s^2", G0),
+    # force, mass, inertia
+    "n": UnitSpec("N", 1.0),
+    "kn": UnitSpec("N", 1e3),
+    "lbf": UnitSpec("N", LBF),
+    "lb": UnitSpec("N", LBF),
+    "kg": UnitSpec("kg", 1.0),
+    "slug": UnitSpec("kg", SLUG),
+    "lbm": UnitSpec("kg", 0.45359237),
+    "kg*m2": UnitSpec("kg*m^2", 1.0),
+    "kg*m^2": UnitSpec("kg*m^2", 1.0),
+    "kgm2": UnitSpec("kg*m^2", 1.0),
+    "slug*ft2": UnitSpec("kg*m^2", SLUG * FT**2),
+    "slug*ft^2": UnitSpec("kg*m^2", SLUG * FT**2),
+    "slugft2": UnitSpec("kg*m^2", SLUG * FT**2),
+    # pressure
+    "pa": UnitSpec("Pa", 1.0),
+    "hpa": UnitSpec("Pa", 100.0),
+    "mbar": UnitSpec("Pa", 100.0),
+    "kpa": UnitSpec("Pa", 1e3),
+    "psf": UnitSpec("Pa", LBF / FT**2),
+    "lbf/ft2": UnitSpec("Pa", LBF / FT**2),
+    "lbf/ft^2": UnitSpec("Pa", LBF / FT**2),
+    "psi": UnitSpec("Pa", LBF / 0.0254**2),
+    # density
+    "kg/m3": UnitSpec("kg/m^3", 1.0),
+    "kg/m^3": UnitSpec("kg/m^3", 1.0),
+    "slug/ft3": UnitSpec("kg/m^3", SLUG / FT**3),
+    "slug/ft^3": UnitSpec("kg/m^3", SLUG / FT**3),
+    # temperature
+    "k": UnitSpec("K", 1.0),
+    "degc": UnitSpec("K", 1.0, 273.15),
+    "c": UnitSpec("K", 1.0, 273.15),
+    # electrical, misc
+    "v": UnitSpec("V", 1.0),
+    "a": UnitSpec("A", 1.0),
+    "w": UnitSpec("W", 1.0),
+}
+
+UNITS: dict[str, UnitSpec] = dict(_TABLE)
+"""The conversion table, keyed by normalised unit spelling (see :func:`lookup`)."""
+
+
+def _normalise(unit: str) -> str:
+    u = unit.strip().strip("()[]").strip().lower().replace(" ", "").replace("·", "*")
+    return u.replace("**", "^").replace("²", "2").replace("³", "3")
+
+
+def lookup(unit: str, *, where: str = "") -> UnitSpec:
+    """Return the table row of ``unit``; raise :class:`UnitError` naming ``where`` if unknown."""
+    spec = UNITS.get(_normalise(unit))
+    if spec is None:
+        at = f" ({where})" if where else ""
+        raise UnitError(
+            f"unknown unit {unit!r}{at}; known units: {', '.join(sorted(k for k in UNITS if k))}"
+        )
+    return spec
+
+
+def si_unit(unit: str, *, where: str = "") -> str:
+    """SI unit that ``unit`` converts to (``'deg/s'`` -> ``'rad/s'``)."""
+    return lookup(unit, where=where).si
+
+
+def to_si(values, unit: str, *, where: str = ""):
+    """Convert ``values`` given in ``unit`` to SI/radians; returns a float64 array or float."""
+    spec = lookup(unit, where=where)
+    out = np.asarray(values, dtype=np.float64) * spec.factor + spec.offset
+    return float(out) if out.ndim == 0 else out
+
+
+def from_si(values, unit: str, *, where: str = ""):
+    """Convert SI/radian ``values`` back to ``unit`` (inverse of :func:`to_si`)."""
+    spec = lookup(unit, where=where)
+    out = (np.asarray(values, dtype=np.float64) - spec.offset) / spec.factor
+    return float(out) if out.ndim == 0 else out
