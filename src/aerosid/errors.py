@@ -16,6 +16,7 @@ __all__ = [
     "DataFileError",
     "EstimationError",
     "ModelError",
+    "OptionError",
     "PresetError",
     "TimeVectorError",
     "UnitError",
@@ -60,3 +61,7 @@ class EstimationError(AerosidError):
 
 class CaseFileError(AerosidError):
     """A TOML case file is malformed or refers to something that does not exist."""
+
+
+class OptionError(AerosidError, ValueError):
+    """A keyword option has an invalid value or does not apply to this call."""
