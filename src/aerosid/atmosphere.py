@@ -1,9 +1,10 @@
 """International Standard Atmosphere (ISO 2533 / ICAO), 0–32 km geopotential altitude.
 
 Layers: troposphere to 11 km (lapse rate −6.5 K/km), isothermal tropopause to 20 km,
-and the lower stratosphere to 32 km (+1 K/km). Works on scalars and arrays and is
-written with ``jax.numpy``-compatible operations so models may call it inside
-simulations (pass numpy arrays for plain use).
+and the lower stratosphere to 32 km (+1 K/km). Works on scalars and arrays; the
+kernel uses only ``where``/``clip``/``exp``/powers, so a jax array (also inside
+``jit`` or ``grad``) is computed with ``jax.numpy`` and models may call it inside
+simulations.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 
 from aerosid.errors import AerosidError
 
-__all__ = ["ISA", "isa", "R_AIR", "GAMMA", "G0", "T0", "P0", "RHO0"]
+__all__ = ["ISA", "isa", "geopotential_altitude", "R_AIR", "GAMMA", "G0", "T0", "P0", "RHO0"]
 
 G0 = 9.80665  # m/s^2
 R_AIR = 287.05287  # J/(kg K)
@@ -26,6 +27,7 @@ RHO0 = P0 / (R_AIR * T0)  # 1.225 kg/m^3
 # base geopotential altitude [m], base temperature [K], lapse rate [K/m]
 _LAYERS = ((0.0, 288.15, -0.0065), (11000.0, 216.65, 0.0), (20000.0, 216.65, 0.001))
 _H_MAX = 32000.0
+_R_EARTH = 6356766.0  # m, U.S. Standard Atmosphere 1976
 
 
 def _base_pressures():
@@ -50,41 +52,100 @@ class ISA(NamedTuple):
     speed_of_sound: np.ndarray  #: speed of sound [m/s]
 
 
+def _is_jax(x) -> bool:
+    return type(x).__module__.split(".")[0] in ("jax", "jaxlib")
+
+
+def _isa_kernel(h, xp):
+    """Piecewise ISA with ``xp.where`` only (works for numpy and jax.numpy arrays).
+
+    Each layer's formula is evaluated on ``h`` clipped into that layer, so no branch
+    produces inf/NaN (which would also poison jax gradients through ``where``).
+    """
+    temperature = None
+    pressure = None
+    for i in range(len(_LAYERS) - 1, -1, -1):
+        h0, t0, a = _LAYERS[i]
+        top = _LAYERS[i + 1][0] if i + 1 < len(_LAYERS) else _H_MAX
+        lo = -np.inf if i == 0 else h0
+        dh = xp.clip(h, lo, top) - h0
+        t = t0 + a * dh
+        if a == 0.0:
+            p = _P_BASE[i] * xp.exp(-G0 * dh / (R_AIR * t0))
+        else:
+            p = _P_BASE[i] * (t / t0) ** (-G0 / (a * R_AIR))
+        if temperature is None:
+            temperature, pressure = t, p
+        else:
+            temperature = xp.where(h < top, t, temperature)
+            pressure = xp.where(h < top, p, pressure)
+    density = pressure / (R_AIR * temperature)
+    sound = xp.sqrt(GAMMA * R_AIR * temperature)
+    return temperature, pressure, density, sound
+
+
 def isa(h):
     """Standard atmosphere at geopotential altitude ``h``.
+
+    Troposphere (lapse rate −6.5 K/km) to 11 km, isothermal layer to 20 km, +1 K/km
+    to 32 km:
+
+    .. math::
+
+        T = T_b + a (H - H_b), \\quad
+        p = p_b (T / T_b)^{-g_0 / (a R)} \\; (a \\ne 0), \\quad
+        p = p_b \\exp(-g_0 (H - H_b) / (R T_b)) \\; (a = 0),
+
+    :math:`\\rho = p / (R T)`, :math:`a_s = \\sqrt{\\gamma R T}`.
 
     Parameters
     ----------
     h : float or array_like
-        Geopotential altitude [m], from −1000 m to 32 000 m.
+        Geopotential altitude [m], from −1000 m to 32 000 m. A jax array (also a
+        traced one, inside ``jit``/``grad``) is computed with ``jax.numpy`` and not
+        range-checked.
 
     Returns
     -------
     ISA
-        temperature [K], pressure [Pa], density [kg/m^3], speed of sound [m/s].
+        temperature [K], pressure [Pa], density [kg/m^3], speed of sound [m/s];
+        floats for a scalar ``h``, arrays of the shape of ``h`` otherwise.
+
+    Raises
+    ------
+    AerosidError
+        If a (numpy) altitude is not finite or outside −1000..32 000 m.
+
+    References
+    ----------
+    ISO 2533:1975, Standard Atmosphere; U.S. Standard Atmosphere, 1976.
 
     Examples
     --------
     >>> round(float(isa(11000.0).temperature), 2)
     216.65
     """
+    if _is_jax(h):
+        import jax.numpy as jnp
+
+        return ISA(*_isa_kernel(h, jnp))
     h = np.asarray(h, dtype=np.float64)
     if np.any(~np.isfinite(h)) or np.any(h < -1000.0) or np.any(h > _H_MAX):
-        raise AerosidError(f"ISA altitude must be finite and within -1000..{_H_MAX:.0f} m")
-    temperature = np.empty_like(h)
-    pressure = np.empty_like(h)
-    for i, (h0, t0, a) in enumerate(_LAYERS):
-        top = _LAYERS[i + 1][0] if i + 1 < len(_LAYERS) else np.inf
-        sel = (h < top) & ((h >= h0) if i else np.ones_like(h, dtype=bool))
-        dh = h[sel] - h0
-        t = t0 + a * dh
-        temperature[sel] = t
-        if a == 0.0:
-            pressure[sel] = _P_BASE[i] * np.exp(-G0 * dh / (R_AIR * t0))
-        else:
-            pressure[sel] = _P_BASE[i] * (t / t0) ** (-G0 / (a * R_AIR))
-    density = pressure / (R_AIR * temperature)
-    sound = np.sqrt(GAMMA * R_AIR * temperature)
+        raise AerosidError(
+            f"ISA altitude must be finite and within -1000..{_H_MAX:.0f} m, got "
+            f"{h.min() if h.size else h!r}..{h.max() if h.size else h!r}"
+        )
+    out = _isa_kernel(h, np)
     if h.ndim == 0:
-        return ISA(float(temperature), float(pressure), float(density), float(sound))
-    return ISA(temperature, pressure, density, sound)
+        return ISA(*(float(v) for v in out))
+    return ISA(*out)
+
+
+def geopotential_altitude(z):
+    """Geopotential altitude [m] of geometric altitude ``z`` [m]: H = r0 z / (r0 + z).
+
+    Uses the Earth radius r0 = 6 356 766 m of the U.S. Standard Atmosphere 1976.
+    """
+    z = np.asarray(z, dtype=np.float64)
+    out = _R_EARTH * z / (_R_EARTH + z)
+    return float(out) if out.ndim == 0 else out

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from aerosid.errors import ChannelError, TimeVectorError
+from aerosid.errors import ChannelError, OptionError, TimeVectorError
 
 __all__ = ["Channel", "FlightData"]
 
@@ -63,6 +63,26 @@ def _check_time(time, where: str) -> np.ndarray:
             f"at sample {k + 1}, row {k + 2}, after {t[k]!r})"
         )
     return t
+
+
+def _freeze(value):
+    """Read-only copy of metadata: mappings become mapping proxies, lists become tuples."""
+    if isinstance(value, Mapping):
+        return MappingProxyType({str(k): _freeze(v) for k, v in value.items()})
+    if isinstance(value, list | tuple):
+        return tuple(_freeze(v) for v in value)
+    if isinstance(value, np.ndarray):
+        return _readonly(value) if value.dtype.kind in "biuf" else value.copy()
+    return value
+
+
+def _thaw(value):
+    """Inverse of :func:`_freeze` (plain dicts), used for pickling and copying."""
+    if isinstance(value, Mapping):
+        return {k: _thaw(v) for k, v in value.items()}
+    if isinstance(value, tuple):
+        return tuple(_thaw(v) for v in value)
+    return value
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -133,8 +153,16 @@ class FlightData:
         object.__setattr__(self, "time", _readonly(t))
         object.__setattr__(self, "values", _readonly(v))
         object.__setattr__(self, "channels", chans)
-        object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+        object.__setattr__(self, "metadata", _freeze(dict(self.metadata)))
         object.__setattr__(self, "_index", {n: i for i, n in enumerate(names)})
+
+    def __reduce__(self):
+        # mapping proxies cannot be pickled: rebuild from plain containers (Dask, copy)
+        return (
+            type(self),
+            (np.array(self.time), np.array(self.values), self.channels,
+             _thaw(self.metadata), self.allow_nonfinite),
+        )
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -157,7 +185,15 @@ class FlightData:
 
     @classmethod
     def from_pandas(cls, frame, *, units: Mapping[str, str] | None = None, metadata=None):
-        """Build from a DataFrame whose index is time [s] and whose columns are channels."""
+        """Build from a DataFrame whose index is time [s] and whose columns are channels.
+
+        Units default to ``frame.attrs["units"]`` (written by :meth:`to_pandas`), so that
+        ``FlightData.from_pandas(d.to_pandas())`` keeps names, units and values.
+        """
+        if units is None:
+            units = dict(frame.attrs.get("units", {}))
+        if metadata is None:
+            metadata = dict(frame.attrs.get("metadata", {}))
         return cls.from_arrays(
             np.asarray(frame.index, dtype=np.float64),
             {str(c): frame[c].to_numpy() for c in frame.columns},
@@ -174,6 +210,7 @@ class FlightData:
         frame = pd.DataFrame(self.values, index=pd.Index(self.time, name="time"),
                              columns=list(self.names))
         frame.attrs["units"] = dict(zip(self.names, self.units, strict=True))
+        frame.attrs["metadata"] = _thaw(self.metadata)
         return frame
 
     # ------------------------------------------------------------------ access
@@ -303,15 +340,14 @@ class FlightData:
         n = int(np.floor(self.duration / dt + 1e-9)) + 1
         t_new = self.time[0] + dt * np.arange(n)
         if method == "linear":
-            v = np.column_stack(
-                [np.interp(t_new, self.time, self.values[:, j]) for j in range(self.values.shape[1])]
-            ) if self.values.shape[1] else np.empty((n, 0))
+            cols = [np.interp(t_new, self.time, col) for col in self.values.T]
+            v = np.column_stack(cols) if cols else np.empty((n, 0))
         elif method == "cubic":
             from scipy.interpolate import CubicSpline
 
             v = CubicSpline(self.time, self.values, axis=0)(t_new)
         else:
-            raise ValueError(f"resample: method must be 'linear' or 'cubic', got {method!r}")
+            raise OptionError(f"resample: method must be 'linear' or 'cubic', got {method!r}")
         return self._replace(t_new, v, self.channels)
 
     def __repr__(self) -> str:
