@@ -1,0 +1,616 @@
+r"""Equation-error least squares with honest error bounds.
+
+The equation-error model is linear in the parameters,
+
+.. math::  z = X\theta + \nu ,
+
+with ``z`` (N,) the measured dependent variable (e.g. an in-flight aerodynamic
+coefficient), ``X`` (N, p) the regressors and ``nu`` the equation error. The
+ordinary least-squares estimate minimises :math:`\tfrac12\nu^T\nu`:
+
+.. math::  \hat\theta = (X^TX)^{-1}X^Tz ,\qquad
+           \operatorname{Cov}\hat\theta = s^2 (X^TX)^{-1},\qquad
+           s^2 = \frac{\hat\nu^T\hat\nu}{N-p}.
+
+It is computed from a thin QR factorisation ``X = QR`` (never by forming
+``X^T X``): :math:`\hat\theta = R^{-1}Q^Tz`, :math:`(X^TX)^{-1}=R^{-1}R^{-T}`.
+
+**Coloured residuals.** The conventional covariance assumes white residuals.
+Flight-data residuals are coloured (modelling error, turbulence), and the
+conventional standard errors are then too small by factors of 2–5. Morelli &
+Klein's residual-autocorrelation method estimates the residual autocorrelation
+
+.. math::  \hat R_{\nu\nu}(k) = \frac1N\sum_{i=1}^{N-k}\hat\nu(i)\hat\nu(i+k)
+
+and uses the sandwich covariance
+
+.. math::  \operatorname{Cov}\hat\theta = (X^TX)^{-1}
+           \Big[\sum_{i=1}^N\sum_{j=1}^N x(i)\hat R_{\nu\nu}(i-j)x^T(j)\Big](X^TX)^{-1}.
+
+The double sum is :math:`X^T T X` with ``T`` the symmetric Toeplitz matrix of
+:math:`\hat R_{\nu\nu}`; ``T X`` is a convolution of every column of ``X`` with the
+two-sided autocorrelation, evaluated here by FFT in :math:`O(pN\log N)`. With
+several maneuvers concatenated ("data partitioning") the autocorrelation is
+estimated and applied per segment: no correlation is assumed across segments.
+
+**Fit statistics** (constant term in the model): :math:`R^2 = 1-\mathrm{SSE}/\mathrm{SST}`,
+adjusted :math:`\bar R^2 = 1-(1-R^2)(N-1)/(N-p)`, fit error ``s``, the partial
+F-ratio of each term :math:`F_j=\hat\theta_j^2/\hat\sigma_j^2` (= t²: the F for
+removing that single term), the overall F for the regression, and Morelli's
+predicted squared error
+
+.. math::  \mathrm{PSE} = \frac{\hat\nu^T\hat\nu}{N} + \sigma^2_{\max}\frac{p}{N},
+           \qquad \sigma^2_{\max} = \frac1N\sum_{i=1}^N (z(i)-\bar z)^2 .
+
+**Total least squares** (errors in the regressors as well as in ``z``): the
+estimate minimises the Frobenius norm of the corrections to ``[X z]``. Columns
+named in ``exact`` (by default every constant column) are free of error, which
+gives the mixed LS–TLS problem of Golub, Hoffman & Stewart: QR-factorise
+``[X_exact X_noisy z]``, solve the TLS problem on the trailing block by SVD (the
+right singular vector of the smallest singular value), and back-substitute for
+the exact columns. The covariance reported is the first-order asymptotic one,
+:math:`\hat\sigma^2(1+\|\theta_n\|^2)(X^TX-N\hat\sigma^2 D)^{-1}` with ``D``
+selecting the noisy columns and :math:`\hat\sigma^2=\sigma_{\min}^2/(N-p)`
+(Gleser 1981; Van Huffel & Vandewalle 1991). TLS assumes equal error variance in
+every noisy column: scale the columns first (``error_scale``).
+
+References
+----------
+Klein, V. and Morelli, E. A., *Aircraft System Identification: Theory and
+Practice*, AIAA 2006, ch. 5 (least squares, fit statistics, coloured residuals).
+Morelli, E. A. and Klein, V., "Determining the accuracy of maximum likelihood
+parameter estimates with colored residuals", NASA CR-194893, 1994.
+Morelli, E. A., "Global nonlinear parametric modeling with application to F-16
+aerodynamics", ACC 1998 (predicted squared error).
+Golub, G. H., Hoffman, A. and Stewart, G. W., "A generalization of the
+Eckart-Young-Mirsky matrix approximation theorem", Lin. Alg. Appl. 88, 1987.
+Van Huffel, S. and Vandewalle, J., *The Total Least Squares Problem*, SIAM 1991.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import linalg, signal, stats
+
+from aerosid.errors import EstimationError, OptionError
+
+__all__ = [
+    "RegressionResult",
+    "colored_residual_covariance",
+    "least_squares",
+    "least_squares_data",
+    "ols_kernel",
+]
+
+_METHODS = ("ols", "tls")
+
+
+# ---------------------------------------------------------------------------- kernels
+@dataclass(frozen=True)
+class _Fit:
+    theta: np.ndarray
+    xtx_inv: np.ndarray   # (X^T X)^-1, or the TLS-corrected inverse
+    residuals: np.ndarray
+    cov_scale: float      # s^2 (OLS) or sigma^2 (1 + |theta_n|^2) (TLS)
+
+
+def ols_kernel(X: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Least-squares estimate by thin QR.
+
+    Parameters
+    ----------
+    X : ndarray, shape (N, p)
+        Regressors, full column rank.
+    z : ndarray, shape (N,)
+        Dependent variable.
+
+    Returns
+    -------
+    theta : ndarray, shape (p,)
+    xtx_inv : ndarray, shape (p, p)
+        :math:`(X^TX)^{-1} = R^{-1}R^{-T}`.
+    residuals : ndarray, shape (N,)
+    """
+    Q, R = linalg.qr(X, mode="economic", check_finite=False)
+    theta = linalg.solve_triangular(R, Q.T @ z, check_finite=False)
+    Rinv = linalg.solve_triangular(R, np.eye(R.shape[0]), check_finite=False)
+    return theta, Rinv @ Rinv.T, z - X @ theta
+
+
+def _ols(X, z) -> _Fit:
+    theta, xtx_inv, v = ols_kernel(X, z)
+    dof = X.shape[0] - X.shape[1]
+    return _Fit(theta, xtx_inv, v, float(v @ v) / dof)
+
+
+def _tls(X, z, exact: np.ndarray) -> _Fit:
+    n, p = X.shape
+    order = np.concatenate([np.flatnonzero(exact), np.flatnonzero(~exact)])
+    n1 = int(exact.sum())
+    A = np.column_stack([X[:, order], z])
+    _, R = linalg.qr(A, mode="economic", check_finite=False)
+    _, sv, vt = linalg.svd(R[n1:, n1:], check_finite=False)
+    v = vt[-1]
+    if abs(v[-1]) < 1e-14 * np.linalg.norm(v):
+        raise EstimationError(
+            "least_squares(method='tls'): the TLS problem is non-generic (the smallest "
+            "singular vector has no z component); use method='ols'"
+        )
+    theta_n = -v[:-1] / v[-1]
+    if n1:
+        rhs = R[:n1, -1] - R[:n1, n1:p] @ theta_n
+        theta_e = linalg.solve_triangular(R[:n1, :n1], rhs, check_finite=False)
+    else:
+        theta_e = np.empty(0)
+    theta = np.empty(p)
+    theta[order] = np.concatenate([theta_e, theta_n])
+    sigma2 = float(sv[-1] ** 2) / (n - p)
+    D = np.diag((~exact).astype(float))
+    info = X.T @ X - n * sigma2 * D
+    try:
+        info_inv = linalg.inv(info, check_finite=False)
+    except linalg.LinAlgError:  # pragma: no cover - degenerate
+        info_inv = np.full((p, p), np.nan)
+    return _Fit(theta, info_inv, z - X @ theta, sigma2 * (1.0 + float(theta_n @ theta_n)))
+
+
+def colored_residual_covariance(
+    X: np.ndarray, residuals: np.ndarray, xtx_inv: np.ndarray, segments: Sequence[int] | None = None
+) -> np.ndarray:
+    r"""Parameter covariance corrected for coloured residuals (Morelli & Klein).
+
+    Parameters
+    ----------
+    X : ndarray, shape (N, p)
+        Regressors.
+    residuals : ndarray, shape (N,)
+        Equation-error residuals :math:`\hat\nu`.
+    xtx_inv : ndarray, shape (p, p)
+        :math:`(X^TX)^{-1}`.
+    segments : sequence of int, optional
+        Lengths of concatenated maneuvers (summing to N); the residual
+        autocorrelation is estimated within each one and not across them.
+
+    Returns
+    -------
+    ndarray, shape (p, p)
+        :math:`(X^TX)^{-1}\,X^T T X\,(X^TX)^{-1}` with ``T`` the Toeplitz matrix of
+        the biased residual autocorrelation estimate.
+    """
+    n, p = X.shape
+    bounds = np.cumsum([0, *(segments if segments is not None else [n])])
+    middle = np.zeros((p, p))
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        v = residuals[a:b]
+        m = b - a
+        nfft = 1 << int(np.ceil(np.log2(2 * m)))
+        fv = np.fft.rfft(v, nfft)
+        rvv = np.fft.irfft(fv * np.conj(fv), nfft)[:m] / m         # R(0..m-1)
+        kernel = np.concatenate([rvv[:0:-1], rvv])                  # R(-(m-1)..m-1)
+        tx = signal.fftconvolve(X[a:b], kernel[:, None], mode="full", axes=0)[m - 1:2 * m - 1]
+        middle += X[a:b].T @ tx
+    return xtx_inv @ middle @ xtx_inv
+
+
+# ---------------------------------------------------------------------------- result
+def _arr(value) -> np.ndarray:
+    a = np.array(value, dtype=np.float64, copy=True)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class RegressionResult:
+    """Result of an equation-error least-squares fit (immutable).
+
+    Attributes
+    ----------
+    names : tuple of str
+        Parameter (regressor) names, in column order.
+    estimates : ndarray, shape (p,)
+    std : ndarray, shape (p,)
+        Conventional standard errors :math:`\\sqrt{s^2\\,\\mathrm{diag}(X^TX)^{-1}}`.
+    std_colored : ndarray, shape (p,)
+        Standard errors corrected for coloured residuals (NaN when not computed).
+    covariance, covariance_colored, correlation : ndarray, shape (p, p)
+        Conventional and coloured-residual covariance; parameter correlation
+        (from the conventional covariance).
+    r2, r2_adjusted : float
+        Coefficient of determination and its adjusted value (fractions, not %).
+    fit_error : float
+        ``s``, the standard error of the fit (same unit as ``z``).
+    f_partial : ndarray, shape (p,)
+        Partial F-ratio of every term (:math:`\\hat\\theta_j^2/\\hat\\sigma_j^2`).
+    f_total : float
+        Overall F-ratio of the regression (NaN without a constant term).
+    pse : float
+        Predicted squared error (Morelli).
+    t_values : ndarray, shape (p,)
+        :math:`\\hat\\theta_j/\\hat\\sigma_j` (conventional std).
+    confidence : float
+        Level of ``ci_lower``/``ci_upper``.
+    ci_lower, ci_upper : ndarray, shape (p,)
+        Two-sided confidence interval, Student t with N − p degrees of freedom,
+        built on ``std_colored`` where computed, else on ``std``.
+    n_samples, dof : int
+        N and N − p.
+    fitted, residuals : ndarray, shape (N,)
+    method : str
+        ``'ols'`` or ``'tls'``.
+    has_constant : bool
+    segments : tuple of int
+        Lengths of the concatenated maneuvers.
+    output : str
+        Name of the dependent variable.
+    """
+
+    names: tuple[str, ...]
+    estimates: np.ndarray
+    std: np.ndarray
+    std_colored: np.ndarray
+    covariance: np.ndarray
+    covariance_colored: np.ndarray
+    correlation: np.ndarray
+    r2: float
+    r2_adjusted: float
+    fit_error: float
+    f_partial: np.ndarray
+    f_total: float
+    pse: float
+    t_values: np.ndarray
+    confidence: float
+    ci_lower: np.ndarray
+    ci_upper: np.ndarray
+    n_samples: int
+    dof: int
+    fitted: np.ndarray
+    residuals: np.ndarray
+    method: str = "ols"
+    has_constant: bool = True
+    segments: tuple[int, ...] = ()
+    output: str = "z"
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    _ARRAYS = ("estimates", "std", "std_colored", "covariance", "covariance_colored",
+               "correlation", "f_partial", "t_values", "ci_lower", "ci_upper", "fitted",
+               "residuals")
+
+    def __post_init__(self):
+        for name in self._ARRAYS:
+            object.__setattr__(self, name, _arr(getattr(self, name)))
+        object.__setattr__(self, "names", tuple(self.names))
+        object.__setattr__(self, "segments", tuple(int(s) for s in self.segments))
+        object.__setattr__(self, "options", dict(self.options))
+
+    @property
+    def n_parameters(self) -> int:
+        return len(self.names)
+
+    def __getitem__(self, name: str) -> float:
+        """Estimate of parameter ``name``."""
+        try:
+            return float(self.estimates[self.names.index(name)])
+        except ValueError:
+            raise EstimationError(
+                f"no parameter {name!r}; parameters are {', '.join(self.names)}"
+            ) from None
+
+    def high_correlations(self, limit: float = 0.9) -> list[tuple[str, str, float]]:
+        """Parameter pairs with |correlation| above ``limit``."""
+        c = self.correlation
+        i, j = np.triu_indices(len(self.names), 1)
+        sel = np.abs(c[i, j]) > limit
+        return [(self.names[a], self.names[b], float(c[a, b])) for a, b in
+                zip(i[sel], j[sel], strict=True)]
+
+    def summary(self) -> str:
+        """Table: name, value, std, std %, coloured std, t, partial F; then fit statistics."""
+        head = (f"{'name':<18}{'value':>14}{'std':>12}{'std %':>9}{'std col.':>12}"
+                f"{'t':>10}{'F':>12}")
+        lines = [f"least squares ({self.method}) for {self.output}: N = {self.n_samples}, "
+                 f"p = {self.n_parameters}", head, "-" * len(head)]
+        for k, name in enumerate(self.names):
+            val, sd = self.estimates[k], self.std[k]
+            pct = 100.0 * sd / abs(val) if val != 0 else np.inf
+            lines.append(f"{name:<18}{val:>14.6g}{sd:>12.4g}{pct:>9.2f}"
+                         f"{self.std_colored[k]:>12.4g}{self.t_values[k]:>10.3g}"
+                         f"{self.f_partial[k]:>12.4g}")
+        lines.append("-" * len(head))
+        lines.append(f"R^2 = {100 * self.r2:.3f} %   adj. R^2 = {100 * self.r2_adjusted:.3f} %   "
+                     f"s = {self.fit_error:.6g}   F = {self.f_total:.5g}   PSE = {self.pse:.6g}")
+        high = self.high_correlations()
+        if high:
+            lines.append("|correlation| > 0.9: " + ", ".join(
+                f"({a}, {b}) {c:+.3f}" for a, b, c in high))
+        return "\n".join(lines)
+
+    def to_dict(self, *, include_series: bool = True) -> dict[str, Any]:
+        """JSON-ready dictionary (``include_series=False`` drops fitted/residuals)."""
+        out: dict[str, Any] = {"kind": "RegressionResult", "names": list(self.names)}
+        for name in self._ARRAYS:
+            if name in ("fitted", "residuals") and not include_series:
+                continue
+            out[name] = np.where(np.isfinite(a := getattr(self, name)), a, np.nan).tolist()
+        for name in ("r2", "r2_adjusted", "fit_error", "f_total", "pse", "confidence"):
+            out[name] = float(getattr(self, name))
+        out.update(n_samples=self.n_samples, dof=self.dof, method=self.method,
+                   has_constant=self.has_constant, segments=list(self.segments),
+                   output=self.output, options=_jsonable(self.options))
+        return out
+
+    def to_json(self, **kwargs) -> str:
+        """JSON text of :meth:`to_dict` (NaN written as ``NaN``)."""
+        return json.dumps(self.to_dict(**kwargs))
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> RegressionResult:
+        """Rebuild from :meth:`to_dict` output."""
+        if d.get("kind") != "RegressionResult":
+            raise EstimationError("from_dict: not a RegressionResult dictionary (kind field)")
+        kw = {k: d[k] for k in d if k != "kind"}
+        n = int(d["n_samples"])
+        for name in ("fitted", "residuals"):
+            kw.setdefault(name, np.full(n, np.nan))
+        return cls(**kw)
+
+    @classmethod
+    def from_json(cls, text: str) -> RegressionResult:
+        """Rebuild from :meth:`to_json` output."""
+        return cls.from_dict(json.loads(text))
+
+
+def _jsonable(obj):
+    if isinstance(obj, Mapping):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+# ---------------------------------------------------------------------------- front door
+def _check_inputs(X, z, names):
+    X = np.asarray(X, dtype=np.float64)
+    z = np.asarray(z, dtype=np.float64)
+    if X.ndim == 1:
+        X = X[:, None]
+    if X.ndim != 2:
+        raise EstimationError(f"least_squares: X must be 2-D (N, p), got shape {X.shape}")
+    if z.ndim != 1 or z.size != X.shape[0]:
+        raise EstimationError(
+            f"least_squares: z must be 1-D with N = {X.shape[0]} samples (rows of X), "
+            f"got shape {z.shape}"
+        )
+    n, p = X.shape
+    if names is None:
+        names = tuple(f"x{k + 1}" for k in range(p))
+    names = tuple(str(s) for s in names)
+    if len(names) != p:
+        raise EstimationError(f"least_squares: {len(names)} names for {p} columns of X")
+    dup = sorted({s for s in names if names.count(s) > 1})
+    if dup:
+        raise EstimationError(f"least_squares: duplicate regressor name(s) {dup}")
+    if n <= p:
+        raise EstimationError(f"least_squares: N = {n} samples must exceed p = {p} parameters")
+    bad = np.flatnonzero(~np.isfinite(X).all(axis=0))
+    if bad.size:
+        raise EstimationError(f"least_squares: regressor {names[bad[0]]!r} has non-finite values")
+    if not np.isfinite(z).all():
+        k = int(np.flatnonzero(~np.isfinite(z))[0])
+        raise EstimationError(f"least_squares: z has a non-finite value at sample {k}")
+    _check_rank(X, names)
+    return X, z, names
+
+
+def _check_rank(X, names):
+    _, R, piv = linalg.qr(X, mode="economic", pivoting=True, check_finite=False)
+    d = np.abs(np.diag(R))
+    tol = max(X.shape) * np.finfo(float).eps * (d[0] if d.size else 0.0)
+    dep = [names[piv[k]] for k in range(d.size) if d[k] <= tol]
+    if dep:
+        raise EstimationError(
+            f"least_squares: regressor(s) {dep} are linearly dependent on the others "
+            "(X is rank deficient); remove them or use stepwise()"
+        )
+
+
+def _constant_columns(X) -> np.ndarray:
+    return np.all(X == X[:1], axis=0) & (X[0] != 0)
+
+
+def least_squares(
+    X,
+    z,
+    names: Sequence[str] | None = None,
+    *,
+    method: str = "ols",
+    colored: bool = True,
+    segments: Sequence[int] | None = None,
+    confidence: float = 0.95,
+    exact: Sequence[str] | None = None,
+    error_scale=None,
+    output: str = "z",
+) -> RegressionResult:
+    """Equation-error least squares with conventional and coloured-residual errors.
+
+    Parameters
+    ----------
+    X : array_like, shape (N, p)
+        Regressors, one column per parameter (include a column of ones for a
+        constant term; SIDPAC puts it last).
+    z : array_like, shape (N,)
+        Dependent variable (e.g. an in-flight coefficient).
+    names : sequence of str, optional
+        Parameter names (default ``x1..xp``).
+    method : {'ols', 'tls'}
+        Ordinary or total least squares (errors in the regressors too).
+    colored : bool, default True
+        Also compute the covariance corrected for coloured residuals.
+    segments : sequence of int, optional
+        Lengths of concatenated maneuvers (data partitioning), summing to N.
+    confidence : float, default 0.95
+        Level of the confidence intervals, in (0, 1).
+    exact : sequence of str, optional
+        TLS only: columns free of error (default: the constant columns).
+    error_scale : array_like, shape (p + 1,), optional
+        TLS only: error standard deviation of each column of ``[X z]``; the
+        columns are scaled by it so that the TLS assumption (equal error variance)
+        holds, and the estimates are scaled back.
+    output : str
+        Name of ``z`` for the summary.
+
+    Returns
+    -------
+    RegressionResult
+
+    Raises
+    ------
+    EstimationError
+        Shapes, non-finite values, N ≤ p or linearly dependent regressors.
+    OptionError
+        Unknown method, bad confidence level, ``segments`` not summing to N.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> x = rng.normal(size=200)
+    >>> z = 2 * x + 1 + 0.01 * rng.normal(size=200)
+    >>> res = least_squares(np.column_stack([x, np.ones(200)]), z, ["x", "const"])
+    >>> round(res["x"], 2)
+    2.0
+    """
+    if method not in _METHODS:
+        raise OptionError(f"least_squares: method must be one of {_METHODS}, got {method!r}")
+    if not 0.0 < confidence < 1.0:
+        raise OptionError(f"least_squares: confidence must lie in (0, 1), got {confidence!r}")
+    X, z, names = _check_inputs(X, z, names)
+    n, p = X.shape
+    if segments is None:
+        segments = (n,)
+    segments = tuple(int(s) for s in segments)
+    if sum(segments) != n or min(segments) < 1:
+        raise OptionError(f"least_squares: segments {segments} must be positive and sum to N = {n}")
+    const = _constant_columns(X)
+    if method == "ols":
+        if exact is not None or error_scale is not None:
+            raise OptionError("least_squares: exact and error_scale apply to method='tls' only")
+        fit = _ols(X, z)
+    else:
+        if exact is None:
+            ex = const.copy()
+        else:
+            unknown = [e for e in exact if e not in names]
+            if unknown:
+                raise OptionError(f"least_squares: exact names {unknown} are not regressors")
+            ex = np.array([s in exact for s in names])
+        if error_scale is None:
+            fit = _tls(X, z, ex)
+        else:
+            sc = np.asarray(error_scale, dtype=float).reshape(-1)
+            if sc.size != p + 1 or not np.all(sc > 0):
+                raise OptionError(f"least_squares: error_scale needs {p + 1} positive values")
+            f = _tls(X / sc[:p], z / sc[p], ex)
+            theta = f.theta * sc[p] / sc[:p]
+            fit = _Fit(theta, f.xtx_inv * np.outer(1 / sc[:p], 1 / sc[:p]) * sc[p] ** 2,
+                       z - X @ theta, f.cov_scale)
+    return _assemble(X, z, names, fit, method=method, colored=colored, segments=segments,
+                     confidence=confidence, has_constant=bool(const.any()), output=output)
+
+
+def _assemble(X, z, names, fit: _Fit, *, method, colored, segments, confidence, has_constant,
+              output, options=None) -> RegressionResult:
+    n, p = X.shape
+    dof = n - p
+    v = fit.residuals
+    sse = float(v @ v)
+    zc = z - z.mean()
+    sst = float(zc @ zc)
+    cov = fit.cov_scale * fit.xtx_inv
+    std = np.sqrt(np.diag(cov))
+    if colored:
+        cov_c = colored_residual_covariance(X, v, fit.xtx_inv, segments)
+        std_c = np.sqrt(np.diag(cov_c))
+    else:
+        cov_c = np.full((p, p), np.nan)
+        std_c = np.full(p, np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        corr = cov / np.outer(std, std)
+        t_values = fit.theta / std
+    r2 = 1.0 - sse / sst if sst > 0 else np.nan
+    r2_adj = 1.0 - (1.0 - r2) * (n - 1) / dof if has_constant else 1.0 - (1.0 - r2) * n / dof
+    s2 = sse / dof
+    if has_constant and p > 1:
+        f_total = ((sst - sse) / (p - 1)) / s2 if s2 > 0 else np.inf
+    else:
+        f_total = np.nan
+    pse = sse / n + (sst / n) * p / n
+    basis = std_c if colored else std
+    half = stats.t.ppf(0.5 + confidence / 2.0, dof) * basis
+    return RegressionResult(
+        names=names, estimates=fit.theta, std=std, std_colored=std_c, covariance=cov,
+        covariance_colored=cov_c, correlation=corr, r2=r2, r2_adjusted=r2_adj,
+        fit_error=float(np.sqrt(s2)), f_partial=t_values ** 2, f_total=float(f_total),
+        pse=float(pse), t_values=t_values, confidence=confidence, ci_lower=fit.theta - half,
+        ci_upper=fit.theta + half, n_samples=n, dof=dof, fitted=z - v, residuals=v,
+        method=method, has_constant=has_constant, segments=segments, output=output,
+        options=dict(options or {}, colored=colored),
+    )
+
+
+def least_squares_data(
+    data,
+    output: str,
+    terms,
+    *,
+    constant: bool = True,
+    derived=None,
+    **options,
+) -> RegressionResult:
+    """Least squares on one or several maneuvers with regressors named by expressions.
+
+    Parameters
+    ----------
+    data : FlightData or sequence of FlightData
+        Maneuvers; several are concatenated (data partitioning: no time
+        continuity is needed, the coloured-residual correction is applied per
+        maneuver).
+    output : str
+        Channel holding the dependent variable (e.g. ``'Cn'``).
+    terms : sequence of str or RegressorPool
+        Regressor expressions in the pool grammar (``'beta'``, ``'alpha^2*de'``,
+        ``'(alpha-0.1)+'``), see :mod:`aerosid.estimation.regressors`.
+    constant : bool, default True
+        Append a constant term named ``'const'`` (last, as SIDPAC does) unless
+        ``terms`` already holds one.
+    derived : mapping, optional
+        Extra derived variables ``name -> Derived`` for the expressions.
+    **options
+        Passed to :func:`least_squares` (``method``, ``colored``, ``confidence``...).
+
+    Returns
+    -------
+    RegressionResult
+    """
+    from aerosid.estimation.regressors import RegressorPool, stack_maneuvers
+
+    if "segments" in options or "names" in options:
+        raise OptionError("least_squares_data: segments and names come from the data and terms")
+    pool = terms if isinstance(terms, RegressorPool) else RegressorPool.from_names(
+        terms, derived=derived)
+    if constant and not pool.has_constant:
+        pool = pool.with_constant()
+    source, segments = stack_maneuvers(data)
+    X = pool.matrix(source)
+    if output not in source:
+        raise EstimationError(f"least_squares_data: no output channel {output!r} in the data")
+    z = np.asarray(source[output], dtype=np.float64)
+    return least_squares(X, z, pool.names, segments=segments, output=output, **options)
