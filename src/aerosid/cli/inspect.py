@@ -1,0 +1,101 @@
+"""``aerosid inspect FILE``: what is in a flight-data file.
+
+Prints the number of samples, sample interval, duration and, for every channel,
+its unit, minimum, maximum and NaN count (a ``rich`` table), or with ``--json``
+one JSON object ``{"file", "n_samples", "dt", "duration", "t_start", "t_end",
+"channels": {name: {"unit", "source_unit", "min", "max", "nan"}}}``. ``--plot``
+writes a PNG of all channels. NaN/inf values are kept (and counted), not refused.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from aerosid.data import FlightData
+
+
+def summarise(data: FlightData) -> dict:
+    """JSON-ready summary of ``data`` (min/max ignore NaN; None when all are NaN)."""
+    channels = {}
+    for k, ch in enumerate(data.channels):
+        col = data.values[:, k]
+        finite = col[np.isfinite(col)]
+        channels[ch.name] = {
+            "unit": ch.unit,
+            "source_unit": ch.source_unit,
+            "min": float(finite.min()) if finite.size else None,
+            "max": float(finite.max()) if finite.size else None,
+            "nan": int(np.isnan(col).sum()),
+            "inf": int(np.isinf(col).sum()),
+        }
+    return {
+        "file": str(data.metadata.get("source", "")),
+        "n_samples": data.n_samples,
+        "dt": data.dt,
+        "duration": data.duration,
+        "t_start": float(data.time[0]),
+        "t_end": float(data.time[-1]),
+        "uniform": data.is_uniform,
+        "channels": channels,
+    }
+
+
+def _fmt(x) -> str:
+    return "—" if x is None else f"{x:.6g}"
+
+
+def _print_table(summary: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(file=sys.stdout, soft_wrap=True)
+    console.print(
+        f"[bold]{summary['file']}[/bold]: {summary['n_samples']} samples, "
+        f"dt = {summary['dt']:.6g} s{'' if summary['uniform'] else ' (mean, non-uniform)'}, "
+        f"duration = {summary['duration']:.6g} s "
+        f"(t = {summary['t_start']:.6g} … {summary['t_end']:.6g} s)"
+    )
+    table = Table(show_edge=False)
+    for col, just in [("channel", "left"), ("unit", "left"), ("source unit", "left"),
+                      ("min", "right"), ("max", "right"), ("NaN", "right")]:
+        table.add_column(col, justify=just)
+    for name, c in summary["channels"].items():
+        table.add_row(name, c["unit"], c["source_unit"], _fmt(c["min"]), _fmt(c["max"]),
+                      str(c["nan"]))
+    console.print(table)
+
+
+def run(args) -> int:
+    """Execute ``aerosid inspect`` for parsed ``args``; returns the exit status."""
+    from aerosid.io import read
+
+    data = read(args.file, preset=args.preset, allow_nonfinite=True)
+    summary = summarise(data)
+    if args.plot:
+        from aerosid.report.figures import plot_channels
+
+        plot_channels(data, args.plot)
+    if args.json:
+        print(json.dumps(summary, allow_nan=False))
+    else:
+        _print_table(summary)
+        if args.plot:
+            print(f"plot written to {args.plot}")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add the ``inspect`` sub-command to ``subparsers``."""
+    p = subparsers.add_parser(
+        "inspect", help="summarise a flight-data file",
+        description="Samples, sample interval, duration and per-channel unit, min, max, NaN.",
+    )
+    p.add_argument("file", help="data file (.asc, .txt, .dat, .csv, .mat)")
+    p.add_argument("--preset", help="named layout: fvsysid-hfb320, fvsysid-attas, "
+                   "sidpac-standard")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="OUT.png", help="write a PNG of all channels")
+    p.set_defaults(func=run)
