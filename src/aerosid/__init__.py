@@ -35,6 +35,13 @@ _LAZY = {
     "isa": "aerosid.atmosphere",
     "to_si": "aerosid.units",
     "from_si": "aerosid.units",
+    "Model": "aerosid.models",
+    "LinearModel": "aerosid.models",
+    "simulate": "aerosid.models",
+    "Parameter": "aerosid.models.parameters",
+    "output_error": "aerosid.estimation",
+    "EstimationResult": "aerosid.estimation",
+    "Status": "aerosid.estimation",
 }
 
 __all__ = [

@@ -1,0 +1,294 @@
+"""Maximum-likelihood output-error method.
+
+For measured outputs :math:`z_k` and model outputs :math:`y_k(\\theta)`
+(simulated without process noise) the negative log-likelihood with unknown
+measurement-noise covariance R is minimised by *relaxation* (Jategaonkar 2015,
+ch. 4; Klein & Morelli 2006, ch. 6):
+
+1. at the current θ, :math:`R = \\frac1N \\sum_k e_k e_k^T` with
+   :math:`e_k = z_k - y_k(\\theta)` (diagonal by default); the cost is
+   :math:`J = \\det R`;
+2. with R fixed, one Gauss–Newton (or Levenberg–Marquardt) step on
+   :math:`\\tfrac12 \\sum_k e_k^T R^{-1} e_k`:
+   :math:`M \\Delta\\theta = g` with :math:`M = \\sum_k S_k^T R^{-1} S_k`,
+   :math:`g = \\sum_k S_k^T R^{-1} e_k` and the exact sensitivities
+   :math:`S_k = \\partial y_k / \\partial\\theta` (JAX forward mode);
+3. if det R rises (or the simulation diverges) the step is halved (up to 10
+   times); iteration stops when the relative change of det R falls below
+   ``tol_cost`` (the peers' criterion) or the largest relative parameter change
+   below ``tol_param``.
+
+The Cramér–Rao bounds are :math:`\\sqrt{\\operatorname{diag} M^{-1}}` at the
+optimum. Nelder–Mead instead minimises a weighted sum of squared errors
+:math:`\\sum_i w_i \\sum_k e_{ik}^2` (the staged UAV method) and reports the
+Cramér–Rao bounds at its end point with R from its residuals.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from aerosid.errors import EstimationError
+from aerosid.estimation.optimizers import OPTIMIZERS
+from aerosid.estimation.problem import Problem, build_problem
+from aerosid.estimation.progress import iteration_progress
+from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
+
+__all__ = ["output_error", "residual_covariance"]
+
+
+def residual_covariance(residuals: Sequence[np.ndarray], *, full: bool = False) -> np.ndarray:
+    """R = (1/N) Σ e eᵀ over all maneuvers; diagonal unless ``full``."""
+    E = np.concatenate(residuals)
+    R = E.T @ E / E.shape[0]
+    return R if full else np.diag(np.diag(R))
+
+
+def _evaluate(problem: Problem, theta, full_R: bool):
+    """(outputs, R, det R) at theta; det R = inf when the simulation is not finite."""
+    ys = problem.simulate(theta)
+    if not all(np.all(np.isfinite(y)) for y in ys):
+        return ys, None, math.inf
+    R = residual_covariance([m.measured - y for m, y in zip(problem.maneuvers, ys, strict=True)],
+                            full=full_R)
+    det = float(np.linalg.det(R))
+    return ys, R, det if np.isfinite(det) else math.inf
+
+
+def _active_set(theta, g, lo, hi) -> np.ndarray:
+    return ((theta <= lo) & (g < 0)) | ((theta >= hi) & (g > 0))
+
+
+def _covariance(M: np.ndarray):
+    try:
+        cov = np.linalg.inv(M)
+        ok = np.all(np.isfinite(cov)) and np.all(np.diag(cov) > 0)
+    except np.linalg.LinAlgError:
+        ok = False
+    if not ok:
+        return np.linalg.pinv(M), False
+    return cov, True
+
+
+def _result(problem, theta, ys, R, cost, costs, thetas, iterations, status, message, method,
+            options, M=None, extras=None) -> EstimationResult:
+    if M is None:
+        _, M, _ = problem.information(theta, np.linalg.inv(R))
+    cov, ok = _covariance(M)
+    if not ok and status is Status.CONVERGED:
+        status, message = Status.SINGULAR, "information matrix singular: parameters not identifiable"
+    lo, hi = problem.lower, problem.upper
+    at_bound = tuple(p.name for p, t, a, b in zip(problem.free, theta, lo, hi, strict=True)
+                     if t <= a or t >= b)
+    fits = tuple(ManeuverFit(m.time, m.measured, y, m.inputs, m.source)
+                 for m, y in zip(problem.maneuvers, ys, strict=True))
+    return EstimationResult(
+        method=method, model=problem.model.name, parameters=problem.with_values(theta),
+        covariance=cov, R=R, cost=cost, cost_history=np.array(costs),
+        parameter_history=np.array(thetas).reshape(len(thetas), -1), iterations=iterations,
+        status=status, message=message, outputs=problem.model.outputs,
+        inputs=problem.model.inputs, maneuvers=fits, at_bound=at_bound, options=options,
+        extras=extras or {})
+
+
+def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol_param, full_R,
+                         progress, options) -> EstimationResult:
+    theta = problem.theta0
+    lo, hi = problem.lower, problem.upper
+    ys, R, cost = _evaluate(problem, theta, full_R)
+    costs, thetas = [cost], [theta.copy()]
+    if not math.isfinite(cost):
+        raise EstimationError(
+            "the simulation with the start values is not finite (diverging or unstable model): "
+            "check the start values, or use output error with artificial stabilisation "
+            "(option 'stabilization')"
+        )
+    state = optimizer.init()
+    status, message, it = Status.MAX_ITERATIONS, f"stopped after max_iter = {max_iter}", 0
+    with iteration_progress("output error", progress) as report:
+        report(0, cost)
+        while it < max_iter:
+            ys_, M, g = problem.information(theta, np.linalg.inv(R))
+            active = _active_set(theta, g, lo, hi)
+            accepted = False
+            for attempt in range(optimizer.max_tries):
+                delta = optimizer.step(M, g, active, state, attempt)
+                trial = np.clip(theta + delta, lo, hi)
+                ys_t, R_t, cost_t = _evaluate(problem, trial, full_R)
+                if cost_t <= cost:
+                    accepted = True
+                    state = optimizer.update(state, attempt)
+                    break
+            if not accepted:
+                status = Status.STALLED if math.isfinite(cost_t) else Status.DIVERGED
+                message = (f"no decrease of the cost after {optimizer.max_tries} trial steps "
+                           f"in iteration {it + 1}")
+                break
+            it += 1
+            rel_cost = abs(cost - cost_t) / abs(cost_t) if cost_t else 0.0
+            rel_param = float(np.max(np.abs(trial - theta) / np.maximum(np.abs(trial), 1e-12)))
+            theta, ys, R, cost = trial, ys_t, R_t, cost_t
+            costs.append(cost)
+            thetas.append(theta.copy())
+            report(it, cost)
+            if rel_cost < tol_cost or rel_param < tol_param:
+                status = Status.CONVERGED
+                message = (f"relative cost change {rel_cost:.2e} < {tol_cost:g}"
+                           if rel_cost < tol_cost else
+                           f"relative parameter change {rel_param:.2e} < {tol_param:g}")
+                break
+    return _result(problem, theta, ys, R, cost, costs, thetas, it, status, message,
+                   "output_error", options)
+
+
+def _nelder_mead(problem: Problem, weights, *, max_iter, tol_cost, full_R, progress, options):
+    from scipy.optimize import minimize
+
+    z = np.concatenate([m.measured for m in problem.maneuvers])
+    w = (1.0 / np.maximum(np.var(z, axis=0), 1e-300) if weights is None
+         else np.asarray(weights, dtype=float))
+    if w.shape != (z.shape[1],) or np.any(w < 0):
+        raise EstimationError(f"weights must be {z.shape[1]} non-negative numbers, one per output")
+    costs, thetas = [], []
+    lo, hi = problem.lower, problem.upper
+
+    def objective(theta):
+        ys = problem.simulate(np.clip(theta, lo, hi))
+        e = np.concatenate([m.measured - y for m, y in zip(problem.maneuvers, ys, strict=True)])
+        val = float(np.sum(w * np.mean(e**2, axis=0)))
+        return val if np.isfinite(val) else 1e300
+
+    with iteration_progress("output error (Nelder-Mead)", progress) as report:
+        def callback(xk):
+            thetas.append(np.array(xk))
+            costs.append(objective(xk))
+            report(len(costs), costs[-1])
+
+        costs.append(objective(problem.theta0))
+        thetas.append(problem.theta0.copy())
+        bounds = list(zip(lo, hi, strict=True)) if np.isfinite(np.r_[lo, hi]).any() else None
+        res = minimize(objective, problem.theta0, method="Nelder-Mead", bounds=bounds,
+                       callback=callback,
+                       options={"maxiter": max_iter, "xatol": 1e-10, "fatol": tol_cost,
+                                "adaptive": len(problem.theta0) > 5})
+    theta = np.clip(res.x, lo, hi)
+    ys, R, det = _evaluate(problem, theta, full_R)
+    status = Status.CONVERGED if res.success else Status.MAX_ITERATIONS
+    opts = dict(options, weights=w.tolist())
+    return _result(problem, theta, ys, R, det, costs, thetas, int(res.nit), status,
+                   str(res.message), "output_error", opts,
+                   extras={"weighted_cost": float(res.fun)})
+
+
+def output_error(
+    model,
+    data,
+    *,
+    inputs=None,
+    outputs=None,
+    parameters=None,
+    fixed: Sequence[str] = (),
+    bounds=None,
+    x0="measured",
+    x0_free: bool | Sequence[str] = False,
+    per_maneuver: Sequence[str] = (),
+    output_bias: Sequence[str] = (),
+    input_delay=None,
+    output_delay=None,
+    optimizer: str = "gauss-newton",
+    noise: str = "diagonal",
+    weights=None,
+    max_iter: int = 50,
+    tol_cost: float = 1e-4,
+    tol_param: float = 1e-9,
+    integrator: str = "rk4",
+    stabilization=None,
+    progress: bool | None = None,
+) -> EstimationResult:
+    """Estimate model parameters by maximum-likelihood output error.
+
+    Parameters
+    ----------
+    model : Model or LinearModel
+    data : FlightData or list of FlightData
+        One or several maneuvers (each with its own initial state).
+    inputs, outputs : mapping, optional
+        Model input/output name -> data channel name (default: same names).
+        Measured signals can be used as pseudo-inputs simply by declaring them
+        as model inputs.
+    parameters : mapping, optional
+        Start values overriding the model's.
+    fixed : sequence of str
+        Model parameters held at their start value.
+    bounds : mapping name -> (lower, upper), optional
+        Parameter bounds; the bounded Gauss–Newton active-set step is used and
+        parameters ending on a bound are reported in ``result.at_bound``.
+    x0 : 'measured', array, dict or list of those (one per maneuver)
+        Initial states; 'measured' takes the first sample of the output (or
+        channel) named like each state.
+    x0_free : bool or sequence of str
+        Initial states estimated per maneuver.
+    per_maneuver : sequence of str
+        Model parameters (typically biases) estimated separately for each maneuver.
+    output_bias : sequence of str
+        Outputs given a free additive bias per maneuver (``bias_<output>``).
+    input_delay, output_delay : mapping name -> start delay [s], optional
+        Estimable time delays of inputs / outputs (linear interpolation).
+    optimizer : {'gauss-newton', 'levenberg-marquardt', 'nelder-mead'}
+    noise : {'diagonal', 'full'}
+        Structure of the estimated measurement-noise covariance R.
+    weights : array_like, shape (n_outputs,), optional
+        Per-output weights of the Nelder–Mead cost (default 1/var(z)).
+    max_iter : int
+    tol_cost : float
+        Convergence on the relative change of det R.
+    tol_param : float
+        Convergence on the largest relative parameter change.
+    integrator : {'rk4', 'exact'}
+        See :mod:`aerosid.models.simulate`.
+    stabilization : array_like, shape (n_states, n_outputs), optional
+        Fixed gain K of output error with artificial stabilisation for open-loop
+        unstable models: the state is corrected by ``K (z − y)`` after each step.
+    progress : bool or None
+        Rich progress on stderr (None: only when stderr is a terminal).
+
+    Returns
+    -------
+    EstimationResult
+
+    Raises
+    ------
+    EstimationError
+        Inconsistent options, unknown names, or a start point whose simulation
+        is not finite. Non-convergence is reported in the result's status.
+
+    References
+    ----------
+    Jategaonkar, R. V., *Flight Vehicle System Identification*, 2nd ed., AIAA, 2015, ch. 4.
+    Klein, V. and Morelli, E. A., *Aircraft System Identification*, AIAA, 2006, ch. 6.
+    """
+    if noise not in ("diagonal", "full"):
+        raise EstimationError(f"noise must be 'diagonal' or 'full', got {noise!r}")
+    if optimizer not in (*OPTIMIZERS, "nelder-mead"):
+        raise EstimationError(f"optimizer must be one of {[*OPTIMIZERS, 'nelder-mead']}, "
+                              f"got {optimizer!r}")
+    if not (isinstance(max_iter, int) and max_iter >= 0):
+        raise EstimationError(f"max_iter must be a non-negative integer, got {max_iter!r}")
+    problem = build_problem(
+        model, data, inputs=inputs, outputs=outputs, parameters=parameters, fixed=fixed,
+        bounds=bounds, x0=x0, x0_free=x0_free, per_maneuver=per_maneuver,
+        output_bias=output_bias, input_delay=input_delay, output_delay=output_delay,
+        integrator=integrator, stabilization=stabilization)
+    options = {"optimizer": optimizer, "noise": noise, "max_iter": max_iter,
+               "tol_cost": tol_cost, "tol_param": tol_param, "integrator": integrator,
+               "stabilized": stabilization is not None}
+    full_R = noise == "full"
+    if optimizer == "nelder-mead":
+        return _nelder_mead(problem, weights, max_iter=max_iter, tol_cost=tol_cost,
+                            full_R=full_R, progress=progress, options=options)
+    return _gauss_newton_family(problem, OPTIMIZERS[optimizer](), max_iter=max_iter,
+                                tol_cost=tol_cost, tol_param=tol_param, full_R=full_R,
+                                progress=progress, options=options)

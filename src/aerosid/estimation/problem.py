@@ -1,0 +1,286 @@
+"""The estimation problem shared by output error and filter error.
+
+:func:`build_problem` validates the front-door options once and turns a model,
+one or more maneuvers and the parameter settings into a :class:`Problem`: the
+list of all :class:`~aerosid.models.parameters.Parameter` objects (system
+parameters, per-maneuver copies, initial states, output biases, time delays),
+and for each maneuver the flat vector ``full`` of the simulator's
+:class:`~aerosid.models.simulate.Layout` with the positions that are free and
+the index of the free parameter each position takes its value from.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from aerosid.data import FlightData
+from aerosid.errors import ChannelError, EstimationError
+from aerosid.models.parameters import Parameter
+from aerosid.models.simulate import Layout, get_simulator
+
+__all__ = ["ManeuverSetup", "Problem", "build_problem"]
+
+
+@dataclass(frozen=True, eq=False)
+class ManeuverSetup:
+    """One maneuver as the estimator sees it."""
+
+    time: np.ndarray  #: (N,) [s]
+    inputs: np.ndarray  #: (N, n_inputs), model input order
+    measured: np.ndarray  #: (N, n_outputs), model output order
+    full: np.ndarray  #: (layout.size,) values of fixed entries (free ones overwritten)
+    positions: tuple[int, ...]  #: indices of free entries in ``full``
+    theta_index: np.ndarray  #: for each position, index into the free-parameter vector
+    source: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """Model, simulator, parameters and maneuvers of one estimation."""
+
+    model: object
+    layout: Layout
+    parameters: tuple[Parameter, ...]
+    maneuvers: tuple[ManeuverSetup, ...]
+    simulator: object
+    input_channels: tuple[str, ...]
+    output_channels: tuple[str, ...]
+
+    @property
+    def free(self) -> tuple[Parameter, ...]:
+        return tuple(p for p in self.parameters if p.free)
+
+    @property
+    def theta0(self) -> np.ndarray:
+        return np.array([p.value for p in self.free], dtype=np.float64)
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array([p.lower for p in self.free])
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array([p.upper for p in self.free])
+
+    @property
+    def n_samples(self) -> int:
+        return int(sum(m.time.size for m in self.maneuvers))
+
+    def full_vector(self, m: ManeuverSetup, theta) -> jnp.ndarray:
+        theta = jnp.asarray(theta)
+        full = jnp.asarray(m.full)
+        if not m.positions:
+            return full
+        return full.at[jnp.array(m.positions)].set(theta[m.theta_index])
+
+    def simulate(self, theta) -> list[np.ndarray]:
+        """Model outputs of every maneuver at ``theta`` (free-parameter vector)."""
+        sim = self.simulator
+        return [np.asarray(sim.outputs(self.full_vector(m, theta), m.time, m.inputs, m.measured))
+                for m in self.maneuvers]
+
+    def information(self, theta, weight):
+        """Outputs, information matrix Σ Jᵀ W J and gradient Σ Jᵀ W e over all maneuvers."""
+        n = len(self.free)
+        M, g, ys = np.zeros((n, n)), np.zeros(n), []
+        for m in self.maneuvers:
+            if not m.positions:
+                ys.append(np.asarray(self.simulator.outputs(jnp.asarray(m.full), m.time,
+                                                            m.inputs, m.measured)))
+                continue
+            sub = jnp.asarray(theta)[m.theta_index]
+            y, Mk, gk = self.simulator.information(sub, jnp.asarray(m.full), m.time, m.inputs,
+                                                   m.measured, weight, m.positions)
+            ix = m.theta_index
+            np.add.at(M, (ix[:, None], ix[None, :]), np.asarray(Mk))
+            np.add.at(g, ix, np.asarray(gk))
+            ys.append(np.asarray(y))
+        return ys, M, g
+
+    def with_values(self, theta) -> tuple[Parameter, ...]:
+        """All parameters with the free ones set to ``theta``."""
+        it = iter(np.asarray(theta, dtype=float).tolist())
+        return tuple(p.with_value(next(it)) if p.free else p for p in self.parameters)
+
+
+def _as_list(data) -> list[FlightData]:
+    items = [data] if isinstance(data, FlightData) else list(data)
+    if not items or not all(isinstance(d, FlightData) for d in items):
+        raise EstimationError("data must be a FlightData or a non-empty list of FlightData")
+    return items
+
+
+def _channel_map(names: Sequence[str], mapping, kind: str) -> tuple[str, ...]:
+    mapping = dict(mapping or {})
+    unknown = set(mapping) - set(names)
+    if unknown:
+        raise EstimationError(f"{kind} map names unknown model {kind}: {sorted(unknown)}")
+    return tuple(mapping.get(n, n) for n in names)
+
+
+def _columns(d: FlightData, channels: Sequence[str], kind: str, k: int) -> np.ndarray:
+    missing = [c for c in channels if c not in d]
+    if missing:
+        src = d.metadata.get("source", f"maneuver {k + 1}")
+        raise ChannelError(
+            f"{src}: {kind} channel(s) {missing} not in the data (channels: {', '.join(d.names)}); "
+            f"map model {kind} to data channels with the '{kind}' option"
+        )
+    return d.matrix(list(channels)) if channels else np.zeros((d.n_samples, 0))
+
+
+def _x0_values(x0, model, d: FlightData, out_channels, k: int) -> np.ndarray:
+    """Initial state of maneuver ``k`` from 'measured', an array, a dict, or a per-maneuver list."""
+    states = model.states
+    if isinstance(x0, list | tuple) and x0 and isinstance(x0[0], list | tuple | dict | np.ndarray):
+        x0 = x0[k] if k < len(x0) else x0[-1]
+    if isinstance(x0, str):
+        if x0 != "measured":
+            raise EstimationError(f"x0 must be 'measured', values or a dict, got {x0!r}")
+        x0 = {}
+    if isinstance(x0, Mapping):
+        vals = []
+        for s in states:
+            if s in x0:
+                v = x0[s]
+                vals.append(d[v][0] if isinstance(v, str) else float(v))
+                continue
+            chan = out_channels[model.outputs.index(s)] if s in model.outputs else s
+            if chan not in d:
+                raise EstimationError(
+                    f"x0 of state {s!r} cannot be taken from the data (no channel {chan!r}); "
+                    "give it in x0"
+                )
+            vals.append(float(d[chan][0]))
+        return np.array(vals)
+    arr = np.asarray(x0, dtype=float).reshape(-1)
+    if arr.size != len(states):
+        raise EstimationError(f"x0 has {arr.size} values, the model has {len(states)} states")
+    return arr
+
+
+def _suffix(k: int, n: int) -> str:
+    return f"@m{k + 1}" if n > 1 else ""
+
+
+def build_problem(
+    model,
+    data,
+    *,
+    inputs=None,
+    outputs=None,
+    parameters=None,
+    fixed: Sequence[str] = (),
+    bounds=None,
+    x0="measured",
+    x0_free: bool | Sequence[str] = False,
+    per_maneuver: Sequence[str] = (),
+    output_bias: Sequence[str] = (),
+    input_delay=None,
+    output_delay=None,
+    integrator: str = "rk4",
+    stabilization=None,
+) -> Problem:
+    """Validate the estimation settings and assemble a :class:`Problem`.
+
+    See :func:`aerosid.output_error` for the meaning of each argument.
+    """
+    items = _as_list(data)
+    n_m = len(items)
+    names = model.parameter_names
+    start = dict(model.parameters)
+    parameters = dict(parameters or {})
+    for label, group in (("parameters", parameters), ("fixed", fixed), ("bounds", bounds or {}),
+                         ("per_maneuver", per_maneuver)):
+        unknown = sorted(set(group) - set(names))
+        if unknown:
+            raise EstimationError(f"{label} names unknown model parameter(s) {unknown}; "
+                                  f"the model has {list(names)}")
+    start.update({k: float(v) for k, v in parameters.items()})
+    bounds = {k: (float(lo) if lo is not None else -math.inf,
+                  float(hi) if hi is not None else math.inf)
+              for k, (lo, hi) in dict(bounds or {}).items()}
+    x0_free = set(model.states if x0_free is True else (x0_free or ()))
+    for label, group, pool in (("x0_free", x0_free, model.states),
+                               ("output_bias", output_bias, model.outputs),
+                               ("input_delay", input_delay or {}, model.inputs),
+                               ("output_delay", output_delay or {}, model.outputs)):
+        unknown = sorted(set(group) - set(pool))
+        if unknown:
+            raise EstimationError(f"{label} names unknown model name(s) {unknown} (choose from "
+                                  f"{list(pool)})")
+    in_delay, out_delay = dict(input_delay or {}), dict(output_delay or {})
+    layout = Layout(names, model.states, model.outputs, tuple(in_delay), tuple(out_delay))
+    in_ch = _channel_map(model.inputs, inputs, "inputs")
+    out_ch = _channel_map(model.outputs, outputs, "outputs")
+
+    params: list[Parameter] = []
+    index: dict[str, int] = {}
+
+    def add(p: Parameter) -> int:
+        index[p.name] = len(params)
+        params.append(p)
+        return index[p.name]
+
+    shared = {}
+    for n in names:
+        if n in per_maneuver:
+            continue
+        lo, hi = bounds.get(n, (-math.inf, math.inf))
+        shared[n] = add(Parameter(n, start[n], n not in fixed, lo, hi, "system"))
+    for n, v in in_delay.items():
+        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
+    for n, v in out_delay.items():
+        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
+
+    entry_maps, x0s = [], []
+    for k, d in enumerate(items):
+        sfx = _suffix(k, n_m)
+        emap = {}
+        for n in per_maneuver:
+            lo, hi = bounds.get(n, (-math.inf, math.inf))
+            emap[n] = add(Parameter(n + sfx, start[n], n not in fixed, lo, hi, "system", k))
+        x0k = _x0_values(x0, model, d, out_ch, k)
+        x0s.append(x0k)
+        for s, v in zip(model.states, x0k, strict=True):
+            emap[f"x0_{s}"] = add(Parameter(f"x0_{s}{sfx}", float(v), s in x0_free,
+                                            role="initial_state", maneuver=k))
+        for o in output_bias:
+            emap[f"bias_{o}"] = add(Parameter(f"bias_{o}{sfx}", 0.0, True, role="output_bias",
+                                              maneuver=k))
+        entry_maps.append(emap)
+
+    free_pos = {}
+    for i, p in enumerate(params):
+        if p.free:
+            free_pos[i] = len(free_pos)
+    setups = []
+    for k, d in enumerate(items):
+        full = np.zeros(layout.size)
+        positions, tidx = [], []
+        for e, ename in enumerate(layout.names):
+            pi = entry_maps[k].get(ename, shared.get(ename))
+            if pi is None:  # a constant entry (zero output bias)
+                continue
+            full[e] = params[pi].value
+            if params[pi].free:
+                positions.append(e)
+                tidx.append(free_pos[pi])
+        setups.append(ManeuverSetup(
+            time=d.time, inputs=_columns(d, in_ch, "inputs", k),
+            measured=_columns(d, out_ch, "outputs", k), full=full, positions=tuple(positions),
+            theta_index=np.array(tidx, dtype=np.int64),
+            source=str(d.metadata.get("source", f"maneuver {k + 1}"))))
+    if integrator == "exact":
+        for k, d in enumerate(items):
+            if not d.is_uniform:
+                raise EstimationError(f"maneuver {k + 1}: integrator 'exact' needs uniform sampling")
+    sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization)
+    if not any(p.free for p in params):
+        raise EstimationError("no free parameters: everything is fixed")
+    return Problem(model, layout, tuple(params), tuple(setups), sim, in_ch, out_ch)

@@ -1,0 +1,155 @@
+"""Linear state-space models with named, parameterised matrix entries.
+
+.. math::
+
+    \\dot x = A x + B u + b_x, \\qquad y = C x + D u + b_y
+
+Entries of A, B, C, D and of the bias vectors may be numbers, parameter names,
+simple expressions of parameters (``"1 + Z_q"``) or callables ``p -> value``.
+A ``LinearModel`` is a :class:`~aerosid.models.model.Model` (its ``f`` and
+``h`` are built from the matrices) and additionally exposes
+:meth:`LinearModel.matrices` for exact discretisation, modal analysis and the
+filter-error method.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import jax.numpy as jnp
+
+from aerosid.errors import ModelError
+from aerosid.models.expressions import parse_expression
+from aerosid.models.model import Model, check_names
+
+__all__ = ["LinearModel"]
+
+
+def _grid(spec, rows: Sequence[str], cols: Sequence[str], label: str, model: str):
+    """Parse a matrix spec (nested lists, or mapping ``(row, col) -> entry``) into expressions."""
+    n, m = len(rows), len(cols)
+    grid = [[parse_expression(0.0) for _ in range(m)] for _ in range(n)]
+    if spec is None:
+        return grid
+    if isinstance(spec, Mapping):
+        for key, entry in spec.items():
+            if not (isinstance(key, tuple) and len(key) == 2):
+                raise ModelError(f"{model}: {label} keys must be (row, column) name pairs, got {key!r}")
+            r, c = key
+            if r not in rows or c not in cols:
+                raise ModelError(
+                    f"{model}: {label}[{r!r}, {c!r}] names an unknown row/column "
+                    f"(rows {list(rows)}, columns {list(cols)})"
+                )
+            grid[rows.index(r)][cols.index(c)] = parse_expression(entry)
+        return grid
+    rows_spec = list(spec)
+    if len(rows_spec) != n or any(len(list(r)) != m for r in rows_spec):
+        raise ModelError(f"{model}: {label} must be {n} x {m} (rows {list(rows)}, columns {list(cols)})")
+    return [[parse_expression(e) for e in r] for r in rows_spec]
+
+
+def _vector(spec, rows: Sequence[str], label: str, model: str):
+    if spec is None:
+        return None
+    if isinstance(spec, Mapping):
+        return [row[0] for row in _grid({(k, "_"): v for k, v in spec.items()}, rows, ["_"],
+                                        label, model)]
+    vals = list(spec)
+    if len(vals) != len(rows):
+        raise ModelError(f"{model}: {label} must have {len(rows)} entries ({list(rows)})")
+    return [parse_expression(v) for v in vals]
+
+
+def _evaluate(grid, p):
+    if not grid or not grid[0]:
+        return jnp.zeros((len(grid), 0))
+    return jnp.stack([jnp.stack([jnp.asarray(e.evaluate(p), dtype=jnp.float64) for e in row])
+                      for row in grid])
+
+
+@dataclass(frozen=True, eq=False, init=False)
+class LinearModel(Model):
+    """Linear state-space model with named parameterised entries.
+
+    Parameters
+    ----------
+    states, inputs, outputs : sequence of str
+        Names in array order.
+    A, B, C, D : nested lists or mapping ``(row_name, col_name) -> entry``, optional
+        Matrix entries; missing matrices / entries are zero. An entry is a number,
+        a parameter name, an expression such as ``"1 + Z_q"``, or ``callable(p)``.
+    parameters : mapping of str to float
+        Start values of every parameter named in the entries.
+    state_bias, output_bias : list or mapping ``name -> entry``, optional
+        Bias vectors ``b_x`` and ``b_y``.
+    name, description : str, optional
+
+    Examples
+    --------
+    >>> m = LinearModel(states=["alpha", "q"], inputs=["de"], outputs=["alpha", "q"],
+    ...                 A=[["Z_alpha", "1 + Z_q"], ["M_alpha", "M_q"]],
+    ...                 B=[["Z_de"], ["M_de"]], C=[[1, 0], [0, 1]],
+    ...                 parameters=dict(Z_alpha=-1.0, Z_q=0.0, M_alpha=-5.0, M_q=-2.0,
+    ...                                 Z_de=-0.1, M_de=-8.0))
+    >>> m.matrices()[0].shape
+    (2, 2)
+    """
+
+    spec: Mapping[str, Any] = field(default_factory=dict)
+
+    def __init__(self, *, states, inputs, outputs, parameters, A=None, B=None, C=None, D=None,
+                 state_bias=None, output_bias=None, name="linear model", description=""):
+        states = check_names("states", states, model=name)
+        inputs = check_names("inputs", inputs, model=name)
+        outputs = check_names("outputs", outputs, model=name)
+        grids = {
+            "A": _grid(A, states, states, "A", name),
+            "B": _grid(B, states, inputs, "B", name),
+            "C": _grid(C, outputs, states, "C", name),
+            "D": _grid(D, outputs, inputs, "D", name),
+        }
+        bx = _vector(state_bias, states, "state_bias", name)
+        by = _vector(output_bias, outputs, "output_bias", name)
+        used = set()
+        for g in [*grids.values(), [bx or []], [by or []]]:
+            for row in g:
+                for e in row:
+                    used |= e.names
+        missing = sorted(used - set(parameters))
+        if missing:
+            raise ModelError(f"{name}: entries use parameters without start values: {missing}")
+
+        def matrices(p):
+            return tuple(_evaluate(grids[k], p) for k in "ABCD")
+
+        def f(t, x, u, p):
+            A_, B_, _, _ = matrices(p)
+            xdot = A_ @ x + B_ @ u
+            return xdot + jnp.stack([e.evaluate(p) for e in bx]) if bx else xdot
+
+        def h(t, x, u, p):
+            _, _, C_, D_ = matrices(p)
+            y = C_ @ x + D_ @ u
+            return y + jnp.stack([e.evaluate(p) for e in by]) if by else y
+
+        object.__setattr__(self, "spec", {"grids": grids, "state_bias": bx, "output_bias": by,
+                                          "matrices": matrices})
+        Model.__init__(self, states=states, inputs=inputs, outputs=outputs,
+                       parameters=parameters, f=f, h=h, name=name, description=description)
+
+    def matrices(self, p: Mapping[str, float] | None = None):
+        """A, B, C, D evaluated at ``p`` (defaults: the start values), as JAX arrays."""
+        pp = dict(self.parameters)
+        pp.update(p or {})
+        return self.spec["matrices"](pp)
+
+    def biases(self, p: Mapping[str, float] | None = None):
+        """State and output bias vectors ``(b_x, b_y)`` at ``p`` (zeros when absent)."""
+        pp = dict(self.parameters)
+        pp.update(p or {})
+        bx, by = self.spec["state_bias"], self.spec["output_bias"]
+        return (jnp.stack([e.evaluate(pp) for e in bx]) if bx else jnp.zeros(self.n_states),
+                jnp.stack([e.evaluate(pp) for e in by]) if by else jnp.zeros(self.n_outputs))

@@ -1,0 +1,331 @@
+"""Simulation on the data's own sample grid, with exact sensitivities.
+
+Integration
+-----------
+The default integrator is the classical 4th-order Runge–Kutta scheme with one
+step per sample interval :math:`[t_k, t_{k+1}]` and the inputs interpolated
+linearly between samples: the first stage uses :math:`u(t_k)`, the two middle
+stages the mean :math:`\\tfrac12(u(t_k) + u(t_{k+1}))` and the last stage
+:math:`u(t_{k+1})`. This is exactly the integrator of the FVSysID reference
+(with it the HFB-320 reference det(R) is reproduced to 1e-8). Non-uniform
+sample intervals are allowed. For :class:`~aerosid.models.linear.LinearModel`
+the ``"exact"`` integrator discretises exactly for inputs that are linear
+between samples (first-order hold, via the matrix exponential of an augmented
+matrix); it needs a uniform grid.
+
+Parameter vector
+----------------
+The compiled functions take one flat vector per maneuver,
+``full = [model parameters..., x0..., output biases..., delays...]``
+(see :class:`Layout`), so that free/fixed flags, per-maneuver values and
+biases are all handled by the estimator by choosing which entries of ``full``
+are free. Sensitivities :math:`\\partial y / \\partial \\theta` are computed
+exactly by forward-mode automatic differentiation (``jax.jacfwd``) through the
+whole integration; central finite differences are available for comparison.
+
+Caching
+-------
+One :class:`Simulator` is kept per (model, integrator, delay/stabilisation
+structure); its ``jax.jit`` functions compile once per data shape and set of
+free entries and are then reused across iterations, relaxation rounds,
+maneuvers of equal length and repeated calls.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from aerosid.errors import ModelError
+
+jax.config.update("jax_enable_x64", True)
+
+__all__ = ["Layout", "Simulator", "get_simulator", "simulate"]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Positions of the blocks of the flat per-maneuver parameter vector ``full``.
+
+    Attributes
+    ----------
+    parameters : tuple of str
+        Model parameter names (block 1).
+    states : tuple of str
+        Initial-state entries x0 (block 2).
+    outputs : tuple of str
+        Additive output biases, one per output (block 3).
+    input_delays : tuple of str
+        Inputs with an estimable time delay [s] (block 4).
+    output_delays : tuple of str
+        Outputs with an estimable time delay [s] (block 5).
+    """
+
+    parameters: tuple[str, ...]
+    states: tuple[str, ...]
+    outputs: tuple[str, ...]
+    input_delays: tuple[str, ...] = ()
+    output_delays: tuple[str, ...] = ()
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Entry names of ``full``: parameters, ``x0_<state>``, ``bias_<output>``, delays."""
+        return (
+            *self.parameters,
+            *(f"x0_{s}" for s in self.states),
+            *(f"bias_{o}" for o in self.outputs),
+            *(f"delay_{i}" for i in self.input_delays),
+            *(f"delay_{o}" for o in self.output_delays),
+        )
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    def split(self, full):
+        """Split ``full`` into (parameter dict, x0, output bias, input delays, output delays)."""
+        n_p, n_x, n_y = len(self.parameters), len(self.states), len(self.outputs)
+        n_di = len(self.input_delays)
+        p = {name: full[i] for i, name in enumerate(self.parameters)}
+        x0 = full[n_p:n_p + n_x]
+        by = full[n_p + n_x:n_p + n_x + n_y]
+        di = full[n_p + n_x + n_y:n_p + n_x + n_y + n_di]
+        do = full[n_p + n_x + n_y + n_di:]
+        return p, x0, by, di, do
+
+
+def _delayed(t, signal, delays):
+    """Columns of ``signal`` delayed by ``delays`` [s]: s(t - tau) by linear interpolation."""
+    cols = [jnp.interp(t - tau, t, signal[:, j]) for j, tau in enumerate(delays)]
+    return jnp.stack(cols, axis=1)
+
+
+def _rk4_states(f, t, u, x0, p, correct):
+    """RK4 on the sample grid; ``correct(k+1, x)`` applies artificial stabilisation."""
+    def step(x, k_inputs):
+        tk, dt, uk, uk1, k1 = k_inputs
+        um = 0.5 * (uk + uk1)
+        s1 = f(tk, x, uk, p)
+        s2 = f(tk + 0.5 * dt, x + 0.5 * dt * s1, um, p)
+        s3 = f(tk + 0.5 * dt, x + 0.5 * dt * s2, um, p)
+        s4 = f(tk + dt, x + dt * s3, uk1, p)
+        xn = x + dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
+        xn = correct(k1, xn)
+        return xn, xn
+
+    ks = jnp.arange(1, t.shape[0])
+    _, xs = jax.lax.scan(step, x0, (t[:-1], jnp.diff(t), u[:-1], u[1:], ks))
+    return jnp.concatenate([x0[None, :], xs], axis=0)
+
+
+def _exact_linear_states(matrices, biases, t, u, x0, p, correct):
+    """Exact discretisation for inputs linear between samples (first-order hold)."""
+    A, B, _, _ = matrices(p)
+    bx, _ = biases(p)
+    n, m = A.shape[0], B.shape[1] + 1
+    dt = t[1] - t[0]
+    Bb = jnp.concatenate([B, bx[:, None]], axis=1)
+    ub = jnp.concatenate([u, jnp.ones((u.shape[0], 1))], axis=1)
+    big = jnp.zeros((n + 2 * m, n + 2 * m))
+    big = big.at[:n, :n].set(A * dt).at[:n, n:n + m].set(Bb * dt)
+    big = big.at[n:n + m, n + m:].set(jnp.eye(m))
+    E = jax.scipy.linalg.expm(big)
+    Phi, G1, G2 = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+    # x_{k+1} = Phi x_k + G1 u_k + G2 (u_{k+1} - u_k)
+    def step(x, k_inputs):
+        uk, uk1, k1 = k_inputs
+        xn = correct(k1, Phi @ x + G1 @ uk + G2 @ (uk1 - uk))
+        return xn, xn
+
+    ks = jnp.arange(1, t.shape[0])
+    _, xs = jax.lax.scan(step, x0, (ub[:-1], ub[1:], ks))
+    return jnp.concatenate([x0[None, :], xs], axis=0)
+
+
+class Simulator:
+    """Compiled simulation and sensitivity functions for one model structure.
+
+    Use :func:`get_simulator` to obtain the cached instance for a model.
+
+    Parameters
+    ----------
+    model : Model
+    layout : Layout
+        Which entries make up the per-maneuver vector ``full``.
+    integrator : {'rk4', 'exact'}
+        ``'exact'`` needs a :class:`~aerosid.models.linear.LinearModel` and a uniform grid.
+    stabilization : array_like, shape (n_states, n_outputs), optional
+        Fixed gain K of output error with artificial stabilisation: after each
+        step the state is corrected by ``K (z - y)`` (FVSysID test case 9),
+        which keeps the simulation of an open-loop unstable model bounded.
+    """
+
+    def __init__(self, model, layout: Layout, *, integrator: str = "rk4", stabilization=None):
+        if integrator not in ("rk4", "exact"):
+            raise ModelError(f"integrator must be 'rk4' or 'exact', got {integrator!r}")
+        if integrator == "exact" and not hasattr(model, "matrices"):
+            raise ModelError(f"{model.name}: integrator 'exact' needs a LinearModel")
+        self.model = model
+        self.layout = layout
+        self.integrator = integrator
+        K = None if stabilization is None else jnp.asarray(stabilization, dtype=jnp.float64)
+        if K is not None and K.shape != (model.n_states, model.n_outputs):
+            raise ModelError(
+                f"{model.name}: stabilization gain must have shape "
+                f"({model.n_states}, {model.n_outputs}), got {K.shape}"
+            )
+        self.stabilization = K
+        self.outputs = jax.jit(self._outputs)
+        self.states = jax.jit(self._states)
+        self._jac = jax.jit(self._jacobian, static_argnames=("positions",))
+        self._info = jax.jit(self._information, static_argnames=("positions",))
+
+    # ---------------------------------------------------------------- pure kernels
+    def _trajectory(self, full, t, u, z):
+        model, lay = self.model, self.layout
+        p, x0, by, di, do = lay.split(full)
+        if lay.input_delays:
+            idx = [model.inputs.index(n) for n in lay.input_delays]
+            u = u.at[:, jnp.array(idx)].set(_delayed(t, u[:, jnp.array(idx)], di))
+        h = model.h
+        K = self.stabilization
+        if K is None:
+            def correct(k, x):
+                return x
+        else:
+            def correct(k, x):
+                return x + K @ (z[k] - h(t[k], x, u[k], p))
+
+        if not model.states:
+            xs = jnp.zeros((t.shape[0], 0))
+        elif self.integrator == "exact":
+            xs = _exact_linear_states(model.spec["matrices"], model.biases, t, u, x0, p, correct)
+        else:
+            xs = _rk4_states(model.f, t, u, x0, p, correct)
+        y = jax.vmap(lambda tk, xk, uk: h(tk, xk, uk, p))(t, xs, u) + by
+        if lay.output_delays:
+            idx = jnp.array([model.outputs.index(n) for n in lay.output_delays])
+            y = y.at[:, idx].set(_delayed(t, y[:, idx], do))
+        return xs, y
+
+    def _outputs(self, full, t, u, z):
+        return self._trajectory(full, t, u, z)[1]
+
+    def _states(self, full, t, u, z):
+        return self._trajectory(full, t, u, z)[0]
+
+    def _jacobian(self, sub, full, t, u, z, positions):
+        idx = jnp.array(positions, dtype=jnp.int32)
+
+        def y_of(s):
+            return self._outputs(full.at[idx].set(s), t, u, z)
+
+        return y_of(sub), jax.jacfwd(y_of)(sub)
+
+    def _information(self, sub, full, t, u, z, weight, positions):
+        y, J = self._jacobian(sub, full, t, u, z, positions)
+        e = z - y
+        WJ = jnp.einsum("ij,nja->nia", weight, J)
+        M = jnp.einsum("nia,nib->ab", J, WJ)
+        g = jnp.einsum("nia,ni->a", WJ, e)
+        return y, M, g
+
+    # ---------------------------------------------------------------- public API
+    def jacobian(self, sub, full, t, u, z, positions, *, method: str = "exact", step=1e-6):
+        """Outputs ``y`` (N, ny) and sensitivities ``dy/dsub`` (N, ny, n_sub).
+
+        ``positions`` are the indices of ``sub`` inside ``full``. ``method='fd'``
+        uses central finite differences with relative step ``step`` instead of
+        forward-mode differentiation (for comparison only).
+        """
+        positions = tuple(int(i) for i in positions)
+        sub = jnp.asarray(sub, dtype=jnp.float64)
+        if method == "exact":
+            return self._jac(sub, full, t, u, z, positions=positions)
+        if method != "fd":
+            raise ModelError(f"sensitivity method must be 'exact' or 'fd', got {method!r}")
+        idx = jnp.array(positions, dtype=jnp.int32)
+        y = self.outputs(full.at[idx].set(sub), t, u, z)
+        cols = []
+        for a in range(sub.shape[0]):
+            h = step * max(1.0, abs(float(sub[a])))
+            up = self.outputs(full.at[idx].set(sub.at[a].add(h)), t, u, z)
+            dn = self.outputs(full.at[idx].set(sub.at[a].add(-h)), t, u, z)
+            cols.append((up - dn) / (2.0 * h))
+        return y, jnp.stack(cols, axis=-1)
+
+    def information(self, sub, full, t, u, z, weight, positions):
+        """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)``."""
+        positions = tuple(int(i) for i in positions)
+        return self._info(jnp.asarray(sub, dtype=jnp.float64), full, t, u, z, weight,
+                          positions=positions)
+
+
+_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def get_simulator(model, layout: Layout, *, integrator: str = "rk4",
+                  stabilization=None) -> Simulator:
+    """The cached :class:`Simulator` for ``model`` with this layout and options."""
+    per_model = _CACHE.setdefault(model, {})
+    key = (layout, integrator,
+           None if stabilization is None else np.asarray(stabilization, dtype=float).tobytes())
+    sim = per_model.get(key)
+    if sim is None:
+        sim = Simulator(model, layout, integrator=integrator, stabilization=stabilization)
+        per_model[key] = sim
+    return sim
+
+
+def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str = "rk4"):
+    """Simulate ``model`` on the grid ``time`` for the input history ``inputs``.
+
+    Parameters
+    ----------
+    model : Model
+    time : array_like, shape (N,)
+        Sample times [s], strictly increasing.
+    inputs : array_like, shape (N, n_inputs)
+        Input samples in the model's input order (SI units).
+    parameters : mapping, optional
+        Parameter values overriding the model's start values.
+    x0 : array_like, shape (n_states,), optional
+        Initial state (default zeros).
+    integrator : {'rk4', 'exact'}
+
+    Returns
+    -------
+    x : ndarray, shape (N, n_states)
+    y : ndarray, shape (N, n_outputs)
+
+    Examples
+    --------
+    >>> from aerosid.models.library import short_period
+    >>> import numpy as np
+    >>> t = np.arange(0, 5, 0.05); u = np.where(t < 1, 0.02, 0.0)[:, None]
+    >>> x, y = simulate(short_period(), t, u)
+    >>> y.shape
+    (100, 2)
+    """
+    t = np.asarray(time, dtype=np.float64)
+    u = np.asarray(inputs, dtype=np.float64).reshape(t.size, -1)
+    if u.shape[1] != model.n_inputs:
+        raise ModelError(
+            f"{model.name}: inputs must have shape (N, {model.n_inputs}) for {list(model.inputs)}"
+        )
+    pp = dict(model.parameters)
+    unknown = set(parameters or {}) - set(pp)
+    if unknown:
+        raise ModelError(f"{model.name}: unknown parameter(s) {sorted(unknown)}")
+    pp.update(parameters or {})
+    layout = Layout(model.parameter_names, model.states, model.outputs)
+    sim = get_simulator(model, layout, integrator=integrator)
+    x0 = np.zeros(model.n_states) if x0 is None else np.asarray(x0, dtype=np.float64)
+    full = jnp.concatenate([jnp.array([pp[n] for n in layout.parameters]),
+                            jnp.asarray(x0), jnp.zeros(model.n_outputs)])
+    z = jnp.zeros((t.size, model.n_outputs))
+    return np.asarray(sim.states(full, t, u, z)), np.asarray(sim.outputs(full, t, u, z))
