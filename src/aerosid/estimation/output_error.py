@@ -79,7 +79,8 @@ def _result(problem, theta, ys, R, cost, costs, thetas, iterations, status, mess
         _, M, _ = problem.information(theta, np.linalg.inv(R))
     cov, ok = _covariance(M)
     if not ok and status is Status.CONVERGED:
-        status, message = Status.SINGULAR, "information matrix singular: parameters not identifiable"
+        status = Status.SINGULAR
+        message = "information matrix singular: parameters not identifiable"
     lo, hi = problem.lower, problem.upper
     at_bound = tuple(p.name for p, t, a, b in zip(problem.free, theta, lo, hi, strict=True)
                      if t <= a or t >= b)

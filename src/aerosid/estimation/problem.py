@@ -279,7 +279,8 @@ def build_problem(
     if integrator == "exact":
         for k, d in enumerate(items):
             if not d.is_uniform:
-                raise EstimationError(f"maneuver {k + 1}: integrator 'exact' needs uniform sampling")
+                raise EstimationError(
+                    f"maneuver {k + 1}: integrator 'exact' needs uniform sampling")
     sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization)
     if not any(p.free for p in params):
         raise EstimationError("no free parameters: everything is fixed")

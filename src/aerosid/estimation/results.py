@@ -197,8 +197,8 @@ class EstimationResult:
                              f"{pct[p.name]:>9.2f}  {note}")
             else:
                 lines.append(f"{p.name:<18}{p.value:>14.6g}{'':>12}{'':>9}  fixed")
-        lines += ["", "R (diagonal): " + "  ".join(f"{o}={r:.4e}" for o, r in
-                                                    zip(self.outputs, np.diag(self.R), strict=True))]
+        diag_R = zip(self.outputs, np.diag(self.R), strict=True)
+        lines += ["", "R (diagonal): " + "  ".join(f"{o}={r:.4e}" for o, r in diag_R)]
         lines.append("fit: " + "  ".join(f"{o}: TIC {m['tic']:.3f} fit {m['fit_percent']:.1f}%"
                                          for o, m in self.fit.items()))
         hc = self.high_correlations()

@@ -187,7 +187,8 @@ def lateral_directional(*, beta_as: str = "input", V0: float = 100.0,
     if beta_as != "state":
         from aerosid.errors import ModelError
 
-        raise ModelError(f"lateral_directional: beta_as must be 'input' or 'state', got {beta_as!r}")
+        raise ModelError(
+            f"lateral_directional: beta_as must be 'input' or 'state', got {beta_as!r}")
     start.update(parameters or {})
     g_V = G0 / V0
     return LinearModel(

@@ -36,7 +36,8 @@ def _grid(spec, rows: Sequence[str], cols: Sequence[str], label: str, model: str
     if isinstance(spec, Mapping):
         for key, entry in spec.items():
             if not (isinstance(key, tuple) and len(key) == 2):
-                raise ModelError(f"{model}: {label} keys must be (row, column) name pairs, got {key!r}")
+                raise ModelError(
+                    f"{model}: {label} keys must be (row, column) name pairs, got {key!r}")
             r, c = key
             if r not in rows or c not in cols:
                 raise ModelError(
@@ -47,7 +48,8 @@ def _grid(spec, rows: Sequence[str], cols: Sequence[str], label: str, model: str
         return grid
     rows_spec = list(spec)
     if len(rows_spec) != n or any(len(list(r)) != m for r in rows_spec):
-        raise ModelError(f"{model}: {label} must be {n} x {m} (rows {list(rows)}, columns {list(cols)})")
+        raise ModelError(
+            f"{model}: {label} must be {n} x {m} (rows {list(rows)}, columns {list(cols)})")
     return [[parse_expression(e) for e in r] for r in rows_spec]
 
 

@@ -89,7 +89,8 @@ class Model:
             try:
                 params[str(k)] = float(v)
             except (TypeError, ValueError):
-                raise ModelError(f"{self.name}: parameter {k!r} has non-numeric value {v!r}") from None
+                raise ModelError(
+                    f"{self.name}: parameter {k!r} has non-numeric value {v!r}") from None
         clash = set(params) & (set(self.states) | set(self.inputs))
         if clash:
             raise ModelError(f"{self.name}: names used both as parameter and state/input: {clash}")

@@ -47,10 +47,12 @@ class Parameter:
 
     def __post_init__(self):
         if not math.isfinite(self.value):
-            raise EstimationError(f"parameter {self.name!r}: start value {self.value!r} is not finite")
+            raise EstimationError(
+                f"parameter {self.name!r}: start value {self.value!r} is not finite")
         if self.lower > self.upper:
             raise EstimationError(
-                f"parameter {self.name!r}: lower bound {self.lower} exceeds upper bound {self.upper}"
+                f"parameter {self.name!r}: lower bound {self.lower} exceeds upper bound "
+                f"{self.upper}"
             )
         if self.free and not (self.lower <= self.value <= self.upper):
             raise EstimationError(
