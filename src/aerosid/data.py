@@ -59,8 +59,8 @@ def _check_time(time, where: str) -> np.ndarray:
         k = bad[0]
         kind = "duplicate" if dt[k] == 0.0 else "decreasing"
         raise TimeVectorError(
-            f"{where}: time is not strictly increasing ({kind} time stamp {t[k + 1]!r} "
-            f"at sample {k + 1}, row {k + 2}, after {t[k]!r})"
+            f"{where}: time is not strictly increasing ({kind} time stamp {float(t[k + 1])!r} "
+            f"at sample {k + 1}, row {k + 2}, after {float(t[k])!r})"
         )
     return t
 
@@ -338,6 +338,10 @@ class FlightData:
         if not np.isfinite(dt) or dt <= 0:
             raise TimeVectorError(f"resample: dt must be positive and finite, got {dt!r}")
         n = int(np.floor(self.duration / dt + 1e-9)) + 1
+        if n < 2:
+            raise TimeVectorError(
+                f"resample: dt = {dt:g} s exceeds the record length {self.duration:g} s"
+            )
         t_new = self.time[0] + dt * np.arange(n)
         if method == "linear":
             cols = [np.interp(t_new, self.time, col) for col in self.values.T]
