@@ -23,7 +23,7 @@ from aerosid.errors import ChannelError, EstimationError
 from aerosid.models.parameters import Parameter
 from aerosid.models.simulate import Layout, get_simulator
 
-__all__ = ["ManeuverSetup", "Problem", "build_problem"]
+__all__ = ["ManeuverSetup", "Problem", "build_problem", "initial_state_values"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,7 +134,7 @@ def _columns(d: FlightData, channels: Sequence[str], kind: str, k: int) -> np.nd
     return d.matrix(list(channels)) if channels else np.zeros((d.n_samples, 0))
 
 
-def _x0_values(x0, model, d: FlightData, out_channels, k: int) -> np.ndarray:
+def initial_state_values(x0, model, d: FlightData, out_channels, k: int) -> np.ndarray:
     """Initial state of maneuver ``k`` from 'measured', an array, a dict, or a per-maneuver list."""
     states = model.states
     if isinstance(x0, list | tuple) and x0 and isinstance(x0[0], list | tuple | dict | np.ndarray):
@@ -245,7 +245,7 @@ def build_problem(
         for n in per_maneuver:
             lo, hi = bounds.get(n, (-math.inf, math.inf))
             emap[n] = add(Parameter(n + sfx, start[n], n not in fixed, lo, hi, "system", k))
-        x0k = _x0_values(x0, model, d, out_ch, k)
+        x0k = initial_state_values(x0, model, d, out_ch, k)
         x0s.append(x0k)
         for s, v in zip(model.states, x0k, strict=True):
             emap[f"x0_{s}"] = add(Parameter(f"x0_{s}{sfx}", float(v), s in x0_free,

@@ -1,0 +1,50 @@
+"""``aerosid run CASE.toml``: run one identification described by a case file."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+_BULKY = ("maneuvers", "parameter_history", "covariance")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run the identification described by a TOML case file")
+    p.add_argument("case", help="case file (TOML)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--output", help="output folder (default: the case file's 'output')")
+    p.set_defaults(func=run)
+
+
+def compact(result_dict: dict) -> dict:
+    """The ``--json`` view of a result: everything but the bulky time histories."""
+    out = {k: v for k, v in result_dict.items() if k not in _BULKY}
+    out["parameters"] = {n: {k: v for k, v in p.items()}
+                         for n, p in result_dict.get("parameters", {}).items()}
+    return out
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from aerosid.cli._cache import enable_compilation_cache
+    from aerosid.estimation.runner import run_case
+    from aerosid.io.case import load_case
+    from aerosid.io.results import write_json
+
+    case = load_case(args.case)
+    enable_compilation_cache()
+    result = run_case(case, progress=False if (args.quiet or args.json) else None)
+    out_dir = Path(args.output).resolve() if args.output else case.output
+    record = result.to_dict()
+    record["case"] = {"name": case.name, "file": str(case.path),
+                      "data": [str(d.path) for d in case.data]}
+    write_json(out_dir / "result.json", record)
+    if args.json:
+        print(json.dumps(compact(record)))
+    else:
+        print(f"case: {case.name}")
+        print(result.summary())
+        print(f"\nresult written to {out_dir / 'result.json'}", file=sys.stderr)
+    return 0
