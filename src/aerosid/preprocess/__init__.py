@@ -1,0 +1,61 @@
+"""Preprocessing of flight data before estimation.
+
+Zero-phase filters (:mod:`~aerosid.preprocess.filters`), global Fourier smoothing
+with a Wiener filter (:mod:`~aerosid.preprocess.smoothing`), smoothed numerical
+differentiation (:mod:`~aerosid.preprocess.differentiation`), spectra and
+resampling (:mod:`~aerosid.preprocess.spectra`, :mod:`~aerosid.preprocess.resampling`).
+
+Every function takes plain arrays ``time`` (uniform, [s]) and ``values`` of shape
+(n,) or (n, m); the ``*_channels`` conveniences take a :class:`~aerosid.FlightData`
+and return a new one. Nothing here shifts a signal in time.
+"""
+
+from aerosid.preprocess.differentiation import (
+    METHODS,
+    CentralDifference,
+    FourierDerivative,
+    SavitzkyGolay,
+    differentiate,
+    differentiate_channels,
+)
+from aerosid.preprocess.filters import (
+    AIRSHIP_FIR,
+    END_RULES,
+    KERNELS,
+    SPENCER_15,
+    Butterworth,
+    SymmetricFIR,
+    filter_channels,
+    moving_average,
+    zero_phase_filter,
+)
+from aerosid.preprocess.smoothing import (
+    NOISE_FLOORS,
+    FourierSmoother,
+    FourierSmoothResult,
+    fourier_smooth,
+    smooth_channels,
+)
+
+__all__ = [
+    "AIRSHIP_FIR",
+    "END_RULES",
+    "KERNELS",
+    "METHODS",
+    "NOISE_FLOORS",
+    "SPENCER_15",
+    "Butterworth",
+    "CentralDifference",
+    "FourierDerivative",
+    "FourierSmoothResult",
+    "FourierSmoother",
+    "SavitzkyGolay",
+    "SymmetricFIR",
+    "differentiate",
+    "differentiate_channels",
+    "filter_channels",
+    "fourier_smooth",
+    "moving_average",
+    "smooth_channels",
+    "zero_phase_filter",
+]
