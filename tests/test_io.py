@@ -7,6 +7,9 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from aerosid.io import PRESETS, get_preset, read, read_ascii, read_csv, read_mat
 from aerosid.units import FT, G0, LBF, SLUG
@@ -241,3 +244,35 @@ def test_presets_are_tables():
         names = [c.name for c in preset.columns]
         assert len(set(cols)) == len(cols) and len(set(names)) == len(names)
         assert get_preset(preset) is preset
+
+
+def test_readers_import_no_plotting_or_jax():
+    import subprocess
+    import sys
+
+    code = ("import sys, aerosid.io, aerosid.cli.inspect; "
+            "print(sorted(m for m in ('matplotlib', 'jax', 'pandas') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=120).stdout
+    assert out.strip() == "[]"
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    arrays(np.float64, st.tuples(st.integers(2, 30), st.integers(1, 4)),
+           elements=st.floats(-1e6, 1e6, allow_nan=False)),
+    st.floats(1e-3, 10.0),
+)
+def test_csv_and_ascii_round_trip(tmp_path_factory, values, dt):
+    folder = tmp_path_factory.mktemp("rt")
+    t = dt * np.arange(values.shape[0])
+    names = [f"c{j}" for j in range(values.shape[1])]
+    rows = [",".join(repr(float(x)) for x in (ti, *row)) for ti, row in zip(t, values,
+                                                                          strict=True)]
+    (folder / "f.csv").write_text("time," + ",".join(names) + "\n" + "\n".join(rows) + "\n")
+    d = read(folder / "f.csv")
+    np.testing.assert_array_equal(d.time, t)
+    np.testing.assert_array_equal(d.values, values)
+    (folder / "f.asc").write_text("\n".join(r.replace(",", " ") for r in rows) + "\n")
+    a = read(folder / "f.asc")
+    np.testing.assert_array_equal(a.values, values)

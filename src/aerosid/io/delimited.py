@@ -139,8 +139,6 @@ def read_csv(
         str(path), width, preset=preset, channel_map=cmap,
         header_names=names, header_units=file_units,
     )
-    if time.unit == "":
-        time = type(time)(time.column, time.name, "s", time.description)
     t, raw = table_columns(matrix, time, cols, lambda k: names[k - 1])
     line_numbers = [number for number, _ in body]
     return assemble(
