@@ -93,6 +93,14 @@ def test_input_arrays_are_copied():
     assert d["x"][0] == 1.0 and d.time[0] == 0.0
 
 
+def test_is_uniform_tolerates_jitter_not_dropouts():
+    t = np.arange(11) * 0.1
+    jitter = t + np.array([0, 1, -1, 0, 1, 0, -1, 0, 1, 0, 0]) * 1e-5
+    assert FlightData(jitter, np.zeros(11), ("x",)).is_uniform
+    dropped = np.delete(t, 5)
+    assert not FlightData(dropped, np.zeros(10), ("x",)).is_uniform
+
+
 def test_select_rename_with_channels():
     d = make()
     s = d.select(["q"])

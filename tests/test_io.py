@@ -29,6 +29,7 @@ def test_hfb320_headerless_preset(hfb):
     assert len(hfb.channels) == 19
     assert hfb.dt == pytest.approx(0.1, rel=1e-6)
     assert hfb.time[0] == 0.0 and hfb.time[-1] == pytest.approx(60.00002)
+    assert hfb.is_uniform  # time stamps jitter by 1e-4 dt (7-digit ASCII)
     assert hfb["V"][0] == 106.0321
     assert hfb["alpha"][0] == 0.1117975
     assert hfb["de"][0] == -0.00799120

@@ -240,9 +240,14 @@ class FlightData:
 
     @property
     def is_uniform(self) -> bool:
-        """True when the sample interval is constant to 1e-6 relative."""
+        """True when every sample interval equals the mean :attr:`dt` to 0.1 % of dt.
+
+        The tolerance admits clock jitter of logged time stamps (the HFB-320 reference
+        data, stored with about 7 significant digits, jitters by 1e-4 dt) while any
+        dropped or repeated sample (a 100 % deviation) makes the record non-uniform.
+        """
         d = np.diff(self.time)
-        return bool(np.all(np.abs(d - self.dt) <= 1e-6 * self.dt))
+        return bool(np.all(np.abs(d - self.dt) <= 1e-3 * self.dt))
 
     def __contains__(self, name: str) -> bool:
         return name in self._index
