@@ -1,6 +1,8 @@
 """Figures of flight data and results (the only aerosid module that imports matplotlib).
 
-Figures are drawn with the non-interactive Agg backend and written atomically: to
+Figures are drawn on the non-interactive Agg canvas (attached per figure, so the
+process-wide matplotlib backend of a user's session is left alone; pyplot is never
+imported) and written atomically: to
 a temporary file in the target folder, then moved into place with
 :func:`os.replace`, so a reader never sees a half-written PNG.
 """
@@ -12,13 +14,10 @@ import os
 import tempfile
 from pathlib import Path
 
-import matplotlib
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-
-from matplotlib.figure import Figure  # noqa: E402 - after choosing the backend
-
-from aerosid.data import FlightData  # noqa: E402
+from aerosid.data import FlightData
 
 __all__ = ["plot_channels", "save_figure"]
 
@@ -27,6 +26,7 @@ def save_figure(fig: Figure, path, *, dpi: int = 100) -> Path:
     """Write ``fig`` to ``path`` atomically (format from the extension); return the path."""
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
+    FigureCanvasAgg(fig)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".{fmt}",
                                dir=path.parent if str(path.parent) else ".")
     try:
