@@ -29,6 +29,7 @@ from aerosid.preprocess.filters import (
     moving_average,
     zero_phase_filter,
 )
+from aerosid.preprocess.resampling import ANTI_ALIAS, decimate, resample
 from aerosid.preprocess.smoothing import (
     NOISE_FLOORS,
     FourierSmoother,
@@ -36,9 +37,18 @@ from aerosid.preprocess.smoothing import (
     fourier_smooth,
     smooth_channels,
 )
+from aerosid.preprocess.spectra import (
+    PowerSpectrum,
+    RateProposal,
+    fourier_coefficients,
+    propose_sample_rate,
+    psd,
+    significant_frequency,
+)
 
 __all__ = [
     "AIRSHIP_FIR",
+    "ANTI_ALIAS",
     "END_RULES",
     "KERNELS",
     "METHODS",
@@ -49,13 +59,21 @@ __all__ = [
     "FourierDerivative",
     "FourierSmoothResult",
     "FourierSmoother",
+    "PowerSpectrum",
+    "RateProposal",
     "SavitzkyGolay",
     "SymmetricFIR",
+    "decimate",
     "differentiate",
     "differentiate_channels",
     "filter_channels",
+    "fourier_coefficients",
     "fourier_smooth",
     "moving_average",
+    "propose_sample_rate",
+    "psd",
+    "resample",
+    "significant_frequency",
     "smooth_channels",
     "zero_phase_filter",
 ]

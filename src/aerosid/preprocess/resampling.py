@@ -1,0 +1,134 @@
+"""Resampling and decimation with anti-alias filtering, returning new FlightData.
+
+Dropping samples without filtering folds everything above the new Nyquist
+frequency ``f_N = rate / 2`` back into the band of interest. Both functions here
+low-pass first, with zero phase, so the resampled channels are not delayed:
+
+* :func:`decimate` keeps every q-th sample after an anti-alias low-pass, the
+  filters of scipy's ``decimate`` but with explicit end handling (table
+  :data:`ANTI_ALIAS`): ``'fir'`` (default) is a centred (20q + 1)-tap Hamming-window
+  FIR with gain 1/2 at ``f_N``, applied by ``resample_poly`` with the record's
+  linear trend continued past the ends (``padtype='line'``; scipy's own
+  ``decimate`` pads with zeros there); ``'iir'`` is an order-8 Chebyshev I
+  (0.05 dB ripple up to ``0.8·f_N``) run forwards and backwards (``sosfiltfilt``,
+  odd end extension). The new time vector is ``time[::q]``, exactly on the old
+  grid.
+* :func:`resample` changes the rate by a rational factor ``up/down``
+  (scipy ``resample_poly``: up-sample, FIR low-pass, down-sample, with the
+  record's linear trend removed for the end padding). The new grid starts at
+  ``time[0]`` and stops inside the record.
+
+Both keep the record's start time and never extend past its end, and record what
+they did in ``metadata['preprocessing']``. Use :func:`propose_sample_rate` for
+the rate.
+
+References
+----------
+Crochiere, R. E. and Rabiner, L. R., *Multirate Digital Signal Processing*,
+Prentice-Hall 1983. Klein, V. and Morelli, E. A., *Aircraft System
+Identification*, AIAA 2006, sec. 9.4 (data sampling and anti-alias filtering).
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+from scipy import signal
+
+from aerosid.data import FlightData
+from aerosid.errors import OptionError
+from aerosid.preprocess._checks import choice, positive, uniform_dt
+
+__all__ = ["ANTI_ALIAS", "decimate", "resample"]
+
+def _fir_decimate(v: np.ndarray, q: int) -> np.ndarray:
+    taps = signal.firwin(20 * q + 1, 1.0 / q, window="hamming")
+    return signal.resample_poly(v, 1, q, axis=0, window=taps, padtype="line")
+
+
+def _iir_decimate(v: np.ndarray, q: int) -> np.ndarray:
+    sos = signal.cheby1(8, 0.05, 0.8 / q, output="sos")
+    padlen = 3 * (2 * sos.shape[0] + 1)
+    if v.shape[0] <= padlen:
+        raise OptionError(
+            f"decimate: ftype='iir' needs more than {padlen} samples, the record has "
+            f"{v.shape[0]}; use ftype='fir'"
+        )
+    return signal.sosfiltfilt(sos, v, axis=0)[::q]
+
+
+#: decimate ``ftype`` -> anti-alias kernel f(values (n, m), q) -> values at time[::q]
+ANTI_ALIAS = {"fir": _fir_decimate, "iir": _iir_decimate}
+
+
+def _new_data(data: FlightData, time, values, note: str) -> FlightData:
+    md = dict(data.metadata)
+    md["preprocessing"] = (*md.get("preprocessing", ()), note)
+    return FlightData(time, values, data.channels, md, data.allow_nonfinite)
+
+
+def decimate(data: FlightData, factor: int, *, ftype: str = "fir") -> FlightData:
+    """Keep every ``factor``-th sample after a zero-phase anti-alias low-pass.
+
+    Parameters
+    ----------
+    data : FlightData
+        Uniformly sampled maneuver; all channels are decimated.
+    factor : int
+        Decimation factor q ≥ 1 (new sample interval ``q * dt``).
+    ftype : {'fir', 'iir'}
+        Anti-alias filter of scipy ``decimate`` (:data:`ANTI_ALIAS`).
+
+    Returns
+    -------
+    FlightData
+        ``time[::q]`` and the filtered channels at those samples.
+    """
+    if int(factor) != factor or factor < 1:
+        raise OptionError(f"decimate: factor must be a positive integer, got {factor!r}")
+    factor = int(factor)
+    kernel = choice(ftype, ANTI_ALIAS, "decimate", "ftype")
+    uniform_dt(data.time, "decimate")
+    if factor == 1:
+        return data
+    y = kernel(np.asarray(data.values), factor)
+    return _new_data(data, data.time[::factor], y,
+                     f"decimated by {factor} ({ftype} anti-alias filter)")
+
+
+def resample(data: FlightData, rate_hz: float, *, max_denominator: int = 1000) -> FlightData:
+    """Resample all channels to ``rate_hz`` with a polyphase anti-alias filter.
+
+    Parameters
+    ----------
+    data : FlightData
+        Uniformly sampled maneuver.
+    rate_hz : float
+        New sample rate [Hz]; realised as ``current * up / down`` with the
+        fraction limited to ``max_denominator`` (the actual rate is in the note).
+
+    Returns
+    -------
+    FlightData
+        Time ``t0 + k / rate`` for every k inside the record.
+    """
+    rate_hz = positive(rate_hz, "resample", "rate_hz")
+    t, dt = uniform_dt(data.time, "resample")
+    ratio = Fraction(rate_hz * dt).limit_denominator(max_denominator)
+    if ratio == 0:
+        raise OptionError(f"resample: rate_hz = {rate_hz:g} Hz is too low for dt = {dt:g} s")
+    up, down = ratio.numerator, ratio.denominator
+    if up == down:
+        return data
+    y = signal.resample_poly(data.values, up, down, axis=0, padtype="line")
+    new_dt = dt * down / up
+    k = np.arange(y.shape[0])
+    keep = k * new_dt <= (t[-1] - t[0]) * (1 + 1e-12) + 1e-12
+    t_new = t[0] + new_dt * k[keep]
+    if t_new.size < 2:
+        raise OptionError(
+            f"resample: rate_hz = {rate_hz:g} Hz leaves fewer than 2 samples in the record"
+        )
+    return _new_data(data, t_new, y[keep],
+                     f"resampled to {1.0 / new_dt:.6g} Hz (polyphase {up}/{down})")
