@@ -111,7 +111,7 @@ class FourierDerivative:
     """
 
     cutoff_hz: float | None = None
-    endpoint_cutoff_hz: float = 1.0
+    endpoint_cutoff_hz: float | None = 1.0
     noise_floor: str = "peaks"
     weight_floor: float = 1e-4
 

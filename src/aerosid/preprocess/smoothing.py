@@ -14,7 +14,12 @@ Let :math:`z_j`, :math:`j = 0 \\ldots N-1`, be a record sampled at
    samples next to each end are low-pass filtered one-sidedly (a symmetric kernel
    folded onto the inward side, see :func:`endpoint_kernel`; default cut-off 1 Hz),
    a least-squares straight line through them is extrapolated to the end sample,
-   and only the end samples change.
+   and only the end samples change. The one-sided average is unbiased only where
+   the signal is locally flat, as at the trimmed start and end of a manoeuvre; a
+   slope :math:`\\dot z` at an end biases that end point by about
+   :math:`\\dot z \\sum_k 2 h_k k \\Delta t` (0.09 s at 1 Hz), so pass
+   ``endpoint_cutoff_hz=None`` to keep the measured end points of records that end
+   mid-manoeuvre.
 2. **Detrend.** The line through the two (smoothed) end points is removed,
    :math:`g_j = z_j - z_0 - \\frac{j}{N-1}(z_{N-1} - z_0)`, so :math:`g_0 = g_{N-1} = 0`.
 3. **Reflect.** Extending :math:`g` as an odd function of time,
@@ -314,7 +319,7 @@ class FourierSmoothResult:
 def _fourier_smooth_2d(v, dt, cutoff_hz, endpoint_cutoff_hz, noise_floor, weight_floor):
     """Kernel: (n, m) array -> dict of 2-D results (see :func:`fourier_smooth`)."""
     n, m = v.shape
-    ze = smooth_endpoints(v, dt, endpoint_cutoff_hz)
+    ze = v if endpoint_cutoff_hz is None else smooth_endpoints(v, dt, endpoint_cutoff_hz)
     b = sine_coefficients(ze)
     freq = np.arange(1, n - 1) / (2.0 * (n - 1) * dt)
     df = freq[0]
@@ -345,7 +350,7 @@ def fourier_smooth(
     values,
     *,
     cutoff_hz: float | None = None,
-    endpoint_cutoff_hz: float = 1.0,
+    endpoint_cutoff_hz: float | None = 1.0,
     noise_floor: str = "peaks",
     weight_floor: float = 1e-4,
 ) -> FourierSmoothResult:
@@ -360,8 +365,9 @@ def fourier_smooth(
     cutoff_hz : float, optional
         Manual cut-off [Hz] (Wiener filter 1/(1 + (f/f_c)^6)); None chooses it
         automatically per channel (see the module docstring).
-    endpoint_cutoff_hz : float
-        Cut-off of the low-pass filter that smooths the end points [Hz].
+    endpoint_cutoff_hz : float or None
+        Cut-off of the low-pass filter that smooths the end points [Hz]; None keeps
+        the measured end points (for records that do not end in steady flight).
     noise_floor : {'peaks', 'rms'}
         Noise-floor statistic for the automatic cut-off (:data:`NOISE_FLOORS`).
     weight_floor : float
@@ -385,7 +391,8 @@ def fourier_smooth(
     v, one_d = as_columns(values, t.size, where)
     if cutoff_hz is not None:
         cutoff_hz = positive(cutoff_hz, where, "cutoff_hz")
-    endpoint_cutoff_hz = positive(endpoint_cutoff_hz, where, "endpoint_cutoff_hz")
+    if endpoint_cutoff_hz is not None:
+        endpoint_cutoff_hz = positive(endpoint_cutoff_hz, where, "endpoint_cutoff_hz")
     choice(noise_floor, NOISE_FLOORS, where, "noise_floor")
     if not 0.0 <= weight_floor < 0.5:
         raise OptionError(f"{where}: weight_floor must be in [0, 0.5), got {weight_floor!r}")
@@ -418,7 +425,7 @@ class FourierSmoother:
     """
 
     cutoff_hz: float | None = None
-    endpoint_cutoff_hz: float = 1.0
+    endpoint_cutoff_hz: float | None = 1.0
     noise_floor: str = "peaks"
     weight_floor: float = 1e-4
 
