@@ -5,6 +5,8 @@
   and airships, root loci.
 - :mod:`aerosid.analysis.derivatives` — dimensional ↔ nondimensional derivatives, airship
   apparent-mass relations (airship study Tables B.3-B.4).
+- :mod:`aerosid.analysis.trim` — trim of nonlinear models, exact JAX linearisation into
+  A, B, C, D, longitudinal/lateral split (imported lazily: it needs JAX).
 """
 
 from aerosid.analysis.derivatives import (
@@ -29,7 +31,16 @@ from aerosid.analysis.modes import (
     state_role,
 )
 
+_LAZY = {
+    "Linearisation": "aerosid.analysis.trim",
+    "TrimResult": "aerosid.analysis.trim",
+    "linearise": "aerosid.analysis.trim",
+    "split_subsystems": "aerosid.analysis.trim",
+    "trim": "aerosid.analysis.trim",
+}
+
 __all__ = [
+    *_LAZY,
     "CLASSIFIERS",
     "AirshipMass",
     "FlightCondition",
@@ -48,3 +59,18 @@ __all__ = [
     "to_dimensional",
     "to_nondimensional",
 ]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(__all__)

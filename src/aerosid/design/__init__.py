@@ -6,6 +6,8 @@
 - :mod:`aerosid.design.multisine` — Morelli's mutually orthogonal, minimum-peak-factor
   multisines for several inputs.
 - :mod:`aerosid.design.spectra` — energy spectra, PSD and useful bandwidth.
+- :mod:`aerosid.design.fisher` — predicted Cramér–Rao bounds from exact sensitivities and
+  D-/A-optimal input design (imported lazily: it needs JAX).
 """
 
 from aerosid.design.multisine import MultisineDesign, assign_harmonics, orthogonal_multisines
@@ -33,7 +35,17 @@ from aerosid.design.signals import (
 )
 from aerosid.design.spectra import Band, Spectrum, energy_spectrum, sample_energy_spectrum
 
+_LAZY = {
+    "CRITERIA": "aerosid.design.fisher",
+    "FisherPrediction": "aerosid.design.fisher",
+    "InputDesign": "aerosid.design.fisher",
+    "MultistepFamily": "aerosid.design.fisher",
+    "optimise_input": "aerosid.design.fisher",
+    "predicted_information": "aerosid.design.fisher",
+}
+
 __all__ = [
+    *_LAZY,
     "DOUBLET_RULE",
     "MULTISTEP_3211_RULE",
     "Band",
@@ -62,3 +74,18 @@ __all__ = [
     "three_two_one_one_step_time",
     "two_one_one",
 ]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(__all__)
