@@ -85,6 +85,7 @@ def _step(x, knot, power):
 
 
 def _fmt_knot(knot: float) -> str:
+    knot = float(knot) + 0.0          # no '-0'
     return f"-{knot:g}" if knot >= 0 else f"+{-knot:g}"
 
 
