@@ -107,7 +107,10 @@ class FourierDerivative:
     cutoff_hz : float, optional
         Manual cut-off [Hz]; None chooses it automatically per channel.
     endpoint_cutoff_hz, noise_floor, weight_floor
-        As in :func:`aerosid.preprocess.fourier_smooth`.
+        As in :func:`aerosid.preprocess.fourier_smooth`. The default smooths the
+        end points as SIDPAC does, which assumes the record starts and ends in
+        steady flight; for a record cut mid-manoeuvre pass
+        ``endpoint_cutoff_hz=None`` (otherwise the end slopes are biased).
     """
 
     cutoff_hz: float | None = None
