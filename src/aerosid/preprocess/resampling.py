@@ -7,16 +7,20 @@ low-pass first, with zero phase, so the resampled channels are not delayed:
 * :func:`decimate` keeps every q-th sample after an anti-alias low-pass, the
   filters of scipy's ``decimate`` but with explicit end handling (table
   :data:`ANTI_ALIAS`): ``'fir'`` (default) is a centred (20q + 1)-tap Hamming-window
-  FIR with gain 1/2 at ``f_N``, applied by ``resample_poly`` with the record's
-  linear trend continued past the ends (``padtype='line'``; scipy's own
-  ``decimate`` pads with zeros there); ``'iir'`` is an order-8 Chebyshev I
-  (0.05 dB ripple up to ``0.8·f_N``) run forwards and backwards (``sosfiltfilt``,
-  odd end extension). The new time vector is ``time[::q]``, exactly on the old
-  grid.
+  FIR with gain 1/2 at ``f_N``, applied by ``resample_poly`` to the record
+  extended past its ends by point reflection (``2 z_0 - z_k``, which keeps the end
+  value and slope; scipy's own ``decimate`` pads with zeros there); ``'iir'`` is an
+  order-8 Chebyshev I (0.05 dB ripple up to ``0.8·f_N``) run forwards and
+  backwards (``sosfiltfilt``, the same odd extension over its settling time).
+  The new time vector is ``time[::q]``, exactly on the old grid.
 * :func:`resample` changes the rate by a rational factor ``up/down``
-  (scipy ``resample_poly``: up-sample, FIR low-pass, down-sample, with the
-  record's linear trend removed for the end padding). The new grid starts at
-  ``time[0]`` and stops inside the record.
+  (scipy ``resample_poly``: up-sample, Kaiser-window FIR low-pass, down-sample)
+  on the same odd extension. The new grid starts at ``time[0]`` and stops inside
+  the record.
+
+A component that is still oscillating at a record end (a vibration, say) leaves
+a short transient there whatever the extension; signals that start and end in
+steady flight come through unchanged.
 
 Both keep the record's start time and never extend past its end, and record what
 they did in ``metadata['preprocessing']``. Use :func:`propose_sample_rate` for
@@ -42,9 +46,28 @@ from aerosid.preprocess._checks import choice, positive, uniform_dt
 
 __all__ = ["ANTI_ALIAS", "decimate", "resample"]
 
+def _odd_extend(v: np.ndarray, p: int) -> np.ndarray:
+    """Point-reflect ``p`` samples about each end value (keeps value and slope)."""
+    return np.pad(v, ((p, p), (0, 0)), mode="reflect", reflect_type="odd")
+
+
+def _polyphase(v: np.ndarray, up: int, down: int, window=("kaiser", 5.0)) -> np.ndarray:
+    """``resample_poly`` on the odd-extended record; output sample m is at input m·down/up.
+
+    The extension is a multiple of ``down`` input samples and longer than the filter's
+    half-length, so the filter never reaches scipy's own padding.
+    """
+    taps = 10 * max(up, down) // up + 1 if isinstance(window, tuple) else len(window) // up + 1
+    p = down * int(np.ceil(taps / down))
+    y = signal.resample_poly(_odd_extend(v, p), up, down, axis=0, window=window)
+    start = p * up // down
+    n_out = int(np.ceil(v.shape[0] * up / down))
+    return y[start:start + n_out]
+
+
 def _fir_decimate(v: np.ndarray, q: int) -> np.ndarray:
     taps = signal.firwin(20 * q + 1, 1.0 / q, window="hamming")
-    return signal.resample_poly(v, 1, q, axis=0, window=taps, padtype="line")
+    return _polyphase(v, 1, q, window=taps)
 
 
 def _iir_decimate(v: np.ndarray, q: int) -> np.ndarray:
@@ -55,7 +78,9 @@ def _iir_decimate(v: np.ndarray, q: int) -> np.ndarray:
             f"decimate: ftype='iir' needs more than {padlen} samples, the record has "
             f"{v.shape[0]}; use ftype='fir'"
         )
-    return signal.sosfiltfilt(sos, v, axis=0)[::q]
+    # pad by the filter's settling time (about 20 q samples), within the record
+    padlen = min(v.shape[0] - 1, padlen + 20 * q)
+    return signal.sosfiltfilt(sos, v, axis=0, padlen=padlen)[::q]
 
 
 #: decimate ``ftype`` -> anti-alias kernel f(values (n, m), q) -> values at time[::q]
@@ -121,7 +146,7 @@ def resample(data: FlightData, rate_hz: float, *, max_denominator: int = 1000) -
     up, down = ratio.numerator, ratio.denominator
     if up == down:
         return data
-    y = signal.resample_poly(data.values, up, down, axis=0, padtype="line")
+    y = _polyphase(np.asarray(data.values), up, down)
     new_dt = dt * down / up
     k = np.arange(y.shape[0])
     keep = k * new_dt <= (t[-1] - t[0]) * (1 + 1e-12) + 1e-12

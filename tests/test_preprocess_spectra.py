@@ -1,0 +1,136 @@
+"""Spectra, sample-rate proposal, decimation and resampling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aerosid import FlightData
+from aerosid.errors import OptionError, TimeVectorError
+from aerosid.preprocess import (
+    decimate,
+    fourier_coefficients,
+    propose_sample_rate,
+    psd,
+    resample,
+    significant_frequency,
+)
+
+DT = 0.01  # 100 Hz
+T = DT * np.arange(4000)
+
+
+def _data(seed=0):
+    rng = np.random.default_rng(seed)
+    slow = np.sin(2 * np.pi * 0.4 * T) + 0.5 * np.sin(2 * np.pi * 1.5 * T)
+    fast = 0.8 * np.sin(2 * np.pi * 3.0 * T + 0.2)
+    return FlightData.from_arrays(
+        T,
+        {"alpha": slow + 1e-3 * rng.standard_normal(T.size),
+         "q": fast + 1e-3 * rng.standard_normal(T.size),
+         "vib": 0.3 * np.sin(2 * np.pi * 30.0 * T)},
+        units={"alpha": "rad", "q": "rad/s", "vib": "m/s^2"},
+    )
+
+
+def test_psd_peak_and_parseval():
+    x = 2.0 * np.sin(2 * np.pi * 5.0 * T) + 0.1 * np.random.default_rng(1).standard_normal(
+        T.size)
+    p = psd(T, x, segment_s=10.0)
+    assert p.segment_s == pytest.approx(10.0)
+    assert p.frequency[np.argmax(p.density)] == pytest.approx(5.0, abs=0.1)
+    df = p.frequency[1] - p.frequency[0]
+    assert np.sum(p.density) * df == pytest.approx(np.var(x), rel=0.02)
+    two = psd(T, np.column_stack([x, 3 * x]))
+    np.testing.assert_allclose(two.density[:, 1], 9 * two.density[:, 0], rtol=1e-12)
+
+
+def test_fourier_coefficients_of_a_sinusoid():
+    """X(f) = dt sum x e^{-i 2 pi f t}: |X| = A T / 2 at the frequency of an integer
+    number of periods, and it matches the FFT on the FFT grid."""
+    x = 1.5 * np.cos(2 * np.pi * 2.0 * T)
+    duration = T.size * DT
+    xf = fourier_coefficients(T, x, [2.0, 2.5])
+    assert abs(xf[0]) == pytest.approx(1.5 * duration / 2, rel=1e-9)
+    assert abs(xf[1]) < 1e-9 * duration
+    f = np.arange(10) / duration
+    np.testing.assert_allclose(fourier_coefficients(T, x, f), DT * np.fft.fft(x)[:10],
+                               atol=1e-9)
+
+
+def test_significant_frequency_and_rate_proposal():
+    d = _data()
+    fsig = significant_frequency(d.time, d.matrix(["alpha", "q"]))
+    # Welch resolution 0.1 Hz (10 s segments); Hann leakage moves 1 % of the power one bin up
+    assert fsig[0] == pytest.approx(1.5, abs=0.15) and fsig[1] == pytest.approx(3.0, abs=0.15)
+    prop = propose_sample_rate(d, ["alpha", "q"])
+    assert prop.limiting_channel == "q"
+    assert prop.current_rate_hz == pytest.approx(100.0)
+    assert prop.sample_rate_hz == pytest.approx(2 * 1.25 * prop.significant_hz["q"])
+    assert prop.sample_rate_hz == pytest.approx(7.75)  # q found at 3.1 Hz
+    assert prop.decimation_factor == 12  # 100 Hz / 12 = 8.33 Hz >= 7.75 Hz
+    with pytest.raises(OptionError, match="margin"):
+        propose_sample_rate(d, ["q"], margin=0.5)
+    with pytest.raises(OptionError, match="energy_fraction"):
+        significant_frequency(T, d["q"], energy_fraction=1.0)
+
+
+@pytest.mark.parametrize("ftype", ["fir", "iir"])
+def test_decimate_removes_aliases_and_keeps_signal(ftype):
+    d = _data()
+    q = 10  # 10 Hz: the 30 Hz vibration would alias to 0 Hz without the filter
+    out = decimate(d, q, ftype=ftype)
+    np.testing.assert_array_equal(out.time, d.time[::q])
+    assert out.names == d.names and out.units == d.units
+    # the 30 Hz vibration is gone except within the last second, where the record
+    # stops mid-oscillation (measured: < 3.1e-3 before it, 0.049 fir / 0.037 iir at the
+    # last sample); it starts at a zero crossing, so the start is clean
+    assert np.max(np.abs(out["vib"][:-10])) < 4e-3
+    assert np.max(np.abs(out["vib"])) < 0.06
+    # the 0.4 / 1.5 Hz content passes with zero delay, also at the ends
+    np.testing.assert_allclose(out["alpha"], d["alpha"][::q], atol=0.015)
+    assert "decimated by 10" in out.metadata["preprocessing"][-1]
+    # naive slicing aliases the vibration: 0.3 sin(2 pi 30 t) sampled at 10 Hz is 0, but
+    # at 100/7 Hz it is not
+    assert np.max(np.abs(d["vib"][::7])) > 0.2
+    assert np.max(np.abs(decimate(d, 7, ftype=ftype)["vib"][:-14])) < 3e-3
+
+
+def test_resample_to_rate():
+    d = _data()
+    out = resample(d, 25.0)
+    assert out.dt == pytest.approx(0.04)
+    assert out.time[0] == d.time[0] and out.time[-1] <= d.time[-1]
+    assert d.time[-1] - out.time[-1] < 0.04
+    np.testing.assert_allclose(out["alpha"], np.interp(out.time, d.time, d["alpha"]),
+                               atol=0.01)
+    assert np.max(np.abs(out["vib"][:-25])) < 1e-4
+    assert resample(d, 100.0) is d
+    with pytest.raises(OptionError, match="rate_hz"):
+        resample(d, -1.0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(rate=st.floats(min_value=2.0, max_value=80.0), n=st.integers(min_value=64, max_value=400))
+def test_resampling_keeps_the_time_range(rate, n):
+    t = 0.01 * np.arange(n) + 3.0
+    d = FlightData.from_arrays(t, {"x": np.sin(t)})
+    out = resample(d, rate)
+    assert out.time[0] == t[0]
+    assert out.time[-1] <= t[-1] + 1e-9
+    assert t[-1] - out.time[-1] < out.dt + 1e-9
+
+
+def test_errors():
+    d = _data()
+    with pytest.raises(OptionError, match="positive integer"):
+        decimate(d, 2.5)
+    with pytest.raises(OptionError, match="ftype must be one of"):
+        decimate(d, 2, ftype="cheby")
+    short = d.slice(0.0, 0.2)
+    with pytest.raises(OptionError, match="ftype='fir'"):
+        decimate(short, 2, ftype="iir")
+    with pytest.raises(TimeVectorError, match="uniformly sampled"):
+        psd(np.r_[T[:100], T[100:] + 0.005], np.ones(T.size))
