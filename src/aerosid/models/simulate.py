@@ -44,7 +44,7 @@ from aerosid.errors import ModelError
 
 jax.config.update("jax_enable_x64", True)
 
-__all__ = ["Layout", "Simulator", "get_simulator", "simulate"]
+__all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -104,17 +104,25 @@ def _delayed(t, signal, delays):
     return jnp.stack(cols, axis=1)
 
 
+def rk4_step(f, tk, dt, x, uk, uk1, p):
+    """One RK4 step over ``[tk, tk + dt]`` with the input linear between ``uk`` and ``uk1``.
+
+    The stages use ``uk``, the mean of ``uk`` and ``uk1`` (twice) and ``uk1``:
+    the FVSysID integrator. Pure JAX; shared by the simulator and the filters.
+    """
+    um = 0.5 * (uk + uk1)
+    s1 = f(tk, x, uk, p)
+    s2 = f(tk + 0.5 * dt, x + 0.5 * dt * s1, um, p)
+    s3 = f(tk + 0.5 * dt, x + 0.5 * dt * s2, um, p)
+    s4 = f(tk + dt, x + dt * s3, uk1, p)
+    return x + dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
+
+
 def _rk4_states(f, t, u, x0, p, correct):
     """RK4 on the sample grid; ``correct(k+1, x)`` applies artificial stabilisation."""
     def step(x, k_inputs):
         tk, dt, uk, uk1, k1 = k_inputs
-        um = 0.5 * (uk + uk1)
-        s1 = f(tk, x, uk, p)
-        s2 = f(tk + 0.5 * dt, x + 0.5 * dt * s1, um, p)
-        s3 = f(tk + 0.5 * dt, x + 0.5 * dt * s2, um, p)
-        s4 = f(tk + dt, x + dt * s3, uk1, p)
-        xn = x + dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
-        xn = correct(k1, xn)
+        xn = correct(k1, rk4_step(f, tk, dt, x, uk, uk1, p))
         return xn, xn
 
     ks = jnp.arange(1, t.shape[0])
