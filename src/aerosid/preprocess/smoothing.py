@@ -381,9 +381,10 @@ def fourier_smooth(
     --------
     >>> import numpy as np
     >>> t = np.arange(501) * 0.02
-    >>> z = np.sin(2 * np.pi * 0.5 * t) + 0.05 * np.random.default_rng(0).standard_normal(501)
+    >>> truth = np.sin(np.pi * t / 10) ** 2  # a pulse from trim to trim
+    >>> z = truth + 0.05 * np.random.default_rng(0).standard_normal(501)
     >>> r = fourier_smooth(t, z)
-    >>> bool(np.std(r.smoothed - np.sin(2 * np.pi * 0.5 * t)) < 0.02)
+    >>> bool(np.std(r.smoothed - truth) < 0.01)
     True
     """
     where = "fourier_smooth"
