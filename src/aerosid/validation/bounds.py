@@ -1,0 +1,304 @@
+"""Cramér–Rao bounds corrected for coloured residuals.
+
+The Cramér–Rao bounds :math:`\\sigma_i = \\sqrt{(M^{-1})_{ii}}` of output error
+assume white residuals. Flight-data residuals are coloured by modelling errors,
+and the bounds are then too optimistic. Two corrections are provided.
+
+**Bandwidth factor (airship study, eq. 4.38).** When the data were low-pass
+filtered with cut-off :math:`f_c` before the estimation, only about
+:math:`2 f_c T` of the :math:`N = T / \\Delta t` samples are independent; the
+bounds are scaled by
+
+.. math:: k = \\frac{1}{2 f_c \\Delta t},
+
+the ratio of the Nyquist frequency to the cut-off (a deterministic "fudge
+factor", typically 5–10 in practice). :func:`bandwidth_factor` returns k as the
+study defines it; the study multiplies the standard deviations by it. (Read as
+a variance ratio N / N_eff the factor on the standard deviations would be
+:math:`\\sqrt k`; apply ``np.sqrt`` yourself if that is the reading you want.)
+
+**Residual autocorrelation (Morelli & Klein 1997; Klein & Morelli 2006,
+sec. 6.3).** With the output sensitivities :math:`S_i = \\partial y_i /
+\\partial\\theta`, the residual covariance :math:`R` and the information matrix
+:math:`M = \\sum_i S_i^T R^{-1} S_i`, the covariance of the estimate for residuals
+with autocorrelation :math:`\\mathcal R_{vv}(k) = E[v_{i+k} v_i^T]` is
+
+.. math::
+
+    \\operatorname{Cov}(\\hat\\theta) = M^{-1}\\Big[\\sum_{i=1}^{N}\\sum_{j=1}^{N}
+        S_i^T R^{-1} \\mathcal R_{vv}(i - j) R^{-1} S_j\\Big] M^{-1},
+
+with :math:`\\mathcal R_{vv}` estimated from the residuals themselves (unbiased
+estimator, all lags by default). It reduces to :math:`M^{-1}` for white residuals.
+SIDPAC's ``m_colores.m`` uses :math:`\\mathcal R_{vv}(|i-j|)` for both signs of
+the lag, which ignores that :math:`\\mathcal R_{vv}(-k) = \\mathcal R_{vv}(k)^T`
+for the cross-correlations between outputs; ``lag_symmetry='sidpac'``
+reproduces it, the default ``'transpose'`` is the exact expression. Both agree
+for a single output. Several maneuvers are independent records: their
+double sums are added (no correlation across maneuvers).
+
+References
+----------
+Morelli, E. A. and Klein, V., "Accuracy of aerodynamic model parameters
+estimated from flight test data", *J. Guidance, Control, and Dynamics* 20(1),
+1997. Klein, V. and Morelli, E. A., *Aircraft System Identification*, AIAA
+2006, sec. 6.3. Jategaonkar, R. V., *Flight Vehicle System Identification*,
+AIAA 2015, sec. 11.2.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import fftconvolve
+
+from aerosid.errors import EstimationError
+
+__all__ = [
+    "CorrectedBounds",
+    "bandwidth_factor",
+    "colored_residual_covariance",
+    "corrected_bounds",
+    "cross_correlation",
+    "sensitivities",
+]
+
+_SYMMETRY = ("transpose", "sidpac")
+
+
+def bandwidth_factor(cutoff_hz: float, dt: float) -> float:
+    """Correction factor ``k = 1 / (2 f_c Δt)`` of the airship study, eq. 4.38.
+
+    Parameters
+    ----------
+    cutoff_hz : float
+        Cut-off frequency of the pre-filter applied to the data [Hz].
+    dt : float
+        Sample interval [s].
+
+    Returns
+    -------
+    float
+        k (≥ 1 when the cut-off lies below the Nyquist frequency).
+
+    Examples
+    --------
+    >>> bandwidth_factor(2.5, 0.02)
+    10.0
+    """
+    for name, v in (("cutoff_hz", cutoff_hz), ("dt", dt)):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v)
+                                                                         and v > 0):
+            raise EstimationError(f"bandwidth_factor: {name} must be a positive number, "
+                                  f"got {v!r}")
+    return 1.0 / (2.0 * cutoff_hz * dt)
+
+
+def cross_correlation(residuals, *, unbiased: bool = True) -> np.ndarray:
+    """Sample cross-correlations ``r[k, a, b] = Σ_n v_a(n + k) v_b(n) / (N − k)`` for k ≥ 0.
+
+    Parameters
+    ----------
+    residuals : array_like, shape (N, m)
+    unbiased : bool
+        Divide by ``N − k`` (default, as SIDPAC's ``xcorrs(v, 'unbiased')``) or by N.
+
+    Returns
+    -------
+    ndarray, shape (N, m, m)
+        Lags 0 … N − 1 (no mean removed).
+    """
+    v = np.asarray(residuals, dtype=np.float64)
+    v = v[:, None] if v.ndim == 1 else v
+    n = v.shape[0]
+    nfft = 1 << int(np.ceil(np.log2(2 * n - 1)))
+    f = np.fft.rfft(v, nfft, axis=0)
+    r = np.fft.irfft(f[:, :, None] * np.conj(f[:, None, :]), nfft, axis=0)[:n]
+    return r / ((n - np.arange(n)) if unbiased else n)[:, None, None]
+
+
+def _double_sum(G: np.ndarray, r: np.ndarray, max_lag: int, symmetry: str) -> np.ndarray:
+    """Σ_i Σ_j G_iᵀ R_vv(i − j) G_j for one maneuver; G (N, m, p), r (N, m, m)."""
+    n, m, p = G.shape
+    out = np.zeros((p, p))
+    L = min(max_lag, n - 1)
+    for a in range(m):
+        for b in range(m):
+            pos = r[: L + 1, a, b]
+            neg = r[1: L + 1, a, b] if symmetry == "sidpac" else r[1: L + 1, b, a]
+            c = np.zeros(2 * n - 1)
+            c[n - 1: n + L] = pos
+            c[n - 1 - L: n - 1] = neg[::-1]
+            if not np.any(c):
+                continue
+            Tg = fftconvolve(c[:, None], G[:, b, :], axes=0)[n - 1: 2 * n - 1]
+            out += G[:, a, :].T @ Tg
+    return out
+
+
+def colored_residual_covariance(sensitivities: Sequence, residuals: Sequence, R, *,
+                                max_lag: int | None = None, lag_symmetry: str = "transpose"):
+    """Parameter covariance corrected for coloured residuals (Morelli & Klein).
+
+    Parameters
+    ----------
+    sensitivities : sequence of array_like, each shape (N_k, n_outputs, n_params)
+        Output sensitivities ∂y/∂θ of each maneuver at the estimate.
+    residuals : sequence of array_like, each shape (N_k, n_outputs)
+        Residuals z − y of each maneuver.
+    R : array_like, shape (n_outputs, n_outputs)
+        Residual covariance used as the weight (the estimator's R).
+    max_lag : int, optional
+        Largest lag of the residual autocorrelation kept (default all, N_k − 1).
+    lag_symmetry : {'transpose', 'sidpac'}
+        How negative lags are formed (see the module docstring).
+
+    Returns
+    -------
+    corrected : ndarray, shape (n_params, n_params)
+        :math:`M^{-1} [\\sum\\sum S_i^T R^{-1} \\mathcal R_{vv}(i-j) R^{-1} S_j] M^{-1}`.
+    conventional : ndarray, shape (n_params, n_params)
+        :math:`M^{-1}`.
+    """
+    if lag_symmetry not in _SYMMETRY:
+        raise EstimationError(f"lag_symmetry must be one of {_SYMMETRY}, got {lag_symmetry!r}")
+    S = [np.asarray(s, dtype=np.float64) for s in sensitivities]
+    V = [np.asarray(v, dtype=np.float64) for v in residuals]
+    if not S or len(S) != len(V):
+        raise EstimationError("colored_residual_covariance: give one sensitivity array and one "
+                              "residual array per maneuver (non-empty, equal counts)")
+    R = np.atleast_2d(np.asarray(R, dtype=np.float64))
+    m, p = R.shape[0], S[0].shape[-1] if S[0].ndim == 3 else -1
+    for k, (s, v) in enumerate(zip(S, V, strict=True)):
+        if s.ndim != 3 or v.ndim != 2 or s.shape[:2] != v.shape or s.shape[1:] != (m, p):
+            raise EstimationError(
+                f"colored_residual_covariance: maneuver {k + 1}: sensitivities {s.shape} must be "
+                f"(N, {m}, n_params) and residuals {v.shape} (N, {m}) with R {R.shape}")
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(v))):
+            raise EstimationError(f"colored_residual_covariance: maneuver {k + 1}: NaN or inf")
+    if max_lag is not None and not (isinstance(max_lag, int) and max_lag >= 0):
+        raise EstimationError(f"max_lag must be a non-negative integer, got {max_lag!r}")
+    W = np.linalg.inv(R)
+    M = np.zeros((p, p))
+    middle = np.zeros((p, p))
+    for s, v in zip(S, V, strict=True):
+        G = np.einsum("ij,njp->nip", W, s)
+        M += np.einsum("nip,niq->pq", s, G)
+        L = v.shape[0] - 1 if max_lag is None else max_lag
+        middle += _double_sum(G, cross_correlation(v), L, lag_symmetry)
+    Minv = np.linalg.pinv(M, hermitian=True)
+    cov = Minv @ middle @ Minv
+    return 0.5 * (cov + cov.T), Minv
+
+
+@dataclass(frozen=True, eq=False)
+class CorrectedBounds:
+    """Conventional and coloured-residual Cramér–Rao bounds of the free parameters.
+
+    Attributes
+    ----------
+    names : tuple of str
+    std : ndarray, shape (n,)
+        Conventional bounds sqrt(diag M⁻¹).
+    std_corrected : ndarray, shape (n,)
+        Bounds corrected for coloured residuals.
+    covariance : ndarray, shape (n, n)
+        Corrected covariance.
+    """
+
+    names: tuple[str, ...]
+    std: np.ndarray
+    std_corrected: np.ndarray
+    covariance: np.ndarray
+
+    @property
+    def factor(self) -> np.ndarray:
+        """std_corrected / std per parameter."""
+        return self.std_corrected / self.std
+
+    def as_dict(self) -> dict[str, dict[str, float]]:
+        return {n: {"std": float(a), "std_corrected": float(b)}
+                for n, a, b in zip(self.names, self.std, self.std_corrected, strict=True)}
+
+
+def sensitivities(result, model, data, **settings):
+    """Outputs, sensitivities and residuals of every maneuver at the estimate of ``result``.
+
+    ``settings`` are the keyword arguments the estimation was run with (those of
+    :func:`aerosid.output_error` that define the problem: ``inputs``, ``outputs``,
+    ``fixed``, ``x0``, ``x0_free``, ``per_maneuver``, ``output_bias``, ...).
+
+    Returns
+    -------
+    names : tuple of str
+        Free parameters, in the order of the last axis of the sensitivities.
+    S : list of ndarray, each (N_k, n_outputs, n_free)
+    V : list of ndarray, each (N_k, n_outputs)
+    """
+    from aerosid.estimation.problem import build_problem
+
+    problem_keys = {"inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
+                    "output_bias", "input_delay", "output_delay", "integrator",
+                    "stabilization"}
+    unknown = sorted(set(settings) - problem_keys - {"parameters"})
+    if unknown:
+        raise EstimationError(f"sensitivities: unknown settings {unknown}; accepted: "
+                              f"{sorted(problem_keys)}")
+    settings = {k: v for k, v in settings.items() if k in problem_keys}
+    values = result.values
+    start = {n: values[n] for n in model.parameter_names if n in values}
+    problem = build_problem(model, data, parameters=start, **settings)
+    names = tuple(p.name for p in problem.free)
+    missing = sorted(set(names) - set(values))
+    if missing or set(names) != set(result.free_names):
+        raise EstimationError(
+            "sensitivities: the settings do not give the estimation's free parameters "
+            f"(result: {list(result.free_names)}, settings: {list(names)}); pass the same "
+            "settings the estimation was run with")
+    theta = np.array([values[n] for n in names])
+    S, V = [], []
+    for m in problem.maneuvers:
+        sub = theta[m.theta_index]
+        y, J = problem.simulator.jacobian(sub, problem.full_vector(m, theta), m.time, m.inputs,
+                                          m.measured, m.positions)
+        J = np.asarray(J)
+        full_J = np.zeros((m.time.size, J.shape[1], len(names)))
+        np.add.at(full_J, (slice(None), slice(None), m.theta_index), J)
+        S.append(full_J)
+        V.append(m.measured - np.asarray(y))
+    return names, S, V
+
+
+def corrected_bounds(result, model, data, *, max_lag: int | None = None,
+                     lag_symmetry: str = "transpose", **settings) -> CorrectedBounds:
+    """Coloured-residual Cramér–Rao bounds of an output-error result.
+
+    Parameters
+    ----------
+    result : EstimationResult
+        The estimate (its free parameters and R are used).
+    model : Model
+        The model that was estimated.
+    data : FlightData or list of FlightData
+        The identification data.
+    max_lag, lag_symmetry
+        See :func:`colored_residual_covariance`.
+    **settings
+        The problem settings of the estimation (see :func:`sensitivities`).
+
+    Returns
+    -------
+    CorrectedBounds
+        In the order of ``result.free_names``.
+    """
+    names, S, V = sensitivities(result, model, data, **settings)
+    cov, conv = colored_residual_covariance(S, V, result.R, max_lag=max_lag,
+                                            lag_symmetry=lag_symmetry)
+    order = [names.index(n) for n in result.free_names]
+    cov = cov[np.ix_(order, order)]
+    conv = conv[np.ix_(order, order)]
+    return CorrectedBounds(tuple(result.free_names), np.sqrt(np.diag(conv)),
+                           np.sqrt(np.clip(np.diag(cov), 0.0, None)), cov)
