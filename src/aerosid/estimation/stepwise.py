@@ -299,7 +299,13 @@ class StepwiseResult:
 
 # ---------------------------------------------------------------------------- kernel
 class _State:
-    """Working state of the search on centred, unit-norm candidates (internal)."""
+    """Working state of the search on centred, unit-norm candidates (internal).
+
+    Holds the orthonormal basis ``Q`` (N, k) of the model, ``C = Q^T X`` (k, m), the
+    residual ``v`` and the squared norms ``w2`` of the residualised candidates
+    ``W = X - Q C``; since ``v`` is orthogonal to ``Q``, ``W^T v = X^T v`` and ``W`` itself is
+    never formed. Entering a term costs two products with ``X``: O(N m).
+    """
 
     def __init__(self, Xs: np.ndarray, zc: np.ndarray):
         self.Xs = Xs
@@ -308,30 +314,34 @@ class _State:
         self.rebuild()
 
     def rebuild(self):
-        n, m = self.Xs.shape
+        m = self.Xs.shape[1]
         if self.model:
-            Q, _ = linalg.qr(self.Xs[:, self.model], mode="economic", check_finite=False)
-            self.W = self.Xs - Q @ (Q.T @ self.Xs)
-            self.v = self.zc - Q @ (Q.T @ self.zc)
+            self.Q, _ = linalg.qr(self.Xs[:, self.model], mode="economic", check_finite=False)
+            self.C = self.Q.T @ self.Xs
+            self.v = self.zc - self.Q @ (self.Q.T @ self.zc)
         else:
-            self.W = self.Xs.copy()
+            self.Q = np.empty((self.Xs.shape[0], 0))
+            self.C = np.empty((0, m))
             self.v = self.zc.copy()
-        self.w2 = np.einsum("ij,ij->j", self.W, self.W)
+        self.w2 = np.maximum(1.0 - np.einsum("ij,ij->j", self.C, self.C), 0.0)
 
     def partial_correlations(self, available: np.ndarray) -> np.ndarray:
         vv = float(self.v @ self.v)
-        tol = 1e-10
-        num = self.v @ self.W
+        num = self.v @ self.Xs
         with np.errstate(divide="ignore", invalid="ignore"):
             r = num / np.sqrt(self.w2 * vv)
-        r[~available | (self.w2 < tol) | ~np.isfinite(r)] = 0.0
+        r[~available | (self.w2 < 1e-10) | ~np.isfinite(r)] = 0.0
         return np.clip(r, -1.0, 1.0)
 
     def enter(self, j: int):
-        q = self.W[:, j] / np.sqrt(self.w2[j])
-        self.W -= np.outer(q, q @ self.W)
+        w = self.Xs[:, j] - self.Q @ self.C[:, j]
+        w -= self.Q @ (self.Q.T @ w)            # re-orthogonalise (classical GS twice)
+        q = w / np.linalg.norm(w)
+        c = q @ self.Xs
+        self.Q = np.column_stack([self.Q, q])
+        self.C = np.vstack([self.C, c])
         self.v -= q * (q @ self.v)
-        self.w2 = np.einsum("ij,ij->j", self.W, self.W)
+        self.w2 = np.maximum(self.w2 - c * c, 0.0)
         self.model.append(j)
 
     def remove(self, j: int):
@@ -491,8 +501,6 @@ def _build_options(options: StepwiseOptions | None, kwargs) -> StepwiseOptions:
 
 def _finish(X, z, names, sel, steps, reason, excluded, failed, opt, *, default_terms,
             default_X, segments, output, colored):
-    from aerosid.estimation.regression import _check_inputs  # validation of the final fit
-
     n = z.size
     used_default = False
     if failed and default_terms is not None:
@@ -512,7 +520,6 @@ def _finish(X, z, names, sel, steps, reason, excluded, failed, opt, *, default_t
         sel = sorted(sel)
         selected = tuple(names[i] for i in sel)
         Xf = np.column_stack([X[:, sel], np.ones(n)])
-        _check_inputs(Xf, z, (*selected, "const"))
         fit = least_squares(Xf, z, (*selected, "const"), segments=segments, output=output,
                             colored=colored)
     else:
