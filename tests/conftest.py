@@ -15,7 +15,8 @@ def shared_file(relative: str) -> Path:
     """Path of a reference data file; skips the calling test (with the reason) when absent."""
     path = SHARED_DATA / relative
     if not path.is_file():
-        pytest.skip(f"reference data {path} not found (../shared/data is absent outside the project)")
+        pytest.skip(f"reference data {path} not found "
+                    "(../shared/data is absent outside the project)")
     return path
 
 

@@ -9,6 +9,7 @@ recovering truth within its own Cramér–Rao bounds.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -35,6 +36,16 @@ class SyntheticProblem:
     truth: dict
     noise_std: np.ndarray
     start: dict
+
+
+@cache
+def _short_period_model():
+    return short_period()
+
+
+@cache
+def _lateral_model():
+    return lateral_directional(beta_as="input")
 
 
 def _noisy(model, time, u, x0, truth, noise_std, rng, names_u, extra=None):
@@ -65,14 +76,14 @@ def short_period_problem(seed: int = 0, *, n_maneuvers: int = 1, dt: float = 0.0
         Per-maneuver state biases [1/s, 1/s²] (default zero).
     """
     rng = np.random.default_rng(seed)
-    model = short_period()
+    model = _short_period_model()  # one model object: its compiled simulation is reused
     t = np.arange(0.0, duration + dt / 2, dt)
     sig = three_two_one_one(0.4, amplitude=np.deg2rad(2.0), t_start=1.0)
     noise = np.asarray(noise_std, dtype=float)
     data, truth = [], dict(SHORT_PERIOD_TRUTH)
     for k in range(n_maneuvers):
         u = ((-1) ** k * (1 + 0.2 * k) * sig.sample(t))[:, None]
-        tk = dict(truth)
+        tk = dict(SHORT_PERIOD_TRUTH)
         if biases is not None:
             tk["Z0"], tk["M0"] = biases[k]
             truth[f"Z0@m{k + 1}"], truth[f"M0@m{k + 1}"] = biases[k]
@@ -90,7 +101,7 @@ def lateral_directional_problem(seed: int = 0, *, dt: float = 0.02, duration: fl
     pseudo-input.
     """
     rng = np.random.default_rng(seed)
-    model = lateral_directional(beta_as="input")
+    model = _lateral_model()
     t = np.arange(0.0, duration + dt / 2, dt)
     da = doublet(1.0, amplitude=np.deg2rad(3.0), t_start=1.0).sample(t)
     dr = doublet(1.5, amplitude=np.deg2rad(4.0), t_start=6.0).sample(t)

@@ -162,18 +162,23 @@ def _nelder_mead(problem: Problem, weights, *, max_iter, tol_cost, full_R, progr
         val = float(np.sum(w * np.mean(e**2, axis=0)))
         return val if np.isfinite(val) else 1e300
 
+    scale = objective(problem.theta0)  # simplex tolerances act on the cost relative to its start
+    if scale >= 1e300:
+        raise EstimationError("the simulation with the start values is not finite")
+
     with iteration_progress("output error (Nelder-Mead)", progress) as report:
         def callback(xk):
             thetas.append(np.array(xk))
             costs.append(objective(xk))
             report(len(costs), costs[-1])
 
-        costs.append(objective(problem.theta0))
+        costs.append(scale)
         thetas.append(problem.theta0.copy())
         bounds = list(zip(lo, hi, strict=True)) if np.isfinite(np.r_[lo, hi]).any() else None
-        res = minimize(objective, problem.theta0, method="Nelder-Mead", bounds=bounds,
+        res = minimize(lambda th: objective(th) / scale, problem.theta0, method="Nelder-Mead",
+                       bounds=bounds,
                        callback=callback,
-                       options={"maxiter": max_iter, "xatol": 1e-10, "fatol": tol_cost,
+                       options={"maxiter": max_iter, "xatol": 1e-10, "fatol": tol_cost * 1e-3,
                                 "adaptive": len(problem.theta0) > 5})
     theta = np.clip(res.x, lo, hi)
     ys, R, det = _evaluate(problem, theta, full_R)
@@ -181,7 +186,7 @@ def _nelder_mead(problem: Problem, weights, *, max_iter, tol_cost, full_R, progr
     opts = dict(options, weights=w.tolist())
     return _result(problem, theta, ys, R, det, costs, thetas, int(res.nit), status,
                    str(res.message), "output_error", opts,
-                   extras={"weighted_cost": float(res.fun)})
+                   extras={"weighted_cost": float(res.fun) * scale})
 
 
 def output_error(
