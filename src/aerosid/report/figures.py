@@ -1,5 +1,12 @@
 """Figures of flight data and results (the only aerosid module that imports matplotlib).
 
+Result figures: measured vs model time histories with the inputs, residuals with
+their autocorrelation and Ljung–Box p-value, the correlation heat map with
+|ρ| > 0.9 boxed, estimates with ±2σ bars (and reference values), the cost and
+parameter-change history, eigenvalues in the complex plane, input/output
+spectra. Angles, rates and control deflections are shown in degrees
+(:func:`display_unit`); the library itself works in radians.
+
 Figures are drawn on the non-interactive Agg canvas (attached per figure, so the
 process-wide matplotlib backend of a user's session is left alone; pyplot is never
 imported) and written atomically: to
@@ -14,12 +21,25 @@ import os
 import tempfile
 from pathlib import Path
 
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from aerosid.data import FlightData
 
-__all__ = ["plot_channels", "save_figure"]
+__all__ = [
+    "display_unit",
+    "figure_png",
+    "plot_channels",
+    "plot_convergence",
+    "plot_correlation",
+    "plot_eigenvalues",
+    "plot_estimates",
+    "plot_residuals",
+    "plot_spectra",
+    "plot_time_histories",
+    "save_figure",
+]
 
 
 def save_figure(fig: Figure, path, *, dpi: int = 100) -> Path:
@@ -78,3 +98,294 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, dpi: int = 100)
     src = data.metadata.get("source", "")
     fig.suptitle(Path(str(src)).name if src else "flight data", fontsize=10)
     return save_figure(fig, path, dpi=dpi)
+
+
+# ============================================================================ result figures
+# Each function below draws one figure of an estimation result and returns the
+# matplotlib Figure (nothing is written); :func:`figure_png` turns it into PNG bytes
+# for the HTML report, :func:`save_figure` writes it to a file.
+
+#: data channels shown in degrees (value × 180/π): angles, control deflections
+ANGLE_NAMES = frozenset({"alpha", "beta", "theta", "phi", "psi", "gamma", "chi", "mu",
+                         "de", "da", "dr", "dele", "dail", "drud", "dsp", "df", "ih", "dlf",
+                         "delta_e", "delta_a", "delta_r", "elevator", "aileron", "rudder"})
+#: angular rates (deg/s) and angular accelerations (deg/s²)
+RATE_NAMES = frozenset({"p", "q", "r", "alpha_dot", "beta_dot", "phi_dot", "theta_dot",
+                        "psi_dot"})
+ACCEL_NAMES = frozenset({"pdot", "qdot", "rdot", "p_dot", "q_dot", "r_dot"})
+_SI = {"V": "m/s", "u": "m/s", "v": "m/s", "w": "m/s", "ax": "m/s²", "ay": "m/s²",
+       "az": "m/s²", "thrust": "N", "h": "m"}
+
+
+def display_unit(name: str, units=None) -> tuple[float, str]:
+    """Scale and unit label used to plot the signal ``name`` (angles in degrees).
+
+    ``units`` (mapping name -> SI unit label) overrides the built-in guesses; a
+    unit of ``'rad'``, ``'rad/s'`` or ``'rad/s^2'`` is shown in degrees.
+    """
+    unit = (units or {}).get(name)
+    if unit is not None:
+        conv = {"rad": "deg", "rad/s": "deg/s", "rad/s^2": "deg/s²", "rad/s²": "deg/s²"}
+        return (180.0 / math.pi, conv[unit]) if unit in conv else (1.0, unit)
+    base = name.split("@")[0]
+    if base in ANGLE_NAMES:
+        return 180.0 / math.pi, "deg"
+    if base in RATE_NAMES:
+        return 180.0 / math.pi, "deg/s"
+    if base in ACCEL_NAMES:
+        return 180.0 / math.pi, "deg/s²"
+    return 1.0, _SI.get(base, "")
+
+
+def _label(name: str, units=None) -> str:
+    _, u = display_unit(name, units)
+    return f"{name} [{u}]" if u else name
+
+
+def figure_png(fig: Figure, *, dpi: int = 80) -> bytes:
+    """The figure as PNG bytes (for embedding)."""
+    import io
+
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def _maneuver_columns(result, max_maneuvers: int):
+    fits = list(result.maneuvers)[:max_maneuvers]
+    return fits, len(result.maneuvers) - len(fits)
+
+
+def plot_time_histories(result, *, units=None, max_maneuvers: int = 3, title: str | None = None
+                        ) -> Figure:
+    """Measured vs model outputs, then the inputs, one column per maneuver.
+
+    Parameters
+    ----------
+    result : EstimationResult
+    units : mapping name -> SI unit, optional
+        Units of outputs/inputs when the built-in guesses (:func:`display_unit`) are wrong.
+    max_maneuvers : int
+        Columns drawn; further maneuvers are left out (noted in the title).
+    title : str, optional
+    """
+    fits, left = _maneuver_columns(result, max_maneuvers)
+    names = list(result.outputs) + list(result.inputs)
+    nrows, ncols = max(len(names), 1), len(fits)
+    fig = Figure(figsize=(5.2 * ncols + 1.0, 1.35 * nrows + 1.0), layout="constrained")
+    axes = fig.subplots(nrows, ncols, sharex="col", squeeze=False)
+    for c, m in enumerate(fits):
+        for i, o in enumerate(result.outputs):
+            s, _ = display_unit(o, units)
+            ax = axes[i, c]
+            ax.plot(m.time, s * m.measured[:, i], lw=0.9, color="0.25", label="measured")
+            ax.plot(m.time, s * m.simulated[:, i], lw=1.0, color="tab:red", ls="--",
+                    label="model")
+        for j, u in enumerate(result.inputs):
+            s, _ = display_unit(u, units)
+            axes[len(result.outputs) + j, c].plot(m.time, s * m.inputs[:, j], lw=0.9,
+                                                  color="tab:blue")
+        axes[0, c].set_title(Path(m.source).name or f"maneuver {c + 1}", fontsize=9)
+        axes[-1, c].set_xlabel("time [s]", fontsize=8)
+    for r, n in enumerate(names):
+        axes[r, 0].set_ylabel(_label(n, units), fontsize=8)
+    for ax in axes.flat:
+        ax.tick_params(labelsize=7)
+        ax.grid(True, lw=0.3)
+    if result.outputs:
+        axes[0, 0].legend(fontsize=7, loc="best")
+    extra = f" ({left} more maneuvers not shown)" if left else ""
+    fig.suptitle((title or "measured and model outputs, inputs") + extra, fontsize=10)
+    return fig
+
+
+def plot_residuals(result, *, units=None, max_lag: int | None = None) -> Figure:
+    """Residual time histories (left) and their autocorrelation with the 95 % band (right)."""
+    from aerosid.validation.residuals import autocorrelation, ljung_box, whiteness_band
+
+    ny = max(len(result.outputs), 1)
+    fig = Figure(figsize=(10.5, 1.4 * ny + 1.0), layout="constrained")
+    axes = fig.subplots(ny, 2, squeeze=False, gridspec_kw={"width_ratios": [2.2, 1]})
+    E = [m.residuals for m in result.maneuvers]
+    n = E[0].shape[0]
+    lag = max_lag if max_lag is not None else max(1, min(50, n // 5))
+    for i, o in enumerate(result.outputs):
+        s, _ = display_unit(o, units)
+        for m in result.maneuvers:
+            axes[i, 0].plot(m.time, s * m.residuals[:, i], lw=0.7)
+        axes[i, 0].set_ylabel(_label(o, units), fontsize=8)
+        rho = autocorrelation(E[0][:, i], lag)
+        band = whiteness_band(n)
+        ax = axes[i, 1]
+        ax.vlines(np.arange(rho.size), 0, rho, lw=1.0)
+        ax.axhspan(-band, band, color="tab:green", alpha=0.15, lw=0)
+        lb = ljung_box(E[0][:, i], min(20, lag))
+        ax.set_title(f"Ljung–Box p = {lb.pvalue:.2g}", fontsize=7)
+        ax.set_ylim(-1.05, 1.05)
+    axes[-1, 0].set_xlabel("time [s]", fontsize=8)
+    axes[-1, 1].set_xlabel("lag [samples] (maneuver 1)", fontsize=8)
+    for ax in axes.flat:
+        ax.tick_params(labelsize=7)
+        ax.grid(True, lw=0.3)
+    fig.suptitle("residuals z − y and their autocorrelation (band: 95 % white noise)",
+                 fontsize=10)
+    return fig
+
+
+def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
+    """Heat map of the parameter correlation matrix; cells with |ρ| > threshold are boxed."""
+    names = result.free_names
+    c = np.asarray(result.correlation) if names else np.zeros((0, 0))
+    n = len(names)
+    size = min(max(3.5, 0.42 * n + 2.0), 12.0)
+    fig = Figure(figsize=(size + 1.2, size), layout="constrained")
+    ax = fig.subplots()
+    if n == 0:
+        ax.text(0.5, 0.5, "no free parameters", ha="center", va="center")
+        ax.set_axis_off()
+        return fig
+    im = ax.imshow(c, cmap="RdBu_r", vmin=-1, vmax=1)
+    fig.colorbar(im, ax=ax, shrink=0.8, label="ρ")
+    ax.set_xticks(range(n), names, rotation=90, fontsize=7)
+    ax.set_yticks(range(n), names, fontsize=7)
+    big = [(i, j) for i in range(n) for j in range(n) if i != j and abs(c[i, j]) > threshold]
+    for i, j in big:
+        ax.add_patch(_rect((j - 0.5, i - 0.5)))
+        ax.text(j, i, f"{c[i, j]:.2f}", ha="center", va="center", fontsize=6, color="w")
+    ax.set_title(f"parameter correlations (boxed: |ρ| > {threshold:g}, {len(big) // 2} pairs)",
+                 fontsize=9)
+    return fig
+
+
+def _rect(xy):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle(xy, 1, 1, fill=False, ec="k", lw=1.6)
+
+
+def plot_estimates(result, *, reference=None) -> Figure:
+    """Estimates with ±2σ bars, normalised by |estimate|, with reference values when given.
+
+    Parameters
+    ----------
+    result : EstimationResult
+    reference : mapping name -> value, optional
+        Peer or truth values, drawn as diamonds.
+    """
+    names = list(result.free_names)
+    vals, std = result.values, result.std
+    n = max(len(names), 1)
+    fig = Figure(figsize=(7.5, 0.32 * n + 1.4), layout="constrained")
+    ax = fig.subplots()
+    y = np.arange(len(names))[::-1]
+    scale = np.array([abs(vals[k]) if vals[k] != 0 else 1.0 for k in names])
+    est = np.array([vals[k] for k in names]) / scale if names else np.zeros(0)
+    err = 2.0 * np.array([std[k] for k in names]) / scale if names else np.zeros(0)
+    ax.errorbar(est, y, xerr=err, fmt="o", ms=4, capsize=3, label="estimate ± 2σ")
+    ref = {k: v for k, v in (reference or {}).items() if k in vals and k in names}
+    if ref:
+        idx = [names.index(k) for k in ref]
+        ax.plot(np.array(list(ref.values())) / scale[idx], y[idx], "D", mfc="none",
+                color="tab:red", label="reference")
+    ax.axvline(0.0, color="0.5", lw=0.6)
+    ax.set_yticks(y, [f"{k} = {vals[k]:.4g}" for k in names], fontsize=7)
+    ax.set_xlabel("value / |estimate|", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(True, lw=0.3, axis="x")
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title("parameter estimates with ±2σ Cramér–Rao bounds", fontsize=9)
+    return fig
+
+
+def plot_convergence(result) -> Figure:
+    """Cost and largest relative parameter change per iteration."""
+    fig = Figure(figsize=(8.0, 3.0), layout="constrained")
+    a1, a2 = fig.subplots(1, 2)
+    cost = np.asarray(result.cost_history, dtype=float)
+    it = np.arange(cost.size)
+    pos = cost > 0
+    if pos.all() and cost.size:
+        a1.semilogy(it, cost, "o-", ms=3)
+    else:
+        a1.plot(it, cost, "o-", ms=3)
+    a1.set_xlabel("iteration", fontsize=8)
+    a1.set_ylabel("cost", fontsize=8)
+    a1.set_title(f"cost ({result.status.value})", fontsize=9)
+    H = np.asarray(result.parameter_history, dtype=float)
+    if H.shape[0] > 1 and H.shape[1] > 0:
+        d = np.max(np.abs(np.diff(H, axis=0)) / np.maximum(np.abs(H[1:]), 1e-12), axis=1)
+        a2.semilogy(np.arange(1, H.shape[0]), np.maximum(d, 1e-17), "o-", ms=3)
+    else:
+        a2.text(0.5, 0.5, "no iterations", ha="center", va="center", transform=a2.transAxes)
+    a2.set_xlabel("iteration", fontsize=8)
+    a2.set_ylabel("max |Δθ/θ|", fontsize=8)
+    a2.set_title("relative parameter change", fontsize=9)
+    for ax in (a1, a2):
+        ax.tick_params(labelsize=7)
+        ax.grid(True, lw=0.3)
+    return fig
+
+
+def plot_eigenvalues(eigenvalues, *, title: str = "eigenvalues of the identified model"
+                     ) -> Figure:
+    """Eigenvalues [1/s] in the complex plane, annotated with ω_n [rad/s] and ζ."""
+    lam = np.asarray(eigenvalues, dtype=complex).ravel()
+    fig = Figure(figsize=(5.5, 4.2), layout="constrained")
+    ax = fig.subplots()
+    ax.axhline(0, color="0.5", lw=0.6)
+    ax.axvline(0, color="0.5", lw=0.6)
+    ax.plot(lam.real, lam.imag, "x", ms=9, mew=2, color="tab:red")
+    for z in lam:
+        wn = abs(z)
+        zeta = -z.real / wn if wn > 0 else float("nan")
+        if z.imag >= 0:
+            ax.annotate(f"ωn={wn:.3g}, ζ={zeta:.3g}", (z.real, z.imag), fontsize=7,
+                        xytext=(4, 4), textcoords="offset points")
+    r = max(1e-3, float(np.max(np.abs(lam)))) * 1.25 if lam.size else 1.0
+    ax.set_xlim(-r, max(0.25 * r, float(np.max(lam.real, initial=0)) * 1.3))
+    ax.set_ylim(-r, r)
+    ax.set_xlabel("real [1/s]", fontsize=8)
+    ax.set_ylabel("imaginary [rad/s]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(True, lw=0.3)
+    ax.set_title(title, fontsize=9)
+    return fig
+
+
+def plot_spectra(result, *, units=None) -> Figure:
+    """Welch PSDs of the inputs and of the measured and model outputs (maneuver 1)."""
+    from aerosid.preprocess.spectra import psd
+
+    m = result.maneuvers[0]
+    names = list(result.inputs) + list(result.outputs)
+    n = max(len(names), 1)
+    ncols = 2 if n > 3 else 1
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(5.0 * ncols, 1.6 * nrows + 0.9), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    flat = list(axes.T.flat) if ncols > 1 else list(axes.flat)
+    for k, ax in enumerate(flat):
+        if k >= len(names):
+            ax.set_visible(False)
+            continue
+        name = names[k]
+        s, u = display_unit(name, units)
+        if k < len(result.inputs):
+            sp = psd(m.time, s * m.inputs[:, k])
+            ax.semilogy(sp.frequency, sp.density, lw=0.9, color="tab:blue", label="input")
+        else:
+            i = k - len(result.inputs)
+            sp = psd(m.time, s * m.measured[:, i])
+            ax.semilogy(sp.frequency, sp.density, lw=0.9, color="0.25", label="measured")
+            sp = psd(m.time, s * m.simulated[:, i])
+            ax.semilogy(sp.frequency, sp.density, lw=0.9, color="tab:red", ls="--",
+                        label="model")
+        ax.set_ylabel(f"{name} [{u}²/Hz]" if u else f"{name} [1/Hz]", fontsize=7)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, lw=0.3, which="both")
+        ax.legend(fontsize=6, loc="upper right")
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency [Hz]", fontsize=8)
+    fig.suptitle("power spectral densities (Welch), maneuver 1", fontsize=10)
+    return fig
