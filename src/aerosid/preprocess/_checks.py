@@ -111,7 +111,8 @@ def replace_columns(data, names, new_values: np.ndarray, note: str):
 
     values = np.array(data.values)
     for j, name in enumerate(names):
-        values[:, data.names.index(data.channel(name).name)] = new_values[:, j]
+        data.channel(name)  # raises ChannelError naming the available channels
+        values[:, data.names.index(name)] = new_values[:, j]
     md = dict(data.metadata)
     md["preprocessing"] = (*md.get("preprocessing", ()), note)
     return FlightData(data.time, values, data.channels, md, data.allow_nonfinite)

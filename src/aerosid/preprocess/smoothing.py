@@ -210,6 +210,13 @@ def wiener_weights(frequency: np.ndarray, cutoff_hz) -> np.ndarray:
     return 1.0 / (1.0 + (np.asarray(frequency)[:, None] / np.asarray(cutoff_hz)) ** 6)
 
 
+def _peak_mask(ab: np.ndarray) -> np.ndarray:
+    """Local maxima of ``|b_k|`` (interior coefficients not below either neighbour)."""
+    peaks = np.zeros(ab.size, dtype=bool)
+    peaks[1:-1] = (ab[1:-1] >= ab[:-2]) & (ab[1:-1] >= ab[2:])
+    return peaks
+
+
 def _floor_peaks(band: np.ndarray, peaks: np.ndarray) -> float:
     sel = band[peaks] if peaks.any() else band
     return float(np.sqrt(np.mean(sel**2)))
@@ -246,8 +253,7 @@ def automatic_cutoff(b: np.ndarray, *, noise_floor: str = "peaks", max_iter: int
     m = b.size
     ab = np.abs(b)
     k = np.arange(1, m + 1, dtype=np.float64)
-    peaks = np.zeros(m, dtype=bool)
-    peaks[1:-1] = (ab[1:-1] >= ab[:-2]) & (ab[1:-1] >= ab[2:])
+    peaks = _peak_mask(ab)
     # dominant peak: |b_k| sqrt(k) favours the manoeuvre band over the residual trend in
     # the first few coefficients, and still stays below white noise unless SNR < ~1
     k_peak = int(np.argmax(ab * np.sqrt(k))) + 1
@@ -334,9 +340,7 @@ def _fourier_smooth_2d(v, dt, cutoff_hz, endpoint_cutoff_hz, noise_floor, weight
         for j in range(m):
             kc = int(min(max(np.floor(fc[j] / df), 1), n - 3))
             band = slice(kc, kc + max(10, round(n / 10)))
-            ab = np.abs(b[:, j])
-            pk = np.zeros(n - 2, dtype=bool)
-            pk[1:-1] = (ab[1:-1] >= ab[:-2]) & (ab[1:-1] >= ab[2:])
+            pk = _peak_mask(np.abs(b[:, j]))
             floor[j] = statistic(b[band, j], pk[band]) if b[band, j].size else 0.0
     w = wiener_weights(freq, fc)
     used = np.where(w >= weight_floor, w, 0.0)
