@@ -23,6 +23,10 @@ __all__ = ["METHODS", "case_keywords", "run_case"]
 # method name -> "module:function" taking a Case and returning a result object
 METHODS: dict[str, str] = {
     "output_error": "aerosid.estimation.runner:run_output_error",
+    "filter_error": "aerosid.estimation.filter_error:run_filter_error",
+    "ekf": "aerosid.estimation.recursive:run_ekf",
+    "ukf": "aerosid.estimation.recursive:run_ukf",
+    "rls": "aerosid.estimation.recursive:run_rls",
 }
 
 
