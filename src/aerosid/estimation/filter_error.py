@@ -539,7 +539,8 @@ def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, update_from, kc_max, f
             thetas.append(theta.copy())
             report(it, cost)
             if it >= update_from and rel < tol_cost:
-                status, message = Status.CONVERGED, f"relative change of det R {rel:.2e} < {tol_cost:g}"
+                status = Status.CONVERGED
+                message = f"relative change of det R {rel:.2e} < {tol_cost:g}"
                 break
             if it >= update_from:
                 theta, R, out, R_new, cost = _revise(fp, theta, R, R_new, out, cost, full_R)
