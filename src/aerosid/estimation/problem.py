@@ -15,7 +15,6 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.data import FlightData
@@ -71,12 +70,11 @@ class Problem:
     def n_samples(self) -> int:
         return int(sum(m.time.size for m in self.maneuvers))
 
-    def full_vector(self, m: ManeuverSetup, theta) -> jnp.ndarray:
-        theta = jnp.asarray(theta)
-        full = jnp.asarray(m.full)
-        if not m.positions:
-            return full
-        return full.at[jnp.array(m.positions)].set(theta[m.theta_index])
+    def full_vector(self, m: ManeuverSetup, theta) -> np.ndarray:
+        """The simulator's parameter vector of maneuver ``m`` at ``theta`` (host-side numpy)."""
+        full = m.full.copy()
+        full[list(m.positions)] = np.asarray(theta)[m.theta_index]
+        return full
 
     def simulate(self, theta) -> list[np.ndarray]:
         """Model outputs of every maneuver at ``theta`` (free-parameter vector)."""
@@ -88,14 +86,13 @@ class Problem:
         """Outputs, information matrix Σ Jᵀ W J and gradient Σ Jᵀ W e over all maneuvers."""
         n = len(self.free)
         M, g, ys = np.zeros((n, n)), np.zeros(n), []
+        theta = np.asarray(theta)
         for m in self.maneuvers:
             if not m.positions:
-                ys.append(np.asarray(self.simulator.outputs(jnp.asarray(m.full), m.time,
-                                                            m.inputs, m.measured)))
+                ys.append(np.asarray(self.simulator.outputs(m.full, m.time, m.inputs, m.measured)))
                 continue
-            sub = jnp.asarray(theta)[m.theta_index]
-            y, Mk, gk = self.simulator.information(sub, jnp.asarray(m.full), m.time, m.inputs,
-                                                   m.measured, weight, m.positions)
+            y, Mk, gk = self.simulator.information(theta[m.theta_index], m.full, m.time,
+                                                   m.inputs, m.measured, weight, m.positions)
             ix = m.theta_index
             np.add.at(M, (ix[:, None], ix[None, :]), np.asarray(Mk))
             np.add.at(g, ix, np.asarray(gk))

@@ -268,9 +268,7 @@ class Simulator:
 
     def information(self, sub, full, t, u, z, weight, positions):
         """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)``."""
-        positions = tuple(int(i) for i in positions)
-        return self._info(jnp.asarray(sub, dtype=jnp.float64), full, t, u, z, weight,
-                          positions=positions)
+        return self._info(sub, full, t, u, z, weight, positions=tuple(positions))
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
