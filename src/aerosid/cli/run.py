@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-_BULKY = ("maneuvers", "parameter_history", "covariance")
+_BULKY = ("maneuvers", "parameter_history", "covariance", "validation")
 
 
 def register(sub) -> None:
@@ -14,6 +14,8 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("--output", help="output folder (default: the case file's 'output')")
+    p.add_argument("--no-report", action="store_true",
+                   help="do not write report.html (the HTML report) next to result.json")
     p.set_defaults(func=run)
 
 
@@ -23,6 +25,23 @@ def compact(result_dict: dict) -> dict:
     out["parameters"] = {n: {k: v for k, v in p.items()}
                          for n, p in result_dict.get("parameters", {}).items()}
     return out
+
+
+def _validate(case, result):
+    """The case's model and the predictions of its [validation] files (x0, biases re-estimated).
+
+    Each validation file is predicted on its own with the identified derivatives
+    frozen (:func:`aerosid.validation.predict`); labels are the file names.
+    """
+    from aerosid.io.case import load_model, read_case_data
+    from aerosid.validation import predict
+
+    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
+    out = {}
+    for spec, d in zip(case.validation, read_case_data(case.validation), strict=True):
+        out[spec.path.name] = predict(result, d, model=model, inputs=case.inputs or None,
+                                      outputs=case.outputs or None)
+    return model, out
 
 
 def run(args) -> int:
@@ -39,8 +58,19 @@ def run(args) -> int:
     out_dir = Path(args.output).resolve() if args.output else case.output
     record = result.to_dict()
     record["case"] = {"name": case.name, "file": str(case.path),
-                      "data": [str(d.path) for d in case.data]}
+                      "data": [str(d.path) for d in case.data],
+                      "validation_data": [str(d.path) for d in case.validation],
+                      "model": case.model, "model_options": dict(case.model_options)}
+    model, validation = _validate(case, result)
+    if validation:
+        record["validation"] = {k: v.to_dict() for k, v in validation.items()}
     write_json(out_dir / "result.json", record)
+    if not args.no_report:
+        from aerosid.cli.report import write_run_report
+
+        report = write_run_report(record, out_dir / "report.html", result=result,
+                                  validation=validation, model=model)
+        print(f"report written to {report}", file=sys.stderr)
     if args.json:
         print(json.dumps(compact(record)))
     else:

@@ -1,0 +1,83 @@
+"""``aerosid report RESULT.json [-o OUT.html]``: rebuild the HTML report of a saved run.
+
+``aerosid run`` writes ``result.json`` (the result, its case summary and the
+predictions of any validation data) and, from it, ``report.html``; this command
+redoes the report from the JSON alone, without estimating again. The model is
+re-created from the case's ``[model] source`` when it can be (for the
+eigenvalue figure); otherwise the report says why that figure is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from aerosid.errors import AerosidError, DataFileError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("report", help="rebuild the HTML report from a result.json")
+    p.add_argument("result", help="result.json written by 'aerosid run'")
+    p.add_argument("-o", "--output", help="HTML file (default: report.html next to the JSON)")
+    p.set_defaults(func=run)
+
+
+def load_record(path) -> dict:
+    """The JSON record of a run; DataFileError naming the file when unreadable."""
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(f"{path}: result file not found")
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise DataFileError(f"{path}: not a JSON result file ({exc})") from None
+    if not isinstance(record, dict) or "parameters" not in record or "maneuvers" not in record:
+        raise DataFileError(f"{path}: not an aerosid result (no 'parameters'/'maneuvers'); "
+                            "give the result.json written by 'aerosid run'")
+    return record
+
+
+def model_of(case: dict):
+    """The case's model re-created from its source, or None when that is not possible."""
+    from aerosid.io.case import load_model
+
+    source = case.get("model")
+    if not source:
+        return None
+    base = Path(case.get("file", ".")).parent
+    try:
+        return load_model(source, base_dir=base, options=case.get("model_options") or {})
+    except AerosidError:
+        return None
+
+
+def write_run_report(record: dict, path, *, result=None, validation=None, model=None) -> Path:
+    """Write the report of a run record (as in result.json) to ``path``."""
+    from aerosid.estimation.results import EstimationResult
+    from aerosid.report.html import write_report
+
+    result = result if result is not None else EstimationResult.from_dict(record)
+    if validation is None:
+        validation = {k: EstimationResult.from_dict(v)
+                      for k, v in (record.get("validation") or {}).items()}
+    case = dict(record.get("case") or {})
+    if model is None:
+        model = model_of(case)
+    return write_report(path, result, case=case, model=model, validation=validation,
+                        reference=record.get("reference"))
+
+
+def run(args) -> int:
+    from aerosid.estimation.results import EstimationResult
+
+    src = Path(args.result)
+    record = load_record(src)
+    try:
+        result = EstimationResult.from_dict(record)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DataFileError(f"{src}: result record is incomplete or malformed ({exc!r})") from None
+    out = Path(args.output) if args.output else src.parent / "report.html"
+    path = write_run_report(record, out, result=result)
+    print(f"report written to {path}", file=sys.stderr)
+    return 0
