@@ -23,6 +23,7 @@ from aerosid.errors import (
     DataFileError,
     EstimationError,
     ModelError,
+    OptionError,
     PresetError,
     TimeVectorError,
     UnitError,
@@ -32,16 +33,60 @@ __version__ = "0.1.0"
 
 # public name -> module that defines it (imported on first access)
 _LAZY = {
+    # data, units, atmosphere, io
     "isa": "aerosid.atmosphere",
     "to_si": "aerosid.units",
     "from_si": "aerosid.units",
+    "read": "aerosid.io",
+    "load_case": "aerosid.io.case",
+    # models
     "Model": "aerosid.models",
     "LinearModel": "aerosid.models",
     "simulate": "aerosid.models",
     "Parameter": "aerosid.models.parameters",
+    # preprocess
+    "differentiate": "aerosid.preprocess",
+    "fourier_smooth": "aerosid.preprocess",
+    "smooth_channels": "aerosid.preprocess",
+    "zero_phase_filter": "aerosid.preprocess",
+    "filter_channels": "aerosid.preprocess",
+    "psd": "aerosid.preprocess",
+    "propose_sample_rate": "aerosid.preprocess",
+    "decimate": "aerosid.preprocess",
+    "resample": "aerosid.preprocess",
+    # design and analysis
+    "doublet": "aerosid.design",
+    "three_two_one_one": "aerosid.design",
+    "design_3211": "aerosid.design",
+    "orthogonal_multisines": "aerosid.design",
+    "energy_spectrum": "aerosid.design",
+    "predicted_information": "aerosid.design.fisher",
+    "optimise_input": "aerosid.design.fisher",
+    "modal_analysis": "aerosid.analysis",
+    "root_locus": "aerosid.analysis",
+    "to_nondimensional": "aerosid.analysis",
+    "to_dimensional": "aerosid.analysis",
+    "trim": "aerosid.analysis.trim",
+    "linearise": "aerosid.analysis.trim",
+    # estimation
     "output_error": "aerosid.estimation",
+    "filter_error": "aerosid.estimation.filter_error",
+    "least_squares": "aerosid.estimation.regression",
+    "least_squares_data": "aerosid.estimation.regression",
+    "stepwise": "aerosid.estimation.stepwise",
+    "stepwise_data": "aerosid.estimation.stepwise",
+    "family_pool": "aerosid.estimation.regressors",
+    "inflight_coefficients": "aerosid.estimation.inflight",
+    "clip": "aerosid.estimation.collinearity",
+    "collinearity_diagnostics": "aerosid.estimation.collinearity",
     "EstimationResult": "aerosid.estimation",
     "Status": "aerosid.estimation",
+    # validation
+    "predict": "aerosid.validation",
+    "split_record": "aerosid.validation",
+    "fit_metrics": "aerosid.validation",
+    "ljung_box": "aerosid.validation",
+    "corrected_bounds": "aerosid.validation",
 }
 
 __all__ = [
@@ -54,6 +99,7 @@ __all__ = [
     "EstimationError",
     "FlightData",
     "ModelError",
+    "OptionError",
     "PresetError",
     "TimeVectorError",
     "UnitError",
