@@ -389,3 +389,42 @@ def plot_spectra(result, *, units=None) -> Figure:
         ax.set_xlabel("frequency [Hz]", fontsize=8)
     fig.suptitle("power spectral densities (Welch), maneuver 1", fontsize=10)
     return fig
+
+
+def plot_input_energy_spectra(spectra, *, bands=None, title: str | None = None) -> Figure:
+    """Normalised energy spectra of designed inputs, with their useful bandwidth shaded.
+
+    Parameters
+    ----------
+    spectra : mapping of str to aerosid.design.spectra.Spectrum
+        One spectrum per input channel (e.g. from
+        :func:`aerosid.design.spectra.energy_spectrum`); each is drawn normalised to
+        its own peak, :math:`E(\\omega)/\\max E`, against :math:`\\omega` [rad/s].
+    bands : mapping of str to aerosid.design.spectra.Band, optional
+        Band per channel to shade (e.g. ``spectrum.bandwidth(0.5)``).
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    bands = dict(bands or {})
+    fig = Figure(figsize=(6.0, 3.6), layout="constrained")
+    ax = fig.subplots()
+    for k, (name, sp) in enumerate(dict(spectra).items()):
+        color = f"C{k % 10}"
+        ax.plot(sp.omega, sp.normalised, lw=1.0, color=color, label=name)
+        band = bands.get(name)
+        if band is not None:
+            ax.axvspan(band.low, band.high, color=color, alpha=0.12, lw=0)
+            ax.axhline(band.level, color="0.5", lw=0.5, ls=":")
+    ax.set_xlabel("angular frequency ω [rad/s]", fontsize=8)
+    ax.set_ylabel("energy / peak energy", fontsize=8)
+    ax.set_ylim(0.0, 1.05)
+    ax.set_xlim(left=0.0)
+    ax.tick_params(labelsize=7)
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title(title or "normalised input energy spectra", fontsize=9)
+    return fig
