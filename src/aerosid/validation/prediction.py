@@ -200,7 +200,7 @@ class SplitValidation:
     Attributes
     ----------
     identification : EstimationResult
-        Estimate from the samples with ``t < split_time``.
+        Estimate from the samples with ``t <= split_time``.
     prediction : EstimationResult
         The frozen model over the samples with ``t >= split_time`` (simulated over
         the whole record from the identified initial state).
