@@ -74,9 +74,9 @@ def _covariance(M: np.ndarray):
 
 
 def _result(problem, theta, ys, R, cost, costs, thetas, iterations, status, message, method,
-            options, M=None, extras=None) -> EstimationResult:
-    if M is None:
-        _, M, _ = problem.information(theta, np.linalg.inv(R))
+            options, extras=None) -> EstimationResult:
+    _, M, _ = problem.information(theta, np.linalg.inv(R),
+                                  sensitivities=options.get("sensitivities", "exact"))
     cov, ok = _covariance(M)
     if not ok and status is Status.CONVERGED:
         status = Status.SINGULAR
@@ -112,7 +112,8 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
     with iteration_progress("output error", progress) as report:
         report(0, cost)
         while it < max_iter:
-            ys_, M, g = problem.information(theta, np.linalg.inv(R))
+            _, M, g = problem.information(theta, np.linalg.inv(R),
+                                          sensitivities=options["sensitivities"])
             active = _active_set(theta, g, lo, hi)
             accepted = False
             for attempt in range(optimizer.max_tries):
@@ -211,6 +212,7 @@ def output_error(
     tol_cost: float = 1e-4,
     tol_param: float = 1e-9,
     integrator: str = "rk4",
+    sensitivities: str = "exact",
     stabilization=None,
     progress: bool | None = None,
 ) -> EstimationResult:
@@ -255,6 +257,9 @@ def output_error(
         Convergence on the largest relative parameter change.
     integrator : {'rk4', 'exact'}
         See :mod:`aerosid.models.simulate`.
+    sensitivities : {'exact', 'fd'}
+        Exact forward-mode sensitivities (default) or central finite differences
+        (as the peers use; for comparison only).
     stabilization : array_like, shape (n_states, n_outputs), optional
         Fixed gain K of output error with artificial stabilisation for open-loop
         unstable models: the state is corrected by ``K (z − y)`` after each step.
@@ -281,6 +286,8 @@ def output_error(
     if optimizer not in (*OPTIMIZERS, "nelder-mead"):
         raise EstimationError(f"optimizer must be one of {[*OPTIMIZERS, 'nelder-mead']}, "
                               f"got {optimizer!r}")
+    if sensitivities not in ("exact", "fd"):
+        raise EstimationError(f"sensitivities must be 'exact' or 'fd', got {sensitivities!r}")
     if not (isinstance(max_iter, int) and max_iter >= 0):
         raise EstimationError(f"max_iter must be a non-negative integer, got {max_iter!r}")
     problem = build_problem(
@@ -290,6 +297,7 @@ def output_error(
         integrator=integrator, stabilization=stabilization)
     options = {"optimizer": optimizer, "noise": noise, "max_iter": max_iter,
                "tol_cost": tol_cost, "tol_param": tol_param, "integrator": integrator,
+               "sensitivities": sensitivities,
                "stabilized": stabilization is not None}
     full_R = noise == "full"
     if optimizer == "nelder-mead":

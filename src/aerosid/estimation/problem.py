@@ -82,8 +82,12 @@ class Problem:
         return [np.asarray(sim.outputs(self.full_vector(m, theta), m.time, m.inputs, m.measured))
                 for m in self.maneuvers]
 
-    def information(self, theta, weight):
-        """Outputs, information matrix Σ Jᵀ W J and gradient Σ Jᵀ W e over all maneuvers."""
+    def information(self, theta, weight, *, sensitivities: str = "exact"):
+        """Outputs, information matrix Σ Jᵀ W J and gradient Σ Jᵀ W e over all maneuvers.
+
+        ``sensitivities='fd'`` uses central finite differences instead of the exact
+        forward-mode derivatives (for comparison with the peers only).
+        """
         n = len(self.free)
         M, g, ys = np.zeros((n, n)), np.zeros(n), []
         theta = np.asarray(theta)
@@ -91,8 +95,17 @@ class Problem:
             if not m.positions:
                 ys.append(np.asarray(self.simulator.outputs(m.full, m.time, m.inputs, m.measured)))
                 continue
-            y, Mk, gk = self.simulator.information(theta[m.theta_index], m.full, m.time,
-                                                   m.inputs, m.measured, weight, m.positions)
+            sub = theta[m.theta_index]
+            if sensitivities == "exact":
+                y, Mk, gk = self.simulator.information(sub, m.full, m.time, m.inputs,
+                                                       m.measured, weight, m.positions)
+            else:
+                y, J = self.simulator.jacobian(sub, m.full, m.time, m.inputs, m.measured,
+                                               m.positions, method="fd")
+                y, J = np.asarray(y), np.asarray(J)
+                WJ = np.einsum("ij,nja->nia", weight, J)
+                Mk = np.einsum("nia,nib->ab", J, WJ)
+                gk = np.einsum("nia,ni->a", WJ, m.measured - y)
             ix = m.theta_index
             np.add.at(M, (ix[:, None], ix[None, :]), np.asarray(Mk))
             np.add.at(g, ix, np.asarray(gk))

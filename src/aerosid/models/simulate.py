@@ -252,6 +252,7 @@ class Simulator:
         """
         positions = tuple(int(i) for i in positions)
         sub = jnp.asarray(sub, dtype=jnp.float64)
+        full = jnp.asarray(full, dtype=jnp.float64)
         if method == "exact":
             return self._jac(sub, full, t, u, z, positions=positions)
         if method != "fd":
