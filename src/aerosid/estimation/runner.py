@@ -27,6 +27,7 @@ METHODS: dict[str, str] = {
     "ekf": "aerosid.estimation.recursive:run_ekf",
     "ukf": "aerosid.estimation.recursive:run_ukf",
     "rls": "aerosid.estimation.recursive:run_rls",
+    "compatibility": "aerosid.estimation.compatibility:run_compatibility",
 }
 
 
