@@ -121,7 +121,9 @@ def sensor_velocity(v_cg, omega, r):
 
 
 def sensor_acceleration(a_cg, omega, omega_dot, r):
-    """Specific force at ``r`` from the CG: :math:`a + \\dot\\Omega \\times r + \\Omega \\times (\\Omega \\times r)`.
+    """Specific force sensed at ``r`` from the CG of a rigid body.
+
+    :math:`a_r = a + \\dot\\Omega \\times r + \\Omega \\times (\\Omega \\times r)`.
 
     Parameters
     ----------
@@ -155,7 +157,10 @@ def airdata_at(v_air):
 
 
 def body_from_ned(phi, theta, psi, vec):
-    """Body-axis components of the NED vector ``vec``: :math:`L_{bn}(\\phi,\\theta,\\psi)\\,vec` (ZYX)."""
+    """Body-axis components of the NED vector ``vec``: :math:`L_{bn}(\\phi,\\theta,\\psi)\\,vec`.
+
+    ZYX Euler angles [rad]; ``vec`` is a sequence of 3 NED components.
+    """
     cf, sf, ct, st = jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.sin(theta)
     cp, sp = jnp.cos(psi), jnp.sin(psi)
     n, e, d = vec
