@@ -25,6 +25,14 @@ HFB320_X0 = {"V": 106.023, "alpha": 0.111685, "theta": 0.104887, "q": -0.0033265
 ATTAS_START = {"Z_alpha": -0.213832, "Z_q": 2.78189e-2, "M_alpha": -2.73646, "M_q": -1.08034}
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _compilation_cache(tmp_path_factory):
+    """Keep JAX's persistent cache of ``aerosid modes``/``run`` out of the user's cache folder."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("AEROSID_CACHE_DIR", str(tmp_path_factory.mktemp("jax_cache")))
+        yield
+
+
 def modes_json(capsys, *args) -> dict:
     assert main(["modes", *map(str, args), "--json"]) == 0
     return json.loads(capsys.readouterr().out)
@@ -166,9 +174,8 @@ def test_attas_result_at_the_estimates(capsys, tmp_path):
 
 
 @pytest.mark.slow
-def test_attas_run_then_modes_at_the_estimates(capsys, tmp_path, monkeypatch):
+def test_attas_run_then_modes_at_the_estimates(capsys, tmp_path):
     shared_file("fvsysid/fAttasElv1.mat")
-    monkeypatch.setenv("AEROSID_CACHE_DIR", str(tmp_path / "cache"))
     assert main(["run", str(ATTAS_CASE), "--quiet", "--json", "--output", str(tmp_path)]) == 0
     est = {k: v["value"] for k, v in json.loads(capsys.readouterr().out)["parameters"].items()}
     out = modes_json(capsys, tmp_path / "result.json")
