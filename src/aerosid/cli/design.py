@@ -5,12 +5,12 @@ A thin layer over :mod:`aerosid.design`: it builds the signal object
 uniform grid ``t = 0, dt, ... , start + duration + tail`` and writes
 
 * ``OUT.csv``: a header row ``time,<channel>...``, a units row ``s,rad...`` and one
-  row per sample, values in SI units and radians (``aerosid inspect`` and
-  :func:`aerosid.io.read` read it back), or
+  row per sample, values in SI units and radians (:func:`aerosid.io.writers.write_csv`;
+  ``aerosid inspect`` and :func:`aerosid.io.read` read it back losslessly), or
 * ``OUT.json``: ``{"signal", "parameters", "summary", "time", "channels":
   {name: {"unit", "values"}}}``,
 
-both atomically (:func:`aerosid.io.results.write_text`). It prints a short summary:
+both atomically. It prints a short summary:
 duration, relative peak factor of the samples and the useful bandwidth of the
 energy spectrum (:func:`aerosid.design.spectra.energy_spectrum`, band around the
 peak above ``--level`` of the peak energy; for multisines, whose energy sits in
@@ -282,24 +282,11 @@ def _print_summary(summary: dict) -> None:
               f"range {c['min']:.4g} … {c['max']:.4g} rad")
 
 
-# ---------------------------------------------------------------------------- output
-def format_csv(data) -> str:
-    """CSV text of a :class:`~aerosid.data.FlightData`: header, units row, one row per sample.
-
-    Values are written with Python's shortest round-trip representation, so reading
-    the file back (:func:`aerosid.io.read`) gives the same float64 numbers.
-    """
-    lines = [",".join(["time", *(c.name for c in data.channels)]),
-             ",".join(["s", *(c.unit for c in data.channels)])]
-    table = np.column_stack([data.time, data.values])
-    lines.extend(",".join(map(repr, row)) for row in table.tolist())
-    return "\n".join(lines) + "\n"
-
-
 def run(args) -> int:
     """Execute ``aerosid design`` for parsed ``args``; returns the exit status."""
     from aerosid.data import FlightData
     from aerosid.io.results import write_text
+    from aerosid.io.writers import write_csv
 
     signals, params, scale = build(args)
     names = _names(args, len(signals))
@@ -325,7 +312,7 @@ def run(args) -> int:
                "channels": {k: {"unit": "rad", "values": v.tolist()} for k, v in values.items()}}
         write_text(args.output, json.dumps(doc, indent=1, allow_nan=False))
     else:
-        write_text(args.output, format_csv(data))
+        write_csv(args.output, data)
     if args.plot:
         from aerosid.report.figures import plot_input_energy_spectra, save_figure
 
