@@ -519,14 +519,23 @@ def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, update_from, kc_max, f
             M, g, kc, G = _information(fp, theta, R)
             active = ((theta <= lo) & (g < 0)) | ((theta >= hi) & (g > 0))
             delta = solve_step(M, g, active)
-            delta, act = constrained_step(M, g, delta, G, kc_max - kc)
+            free_step = delta
+            delta, act = constrained_step(M, g, free_step, G, kc_max - kc)
             n_active = len(act)
-            accepted = False
-            for attempt in range(11):
-                trial = np.clip(theta + delta * 0.5**attempt, lo, hi)
-                out_t, R_t, cost_t = _evaluate(fp, trial, R, full_R)
-                if cost_t <= cost:
-                    accepted = True
+            accepted, tries = False, [delta]
+            if act and np.any(kc > kc_max):
+                # fallback when restoring a constraint violated by linearisation error
+                # costs likelihood: only forbid its further growth
+                tries.append(constrained_step(M, g, free_step, G,
+                                              np.maximum(kc_max - kc, 0.0))[0])
+            for delta in tries:
+                for attempt in range(11):
+                    trial = np.clip(theta + delta * 0.5**attempt, lo, hi)
+                    out_t, R_t, cost_t = _evaluate(fp, trial, R, full_R)
+                    if cost_t <= cost:
+                        accepted = True
+                        break
+                if accepted:
                     break
             if not accepted:
                 status = Status.STALLED if math.isfinite(cost_t) else Status.DIVERGED
