@@ -157,6 +157,9 @@ def test_errors_exit_2_with_a_message(capsys, tmp_path, args, message):
     assert not (tmp_path / "u.csv").exists()
 
 
-def test_bad_output_extension(capsys, tmp_path):
+def test_bad_output_extension_and_plot_folder(capsys, tmp_path):
     assert main(["design", "pulse", "--step-time", "1", "-o", str(tmp_path / "u.txt")]) == 2
     assert "must end in .csv or .json" in capsys.readouterr().err
+    assert main(["design", "pulse", "--step-time", "1", "-o", str(tmp_path / "u.csv"),
+                 "--plot", str(tmp_path / "no" / "p.png")]) == 2
+    assert "does not exist" in capsys.readouterr().err

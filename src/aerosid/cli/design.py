@@ -129,6 +129,8 @@ def _check_options(args) -> None:
     suffix = Path(args.output).suffix.lower()
     if suffix not in (".csv", ".json"):
         raise OptionError(f"-o {args.output}: the output must end in .csv or .json")
+    if args.plot and not Path(args.plot).resolve().parent.is_dir():
+        raise OptionError(f"--plot {args.plot}: folder {Path(args.plot).parent} does not exist")
 
 
 def _names(args, n: int) -> list[str]:
