@@ -80,7 +80,7 @@ def test_hfb320_modes_at_trim_against_independent_eigen_solution(trimmed):
     assert sp.zeta == pytest.approx(0.410, abs=2e-3)
     assert ph.omega_n == pytest.approx(0.1434, abs=5e-4)
     assert ph.zeta == pytest.approx(0.067, abs=2e-3)
-    assert ph.magnitude[0] == 1.0  # phugoid dominated by airspeed
+    assert ph.magnitude[0] == pytest.approx(1.0, abs=1e-12)  # phugoid dominated by airspeed
     assert np.argmax(sp.magnitude) == 3  # short period dominated by pitch rate [deg/s]
 
 

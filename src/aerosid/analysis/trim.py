@@ -29,6 +29,7 @@ Stevens, B. L., Lewis, F. L., Johnson, E. N., *Aircraft Control and Simulation*,
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -297,15 +298,34 @@ def linearise(model, x0, u0, *, parameters: Mapping[str, float] | None = None,
     pp = _params(model, parameters)
     x = jnp.asarray(_named_vector(x0, model.states, "x0", model))
     u = jnp.asarray(_named_vector(u0, model.inputs, "u0", model))
-    f = lambda xx, uu: model.f(t, xx, uu, pp)
-    h = lambda xx, uu: model.h(t, xx, uu, pp)
-    A, B = jax.jacfwd(f, argnums=(0, 1))(x, u)
-    C, D = jax.jacfwd(h, argnums=(0, 1))(x, u)
-    out = [np.asarray(m, dtype=np.float64) for m in (A, B, C, D)]
+    *mats, y0 = _jacobians(model)(x, u, pp, float(t))
+    out = [np.asarray(m, dtype=np.float64) for m in mats]
     if not all(np.all(np.isfinite(m)) for m in out):
         raise ModelError(f"{model.name}: non-finite Jacobian at the operating point")
     return Linearisation(*out, tuple(model.states), tuple(model.inputs), tuple(model.outputs),
-                         np.asarray(x), np.asarray(u), np.asarray(h(x, u)))
+                         np.asarray(x), np.asarray(u), np.asarray(y0))
+
+
+_JACOBIANS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _jacobians(model):
+    """One compiled ``(x, u, p, t) -> (A, B, C, D, y)`` per model, reused across calls."""
+    fn = _JACOBIANS.get(model)
+    if fn is None:
+        def jacobians(x, u, p, t):
+            def f(xx, uu):
+                return model.f(t, xx, uu, p)
+
+            def h(xx, uu):
+                return model.h(t, xx, uu, p)
+
+            A, B = jax.jacfwd(f, argnums=(0, 1))(x, u)
+            C, D = jax.jacfwd(h, argnums=(0, 1))(x, u)
+            return A, B, C, D, h(x, u)
+
+        fn = _JACOBIANS[model] = jax.jit(jacobians)
+    return fn
 
 
 def split_subsystems(lin: Linearisation, *, longitudinal_inputs: Sequence[str] | None = None,
