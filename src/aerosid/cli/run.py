@@ -36,6 +36,8 @@ def _validate(case, result):
     from aerosid.io.case import load_model, read_case_data
     from aerosid.validation import predict
 
+    if not case.validation:
+        return None, {}
     model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
     out = {}
     for spec, d in zip(case.validation, read_case_data(case.validation), strict=True):

@@ -23,6 +23,8 @@ __all__ = ["METHODS", "case_keywords", "run_case"]
 # method name -> "module:function" taking a Case and returning a result object
 METHODS: dict[str, str] = {
     "output_error": "aerosid.estimation.runner:run_output_error",
+    "least_squares": "aerosid.estimation.case_methods:run_least_squares",
+    "stepwise": "aerosid.estimation.case_methods:run_stepwise",
     "filter_error": "aerosid.estimation.filter_error:run_filter_error",
     "ekf": "aerosid.estimation.recursive:run_ekf",
     "ukf": "aerosid.estimation.recursive:run_ukf",

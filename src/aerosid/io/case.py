@@ -25,7 +25,9 @@ from aerosid.errors import CaseFileError
 __all__ = ["Case", "DataSpec", "load_case", "load_model", "read_case_data"]
 
 _TOP_KEYS = {"name", "description", "output", "data", "model", "parameters", "initial_state",
-             "biases", "method", "validation"}
+             "biases", "method", "validation", "regression"}
+# methods that need no [model] table (equation error: the regression is in [regression])
+_MODEL_FREE = {"least_squares", "stepwise"}
 
 
 @dataclass(frozen=True)
@@ -48,7 +50,7 @@ class Case:
     path: Path
     name: str
     data: tuple[DataSpec, ...]
-    model: str
+    model: str | None
     model_options: Mapping[str, Any]
     method: str
     method_options: Mapping[str, Any]
@@ -117,18 +119,18 @@ def load_case(path) -> Case:
     defaults = {k: data[k] for k in ("preset", "channel_map", "units", "variable") if k in data}
     if "files" not in data:
         raise CaseFileError(f"{path}: [data] needs 'files'")
-    model = _table(doc, "model", path, required=True)
-    if not isinstance(model.get("source"), str):
-        raise CaseFileError(f"{path}: [model] needs source = \"module:function\"")
     method = dict(_table(doc, "method", path, required=True))
     name = method.pop("name", None)
     if not isinstance(name, str):
         raise CaseFileError(f"{path}: [method] needs name = \"output_error\" (or another method)")
+    model = _table(doc, "model", path, required=name not in _MODEL_FREE)
+    if (model or name not in _MODEL_FREE) and not isinstance(model.get("source"), str):
+        raise CaseFileError(f"{path}: [model] needs source = \"module:function\"")
     validation = _table(doc, "validation", path)
     return Case(
         path=path, name=str(doc.get("name", path.stem)), data=_data_specs(
             data["files"], base, path, "data", defaults),
-        model=model["source"], model_options=dict(model.get("options", {})),
+        model=model.get("source"), model_options=dict(model.get("options", {})),
         method=name, method_options=method,
         output=(base / str(doc.get("output", f"out/{path.stem}"))).resolve(),
         inputs=dict(model.get("inputs", {})), outputs=dict(model.get("outputs", {})),
