@@ -130,3 +130,26 @@ def test_front_door_errors(truth):
         compatibility_check(data, channels={"alfa": "alpha"})
     with pytest.raises(ChannelError, match="'theta'"):
         compatibility_check(data.select(["ax", "az", "p", "q", "r", "v", "phi", "V", "alpha"]))
+
+
+def test_accelerometer_away_from_cg_with_differentiated_rates(truth):
+    """Accelerometer 1.5 m ahead of and 0.3 m below the CG; pdot, qdot, rdot differentiated."""
+    from aerosid.models.kinematics import sensor_acceleration
+
+    model, u, x, _ = truth
+    r_acc = (1.5, 0.0, 0.3)
+    data = _flight(truth, 7, {"ax": 0.12, "az": 0.15, "q": -0.003}, {"alpha_scale": 0.05,
+                                                                    "theta_scale": 0.02})
+    omega = [u[n] for n in ("p", "q", "r")]
+    wdot = [np.gradient(w, T, edge_order=2) for w in omega]
+    extra = sensor_acceleration((0.0, 0.0, 0.0), omega, wdot, r_acc)
+    data = data.with_channels({n: data[n] + extra[i] for i, n in enumerate(("ax", "ay", "az"))})
+    res = compatibility_check(data, longitudinal=True, positions={"acc": r_acc}, progress=False)
+    assert "qdot" in res.estimation.inputs
+    truth_ = {"ax_bias": 0.12, "az_bias": 0.15, "q_bias": -0.003, "alpha_scale": 0.05,
+              "theta_scale": 0.02}
+    for name, value in truth_.items():
+        assert abs(res.errors[name] - value) < 3 * res.std[name], name
+    # ignoring the lever arm biases the accelerometer estimates
+    naive = compatibility_check(data, longitudinal=True, progress=False)
+    assert abs(naive.errors["az_bias"] - 0.15) > 3 * naive.std["az_bias"]

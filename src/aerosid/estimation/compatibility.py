@@ -30,6 +30,7 @@ F-18 HARV record); use ``'ab3'`` to compare with SIDPAC's ``dcmp``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 from typing import Any
@@ -149,6 +150,14 @@ def _run_output_error(model, data, *, integrator, **keywords) -> EstimationResul
                "integrator": "ab3", "sensitivities": "exact", "stabilized": False}
     return oe._gauss_newton_family(problem, OPTIMIZERS[optimizer](), full_R=False,
                                    options=options, **opts)
+
+
+@functools.lru_cache(maxsize=32)
+def _model(longitudinal, lateral_inputs, altitude, wind, positions, g):
+    """One model object per structure, so its compiled simulation is reused across checks."""
+    return flight_path_reconstruction(
+        longitudinal=longitudinal, lateral_inputs=lateral_inputs, altitude=altitude, wind=wind,
+        positions=dict(positions), g=g)
 
 
 # ----------------------------------------------------------------------------- data
@@ -436,9 +445,9 @@ def compatibility_check(
     if model is None:
         from aerosid.atmosphere import G0
 
-        model = flight_path_reconstruction(
-            longitudinal=longitudinal, lateral_inputs=lateral_inputs, altitude=altitude,
-            wind=wind, positions=positions, g=G0 if g is None else g)
+        pos = tuple(sorted((k, tuple(float(c) for c in v)) for k, v in (positions or {}).items()))
+        model = _model(bool(longitudinal), bool(lateral_inputs), bool(altitude), bool(wind), pos,
+                       float(G0 if g is None else g))
     elif model.metadata.get("kind") != "flight_path_reconstruction":
         raise EstimationError("compatibility_check: model must come from "
                               "aerosid.models.kinematics.flight_path_reconstruction")
