@@ -134,7 +134,6 @@ def _constant_value(expression, values: Mapping[str, float], label: str) -> floa
 
 @dataclass(frozen=True)
 class _Row:
-    dependent: str
     known: list            # [(coefficient a, regressor key)]
     columns: dict          # parameter -> [(coefficient b, regressor key)]
 
@@ -158,7 +157,7 @@ def _plan_row(row_items, free: set, values: Mapping[str, float]) -> _Row:
         if a != 0.0:
             known.append((a, key))
         columns.setdefault(name, []).append((b, key))
-    return _Row("", known, columns)
+    return _Row(known, columns)
 
 
 # ---------------------------------------------------------------------------- signals
@@ -400,8 +399,9 @@ def startup_values(
         raise OptionError(f"startup_values: smooth_regressors=True needs derivatives='savgol' "
                           f"(its smoothing twin), got derivatives={derivatives!r}")
     smoother = _savgol_smoother(dict(derivative_options or {})) if smooth_regressors else None
-    dchan = _mapping(derivative_channels, model.states, "derivative_channels")
-    dchan = {k: v for k, v in dchan.items() if derivative_channels and k in derivative_channels}
+    dchan = {k: v for k, v in _mapping(derivative_channels, model.states,
+                                        "derivative_channels").items()
+             if k in (derivative_channels or {})}
     if derivatives is None:
         missing = [s for s in model.states if s not in dchan]
         if missing:
