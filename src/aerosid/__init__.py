@@ -87,6 +87,9 @@ _LAZY = {
     "fit_metrics": "aerosid.validation",
     "ljung_box": "aerosid.validation",
     "corrected_bounds": "aerosid.validation",
+    "metrics_table": "aerosid.validation",
+    # report
+    "write_report": "aerosid.report.html",
 }
 
 __all__ = [
