@@ -79,6 +79,7 @@ _LAZY = {
     "inflight_coefficients": "aerosid.estimation.inflight",
     "clip": "aerosid.estimation.collinearity",
     "collinearity_diagnostics": "aerosid.estimation.collinearity",
+    "startup_values": "aerosid.estimation.startup",
     "EstimationResult": "aerosid.estimation",
     "Status": "aerosid.estimation",
     # validation
