@@ -153,3 +153,16 @@ def test_accelerometer_away_from_cg_with_differentiated_rates(truth):
     # ignoring the lever arm biases the accelerometer estimates
     naive = compatibility_check(data, longitudinal=True, progress=False)
     assert abs(naive.errors["az_bias"] - 0.15) > 3 * naive.std["az_bias"]
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "ab3"])
+def test_time_shift_of_alpha_is_estimated(truth, integrator):
+    data = _flight(truth, 9, {"ax": 0.12, "az": 0.15, "q": -0.003}, {})
+    late = np.interp(T - 0.06, T, data["alpha"])           # vane signal 60 ms late
+    data = data.with_channels({"alpha": late}).slice(0.2, None)
+    res = compatibility_check(data, longitudinal=True, estimate=["ax_bias", "az_bias", "q_bias"],
+                              output_delay={"alpha": 0.02}, integrator=integrator,
+                              progress=False)
+    assert res.estimation.options["integrator"] == integrator
+    assert abs(res.estimation.values["delay_alpha"] - 0.06) < max(3 * res.std["delay_alpha"],
+                                                                 2e-3)
