@@ -139,3 +139,17 @@ def test_model_table_still_required_for_output_error(tmp_path, capsys):
     shared_file("sidpac/swr_demo_data.mat")
     rc = main(["run", str(_case(tmp_path, '[method]\nname = "stepwise"\n')), "--json"])
     assert rc == 2 and "[regression]" in capsys.readouterr().err
+
+
+def test_recursive_rls_case_runs_without_a_report(tmp_path, capsys):
+    """Recursive results have no time-history fits: run writes result.json and says so."""
+    data = shared_file("fvsysid/hfb320_1_10.asc")
+    case = tmp_path / "rls.toml"
+    case.write_text(f'[data]\nfiles = ["{data}"]\npreset = "fvsysid-hfb320"\n'
+                    '[model]\nsource = "aerosid.models.library:short_period"\n'
+                    '[method]\nname = "rls"\noutput = "qdot"\n'
+                    'regressors = ["alpha", "q", "de"]\nconstant = true\nforgetting = 1.0\n')
+    assert main(["run", str(case), "--output", str(tmp_path / "out")]) == 0
+    assert "no HTML report for rls" in capsys.readouterr().err
+    assert (tmp_path / "out" / "result.json").is_file()
+    assert not (tmp_path / "out" / "report.html").exists()

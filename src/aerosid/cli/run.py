@@ -67,7 +67,11 @@ def run(args) -> int:
     if validation:
         record["validation"] = {k: v.to_dict() for k, v in validation.items()}
     write_json(out_dir / "result.json", record)
-    if not args.no_report:
+    from aerosid.estimation.results import EstimationResult
+
+    if not isinstance(result, EstimationResult):  # recursive results: parameter histories only
+        print(f"no HTML report for {case.method} results (result.json only)", file=sys.stderr)
+    elif not args.no_report:
         from aerosid.cli.report import write_run_report
 
         report = write_run_report(record, out_dir / "report.html", result=result,
