@@ -71,6 +71,9 @@ _LAZY = {
     # estimation
     "output_error": "aerosid.estimation",
     "filter_error": "aerosid.estimation.filter_error",
+    "ekf": "aerosid.estimation.recursive",
+    "ukf": "aerosid.estimation.recursive",
+    "rls": "aerosid.estimation.recursive",
     "least_squares": "aerosid.estimation.regression",
     "least_squares_data": "aerosid.estimation.regression",
     "stepwise": "aerosid.estimation.stepwise",
