@@ -111,3 +111,12 @@ def test_simulate_rejects_wrong_input_shape_and_unknown_parameter():
         simulate(m, np.arange(4) * 0.1, np.zeros((4, 3)))
     with pytest.raises(ModelError, match="unknown parameter"):
         simulate(m, np.arange(4) * 0.1, np.zeros((4, 1)), parameters={"Mq": 1.0})
+
+
+def test_ab3_integrator_is_third_order_and_close_to_rk4():
+    errors = [np.linalg.norm(np.subtract(*_free_response(dt, integrator="ab3")))
+              for dt in (0.02, 0.01, 0.005)]
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(orders - 3.0) < 0.3), orders
+    with pytest.raises(ModelError, match="integrator"):
+        _free_response(0.1, integrator="euler")

@@ -35,12 +35,11 @@ from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 from typing import Any
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.data import FlightData
 from aerosid.errors import CaseFileError, ChannelError, EstimationError
+from aerosid.estimation.output_error import output_error
 from aerosid.estimation.results import EstimationResult
 from aerosid.models.kinematics import (
     OUTPUT_ERRORS,
@@ -49,7 +48,6 @@ from aerosid.models.kinematics import (
     sensor_acceleration,
     sensor_velocity,
 )
-from aerosid.models.simulate import Simulator, _delayed
 
 __all__ = [
     "DEFAULT_ESTIMATES",
@@ -70,86 +68,6 @@ DEFAULT_ESTIMATES = {
 #: standard names the check looks up in the data (through ``channels``)
 SIGNALS = ("ax", "ay", "az", "p", "q", "r", "pdot", "qdot", "rdot",
            "V", "alpha", "beta", "phi", "theta", "psi", "h", "v")
-
-
-# ----------------------------------------------------------------------------- integrator
-def ab3_states(f, t, u, x0, p):
-    """SIDPAC ``adamb3``: 2 midpoint RK2 steps, then 3rd-order Adams–Bashforth (pure JAX).
-
-    Parameters
-    ----------
-    f : callable ``f(t, x, u, p)``
-    t : array, shape (N,)
-    u : array, shape (N, n_u)
-    x0 : array, shape (n_x,)
-    p : mapping of parameter values
-
-    Returns
-    -------
-    array, shape (N, n_x)
-    """
-    f0 = f(t[0], x0, u[0], p)
-
-    def step(carry, k_inputs):
-        x, f1, f2 = carry
-        k, tk, dt, uk, uk1 = k_inputs
-        fk = f(tk, x, uk, p)
-        rk2 = x + dt * f(tk + 0.5 * dt, x + 0.5 * dt * fk, 0.5 * (uk + uk1), p)
-        ab3 = x + dt / 12.0 * (23.0 * fk - 16.0 * f1 + 5.0 * f2)
-        xn = jnp.where(k < 2, rk2, ab3)
-        return (xn, fk, f1), xn
-
-    ks = jnp.arange(t.shape[0] - 1)
-    _, xs = jax.lax.scan(step, (x0, f0, f0), (ks, t[:-1], jnp.diff(t), u[:-1], u[1:]))
-    return jnp.concatenate([x0[None, :], xs], axis=0)
-
-
-class _AB3Simulator(Simulator):
-    """:class:`~aerosid.models.simulate.Simulator` integrating with :func:`ab3_states`."""
-
-    def __init__(self, model, layout):
-        super().__init__(model, layout)
-        self.integrator = "ab3"
-
-    def _trajectory(self, full, t, u, z):
-        model, lay = self.model, self.layout
-        p, x0, by, di, do = lay.split(full)
-        if lay.input_delays:
-            idx = jnp.array([model.inputs.index(n) for n in lay.input_delays])
-            u = u.at[:, idx].set(_delayed(t, u[:, idx], di))
-        xs = ab3_states(model.f, t, u, x0, p)
-        y = jax.vmap(lambda tk, xk, uk: model.h(tk, xk, uk, p))(t, xs, u) + by
-        if lay.output_delays:
-            idx = jnp.array([model.outputs.index(n) for n in lay.output_delays])
-            y = y.at[:, idx].set(_delayed(t, y[:, idx], do))
-        return xs, y
-
-
-def _run_output_error(model, data, *, integrator, **keywords) -> EstimationResult:
-    import importlib
-
-    oe = importlib.import_module("aerosid.estimation.output_error")
-
-    if integrator == "rk4":
-        return oe.output_error(model, data, integrator="rk4", **keywords)
-    if integrator != "ab3":
-        raise EstimationError(f"compatibility_check: integrator must be 'rk4' or 'ab3', "
-                              f"got {integrator!r}")
-    from aerosid.estimation.optimizers import OPTIMIZERS
-    from aerosid.estimation.problem import build_problem
-
-    optimizer = keywords.pop("optimizer")
-    opts = {k: keywords.pop(k) for k in ("max_iter", "tol_cost", "tol_param", "progress")}
-    if optimizer not in OPTIMIZERS:
-        raise EstimationError(f"compatibility_check: optimizer must be one of "
-                              f"{sorted(OPTIMIZERS)} with integrator 'ab3', got {optimizer!r}")
-    problem = build_problem(model, data, integrator="rk4", **keywords)
-    problem = dataclasses.replace(problem, simulator=_AB3Simulator(model, problem.layout))
-    options = {"optimizer": optimizer, "noise": "diagonal", "max_iter": opts["max_iter"],
-               "tol_cost": opts["tol_cost"], "tol_param": opts["tol_param"],
-               "integrator": "ab3", "sensitivities": "exact", "stabilized": False}
-    return oe._gauss_newton_family(problem, OPTIMIZERS[optimizer](), full_R=False,
-                                   options=options, **opts)
 
 
 @functools.lru_cache(maxsize=32)
@@ -476,7 +394,7 @@ def compatibility_check(
         for o, v in _true_outputs(model, x0_values[0], u0).items():
             start.setdefault(f"{o}_ref", v)
     fixed = sorted(names - set(estimate))
-    result = _run_output_error(
+    result = output_error(
         model, prepared, integrator=integrator, parameters=start, fixed=fixed,
         x0=x0_values, x0_free=x0_free, input_delay=input_delay, output_delay=output_delay,
         optimizer=optimizer, max_iter=max_iter, tol_cost=tol_cost, tol_param=tol_param,

@@ -255,7 +255,7 @@ def output_error(
         Convergence on the relative change of det R.
     tol_param : float
         Convergence on the largest relative parameter change.
-    integrator : {'rk4', 'exact'}
+    integrator : {'rk4', 'exact', 'ab3'}
         See :mod:`aerosid.models.simulate`.
     sensitivities : {'exact', 'fd'}
         Exact forward-mode sensitivities (default) or central finite differences

@@ -11,7 +11,8 @@ stages the mean :math:`\\tfrac12(u(t_k) + u(t_{k+1}))` and the last stage
 sample intervals are allowed. For :class:`~aerosid.models.linear.LinearModel`
 the ``"exact"`` integrator discretises exactly for inputs that are linear
 between samples (first-order hold, via the matrix exponential of an augmented
-matrix); it needs a uniform grid.
+matrix); it needs a uniform grid. ``"ab3"`` is SIDPAC's third-order
+Adams–Bashforth scheme (``adamb3``), offered only to reproduce SIDPAC results.
 
 Parameter vector
 ----------------
@@ -130,6 +131,33 @@ def _rk4_states(f, t, u, x0, p, correct):
     return jnp.concatenate([x0[None, :], xs], axis=0)
 
 
+def _ab3_states(f, t, u, x0, p, correct):
+    """SIDPAC's ``adamb3``: two midpoint RK2 steps, then 3rd-order Adams–Bashforth.
+
+    :math:`x_{k+1} = x_k + \\tfrac{\\Delta t}{12}(23 f_k - 16 f_{k-1} + 5 f_{k-2})`
+    with the inputs at the sample times (the RK2 start-up steps use the input mean
+    at the midpoint). Offered to reproduce SIDPAC results; RK4 is more accurate.
+    """
+    f0 = f(t[0], x0, u[0], p)
+
+    def step(carry, k_inputs):
+        x, f1, f2 = carry
+        k, tk, dt, uk, uk1 = k_inputs
+        fk = f(tk, x, uk, p)
+        rk2 = x + dt * f(tk + 0.5 * dt, x + 0.5 * dt * fk, 0.5 * (uk + uk1), p)
+        ab3 = x + dt / 12.0 * (23.0 * fk - 16.0 * f1 + 5.0 * f2)
+        xn = correct(k + 1, jnp.where(k < 2, rk2, ab3))
+        return (xn, fk, f1), xn
+
+    ks = jnp.arange(t.shape[0] - 1)
+    _, xs = jax.lax.scan(step, (x0, f0, f0), (ks, t[:-1], jnp.diff(t), u[:-1], u[1:]))
+    return jnp.concatenate([x0[None, :], xs], axis=0)
+
+
+#: integrators for any model: name -> states(f, t, u, x0, p, correct)
+INTEGRATORS = {"rk4": _rk4_states, "ab3": _ab3_states}
+
+
 def _exact_linear_states(matrices, biases, t, u, x0, p, correct):
     """Exact discretisation for inputs linear between samples (first-order hold)."""
     A, B, _, _ = matrices(p)
@@ -164,8 +192,9 @@ class Simulator:
     model : Model
     layout : Layout
         Which entries make up the per-maneuver vector ``full``.
-    integrator : {'rk4', 'exact'}
-        ``'exact'`` needs a :class:`~aerosid.models.linear.LinearModel` and a uniform grid.
+    integrator : {'rk4', 'exact', 'ab3'}
+        ``'exact'`` needs a :class:`~aerosid.models.linear.LinearModel` and a uniform grid;
+        ``'ab3'`` is SIDPAC's Adams–Bashforth scheme (for comparisons with SIDPAC).
     stabilization : array_like, shape (n_states, n_outputs), optional
         Fixed gain K of output error with artificial stabilisation: after each
         step the state is corrected by ``K (z - y)`` (FVSysID test case 9),
@@ -173,8 +202,9 @@ class Simulator:
     """
 
     def __init__(self, model, layout: Layout, *, integrator: str = "rk4", stabilization=None):
-        if integrator not in ("rk4", "exact"):
-            raise ModelError(f"integrator must be 'rk4' or 'exact', got {integrator!r}")
+        if integrator not in (*INTEGRATORS, "exact"):
+            raise ModelError(f"integrator must be one of {[*INTEGRATORS, 'exact']}, "
+                             f"got {integrator!r}")
         if integrator == "exact" and not hasattr(model, "matrices"):
             raise ModelError(f"{model.name}: integrator 'exact' needs a LinearModel")
         self.model = model
@@ -213,7 +243,7 @@ class Simulator:
         elif self.integrator == "exact":
             xs = _exact_linear_states(model.spec["matrices"], model.biases, t, u, x0, p, correct)
         else:
-            xs = _rk4_states(model.f, t, u, x0, p, correct)
+            xs = INTEGRATORS[self.integrator](model.f, t, u, x0, p, correct)
         y = jax.vmap(lambda tk, xk, uk: h(tk, xk, uk, p))(t, xs, u) + by
         if lay.output_delays:
             idx = jnp.array([model.outputs.index(n) for n in lay.output_delays])
@@ -302,7 +332,7 @@ def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str =
         Parameter values overriding the model's start values.
     x0 : array_like, shape (n_states,), optional
         Initial state (default zeros).
-    integrator : {'rk4', 'exact'}
+    integrator : {'rk4', 'exact', 'ab3'}
 
     Returns
     -------
