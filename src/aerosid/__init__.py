@@ -39,11 +39,13 @@ _LAZY = {
     "from_si": "aerosid.units",
     "read": "aerosid.io",
     "load_case": "aerosid.io.case",
+    "write_csv": "aerosid.io.writers",
     # models
     "Model": "aerosid.models",
     "LinearModel": "aerosid.models",
     "simulate": "aerosid.models",
     "Parameter": "aerosid.models.parameters",
+    "flight_path_reconstruction": "aerosid.models.kinematics",
     # preprocess
     "differentiate": "aerosid.preprocess",
     "fourier_smooth": "aerosid.preprocess",
@@ -83,6 +85,8 @@ _LAZY = {
     "clip": "aerosid.estimation.collinearity",
     "collinearity_diagnostics": "aerosid.estimation.collinearity",
     "startup_values": "aerosid.estimation.startup",
+    "compatibility_check": "aerosid.estimation.compatibility",
+    "corrected_data": "aerosid.estimation.compatibility",
     "EstimationResult": "aerosid.estimation",
     "Status": "aerosid.estimation",
     # validation
