@@ -33,11 +33,11 @@ def _validate(case, result):
     Each validation file is predicted on its own with the identified derivatives
     frozen (:func:`aerosid.validation.predict`); labels are the file names.
     """
+    if not case.validation:
+        return None, {}
     from aerosid.io.case import load_model, read_case_data
     from aerosid.validation import predict
 
-    if not case.validation:
-        return None, {}
     model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
     out = {}
     for spec, d in zip(case.validation, read_case_data(case.validation), strict=True):
