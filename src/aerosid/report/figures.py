@@ -206,7 +206,8 @@ def plot_residuals(result, *, units=None, max_lag: int | None = None) -> Figure:
 
     ny = max(len(result.outputs), 1)
     fig = Figure(figsize=(10.5, 1.4 * ny + 1.0), layout="constrained")
-    axes = fig.subplots(ny, 2, squeeze=False, gridspec_kw={"width_ratios": [2.2, 1]})
+    axes = fig.subplots(ny, 2, sharex="col", squeeze=False,
+                        gridspec_kw={"width_ratios": [2.2, 1]})
     E = [m.residuals for m in result.maneuvers]
     n = E[0].shape[0]
     lag = max_lag if max_lag is not None else max(1, min(50, n // 5))
@@ -363,7 +364,7 @@ def plot_spectra(result, *, units=None) -> Figure:
     ncols = 2 if n > 3 else 1
     nrows = math.ceil(n / ncols)
     fig = Figure(figsize=(5.0 * ncols, 1.6 * nrows + 0.9), layout="constrained")
-    axes = fig.subplots(nrows, ncols, squeeze=False)
+    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
     flat = list(axes.T.flat) if ncols > 1 else list(axes.flat)
     for k, ax in enumerate(flat):
         if k >= len(names):
