@@ -18,7 +18,7 @@ import numpy as np
 
 from aerosid.errors import ChannelError, OptionError, TimeVectorError
 
-__all__ = ["Channel", "FlightData"]
+__all__ = ["Channel", "FlightData", "frozen_array"]
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ def _freeze(value):
     if isinstance(value, list | tuple):
         return tuple(_freeze(v) for v in value)
     if isinstance(value, np.ndarray):
-        return _readonly(value) if value.dtype.kind in "biuf" else value.copy()
+        return frozen_array(value) if value.dtype.kind in "biuf" else value.copy()
     return value
 
 
@@ -85,7 +85,8 @@ def _thaw(value):
     return value
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
+def frozen_array(a) -> np.ndarray:
+    """A float64 copy of ``a`` that cannot be written to (for immutable containers)."""
     a = np.array(a, dtype=np.float64, copy=True)
     a.flags.writeable = False
     return a
@@ -150,8 +151,8 @@ class FlightData:
                     f"value(s), first at sample {row} (t = {t[row]:g} s); pass "
                     "allow_nonfinite=True to keep them for gap handling"
                 )
-        object.__setattr__(self, "time", _readonly(t))
-        object.__setattr__(self, "values", _readonly(v))
+        object.__setattr__(self, "time", frozen_array(t))
+        object.__setattr__(self, "values", frozen_array(v))
         object.__setattr__(self, "channels", chans)
         object.__setattr__(self, "metadata", _freeze(dict(self.metadata)))
         object.__setattr__(self, "_index", {n: i for i, n in enumerate(names)})

@@ -87,7 +87,7 @@ from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.kalman import FORMS, discrete_noise, steady_state_gain
 from aerosid.estimation.optimizers import solve_step
 from aerosid.estimation.output_error import residual_covariance
-from aerosid.estimation.problem import Problem, build_problem
+from aerosid.estimation.problem import FreeParameters, Problem, build_problem
 from aerosid.estimation.progress import iteration_progress
 from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
 from aerosid.models.parameters import Parameter
@@ -101,7 +101,7 @@ GAINS = ("steady", "time-varying")
 
 # ---------------------------------------------------------------------------- problem
 @dataclass(frozen=True, eq=False)
-class FilterProblem:
+class FilterProblem(FreeParameters):
     """An output-error :class:`Problem` extended by the process-noise parameters.
 
     The free-parameter vector is ``[free parameters of base..., free F entries...]``;
@@ -120,24 +120,8 @@ class FilterProblem:
         return (*self.base.parameters, *self.noise)
 
     @property
-    def free(self) -> tuple[Parameter, ...]:
-        return tuple(p for p in self.parameters if p.free)
-
-    @property
     def n_base(self) -> int:
         return len(self.base.free)
-
-    @property
-    def theta0(self) -> np.ndarray:
-        return np.array([p.value for p in self.free], dtype=np.float64)
-
-    @property
-    def lower(self) -> np.ndarray:
-        return np.array([p.lower for p in self.free])
-
-    @property
-    def upper(self) -> np.ndarray:
-        return np.array([p.upper for p in self.free])
 
     @property
     def noise_free(self) -> np.ndarray:
@@ -163,10 +147,6 @@ class FilterProblem:
         for (i, j), v in zip(self.entries, vals, strict=True):
             F[i, j] = v
         return F
-
-    def with_values(self, theta) -> tuple[Parameter, ...]:
-        it = iter(np.asarray(theta, dtype=float).tolist())
-        return tuple(p.with_value(next(it)) if p.free else p for p in self.parameters)
 
 
 def _noise_parameters(model, process_noise, noise_fixed, bounds):

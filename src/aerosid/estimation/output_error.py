@@ -54,7 +54,8 @@ def _evaluate(problem: Problem, theta, full_R: bool):
         return ys, None, math.inf
     R = residual_covariance([m.measured - y for m, y in zip(problem.maneuvers, ys, strict=True)],
                             full=full_R)
-    det = float(np.linalg.det(R))
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverged trial step: cost = inf
+        det = float(np.linalg.det(R))
     return ys, R, det if np.isfinite(det) else math.inf
 
 

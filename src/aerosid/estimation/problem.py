@@ -22,7 +22,7 @@ from aerosid.errors import ChannelError, EstimationError
 from aerosid.models.parameters import Parameter
 from aerosid.models.simulate import Layout, get_simulator
 
-__all__ = ["ManeuverSetup", "Problem", "build_problem", "initial_state_values"]
+__all__ = ["FreeParameters", "ManeuverSetup", "Problem", "build_problem", "initial_state_values"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,17 +38,10 @@ class ManeuverSetup:
     source: str = ""
 
 
-@dataclass(frozen=True, eq=False)
-class Problem:
-    """Model, simulator, parameters and maneuvers of one estimation."""
+class FreeParameters:
+    """Views of the free entries of ``self.parameters`` (shared by the problem classes)."""
 
-    model: object
-    layout: Layout
     parameters: tuple[Parameter, ...]
-    maneuvers: tuple[ManeuverSetup, ...]
-    simulator: object
-    input_channels: tuple[str, ...]
-    output_channels: tuple[str, ...]
 
     @property
     def free(self) -> tuple[Parameter, ...]:
@@ -56,6 +49,7 @@ class Problem:
 
     @property
     def theta0(self) -> np.ndarray:
+        """Start values of the free parameters."""
         return np.array([p.value for p in self.free], dtype=np.float64)
 
     @property
@@ -65,6 +59,24 @@ class Problem:
     @property
     def upper(self) -> np.ndarray:
         return np.array([p.upper for p in self.free])
+
+    def with_values(self, theta) -> tuple[Parameter, ...]:
+        """All parameters with the free ones set to ``theta``."""
+        it = iter(np.asarray(theta, dtype=float).tolist())
+        return tuple(p.with_value(next(it)) if p.free else p for p in self.parameters)
+
+
+@dataclass(frozen=True, eq=False)
+class Problem(FreeParameters):
+    """Model, simulator, parameters and maneuvers of one estimation."""
+
+    model: object
+    layout: Layout
+    parameters: tuple[Parameter, ...]
+    maneuvers: tuple[ManeuverSetup, ...]
+    simulator: object
+    input_channels: tuple[str, ...]
+    output_channels: tuple[str, ...]
 
     @property
     def n_samples(self) -> int:
@@ -111,11 +123,6 @@ class Problem:
             np.add.at(g, ix, np.asarray(gk))
             ys.append(np.asarray(y))
         return ys, M, g
-
-    def with_values(self, theta) -> tuple[Parameter, ...]:
-        """All parameters with the free ones set to ``theta``."""
-        it = iter(np.asarray(theta, dtype=float).tolist())
-        return tuple(p.with_value(next(it)) if p.free else p for p in self.parameters)
 
 
 def _as_list(data) -> list[FlightData]:

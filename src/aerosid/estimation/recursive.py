@@ -58,17 +58,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from aerosid.data import frozen_array
 from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.problem import build_problem
 from aerosid.models.simulate import rk4_step
 
 __all__ = ["MerweScaledSigmaPoints", "RecursiveResult", "ekf", "rls", "ukf"]
-
-
-def _ro(a) -> np.ndarray:
-    a = np.array(a, dtype=np.float64, copy=True)
-    a.flags.writeable = False
-    return a
 
 
 # ---------------------------------------------------------------------------- result
@@ -112,7 +107,7 @@ class RecursiveResult:
 
     def __post_init__(self):
         for n in ("time", "history", "std_history", "covariance", "innovations", "states"):
-            object.__setattr__(self, n, _ro(getattr(self, n)))
+            object.__setattr__(self, n, frozen_array(getattr(self, n)))
         object.__setattr__(self, "fixed", MappingProxyType(dict(self.fixed)))
         object.__setattr__(self, "options", MappingProxyType(dict(self.options)))
 

@@ -77,6 +77,7 @@ from typing import Any
 import numpy as np
 from scipy import linalg, signal, stats
 
+from aerosid.data import frozen_array
 from aerosid.errors import EstimationError, OptionError
 
 __all__ = [
@@ -198,12 +199,6 @@ def colored_residual_covariance(
 
 
 # ---------------------------------------------------------------------------- result
-def _arr(value) -> np.ndarray:
-    a = np.array(value, dtype=np.float64, copy=True)
-    a.flags.writeable = False
-    return a
-
-
 @dataclass(frozen=True, eq=False)
 class RegressionResult:
     """Result of an equation-error least-squares fit (immutable).
@@ -282,7 +277,7 @@ class RegressionResult:
 
     def __post_init__(self):
         for name in self._ARRAYS:
-            object.__setattr__(self, name, _arr(getattr(self, name)))
+            object.__setattr__(self, name, frozen_array(getattr(self, name)))
         object.__setattr__(self, "names", tuple(self.names))
         object.__setattr__(self, "segments", tuple(int(s) for s in self.segments))
         object.__setattr__(self, "options", dict(self.options))

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from aerosid.data import frozen_array
 from aerosid.estimation.metrics import fit_percent, theil_inequality
 from aerosid.models.parameters import Parameter
 
@@ -37,12 +38,6 @@ class Status(enum.Enum):
     SINGULAR = "information matrix singular"
 
 
-def _ro(a) -> np.ndarray:
-    a = np.array(a, dtype=np.float64, copy=True)
-    a.flags.writeable = False
-    return a
-
-
 @dataclass(frozen=True, eq=False)
 class ManeuverFit:
     """Measured and model outputs of one maneuver (arrays of shape (N, n_outputs))."""
@@ -55,7 +50,7 @@ class ManeuverFit:
 
     def __post_init__(self):
         for name in ("time", "measured", "simulated", "inputs"):
-            object.__setattr__(self, name, _ro(getattr(self, name)))
+            object.__setattr__(self, name, frozen_array(getattr(self, name)))
 
     @property
     def residuals(self) -> np.ndarray:
@@ -129,10 +124,11 @@ class EstimationResult:
 
     def __post_init__(self):
         for name in ("covariance", "R", "cost_history", "parameter_history"):
-            object.__setattr__(self, name, _ro(getattr(self, name)))
+            object.__setattr__(self, name, frozen_array(getattr(self, name)))
         object.__setattr__(self, "options", MappingProxyType(dict(self.options)))
-        object.__setattr__(self, "extras", MappingProxyType(
-            {k: (_ro(v) if isinstance(v, np.ndarray) else v) for k, v in self.extras.items()}))
+        extras = {k: (frozen_array(v) if isinstance(v, np.ndarray) else v)
+                  for k, v in self.extras.items()}
+        object.__setattr__(self, "extras", MappingProxyType(extras))
 
     # ------------------------------------------------------------------ derived views
     @property
