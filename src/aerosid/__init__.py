@@ -12,8 +12,7 @@ and JAX is imported only when a model or estimator is used.
 
 from __future__ import annotations
 
-import importlib
-
+from aerosid._lazy import lazy_exports
 from aerosid.data import Channel, FlightData
 from aerosid.errors import (
     AerosidError,
@@ -118,15 +117,4 @@ __all__ = [
     *_LAZY,
 ]
 
-
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'aerosid' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_exports(globals(), _LAZY)

@@ -9,6 +9,7 @@
   A, B, C, D, longitudinal/lateral split (imported lazily: it needs JAX).
 """
 
+from aerosid._lazy import lazy_exports
 from aerosid.analysis.derivatives import (
     AirshipMass,
     FlightCondition,
@@ -60,17 +61,4 @@ __all__ = [
     "to_nondimensional",
 ]
 
-
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_exports(globals(), _LAZY)

@@ -10,6 +10,7 @@
   D-/A-optimal input design (imported lazily: it needs JAX).
 """
 
+from aerosid._lazy import lazy_exports
 from aerosid.design.multisine import MultisineDesign, assign_harmonics, orthogonal_multisines
 from aerosid.design.signals import (
     DOUBLET_RULE,
@@ -75,17 +76,4 @@ __all__ = [
     "two_one_one",
 ]
 
-
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_exports(globals(), _LAZY)
