@@ -80,7 +80,7 @@ def test_run_no_report(tmp_path):
 
 def test_attas_case_with_validation_data(tmp_path):
     shared_file("fvsysid/fAttasElv2.mat")
-    assert main(["run", str(ROOT / "docs/attas_cross_validation.toml"), "--quiet",
+    assert main(["run", str(ROOT / "examples/attas_cross_validation.toml"), "--quiet",
                  "--output", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "result.json").read_text())
     pred = EstimationResult.from_dict(record["validation"]["fAttasElv2.mat"])
