@@ -6,8 +6,9 @@ Run from the project root::
 
 Prints iterations and seconds for (1) the first estimate in a fresh process
 (JAX compilation included), (2) repeated warm estimates (median of 20), and
-(3) the CLI: a cold ``aerosid run`` of ``examples/hfb320_output_error.toml``
-with an empty persistent compilation cache, then again with the cache filled.
+(3) the CLI: a cold ``aerosid run --no-report`` of
+``examples/hfb320_output_error.toml`` with an empty persistent compilation cache,
+again with the cache filled, and once more with the HTML report written.
 The peer's CPU time (FVSysID under Octave, ≈ 26 s, from ../shared/data/README.md)
 is printed only as context: it was not measured here.
 """
@@ -29,11 +30,12 @@ X0 = [106.023, 0.111685, 0.104887, -0.00332659]
 PEER_CPU_S = 26.0
 
 
-def _cli_seconds(cache_dir: str, out_dir: str) -> float:
+def _cli_seconds(cache_dir: str, out_dir: str, *extra: str) -> float:
     env = dict(os.environ, AEROSID_CACHE_DIR=cache_dir)
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "aerosid", "run", str(CASE), "--json", "--output",
-                    out_dir], check=True, env=env, stdout=subprocess.DEVNULL)
+                    out_dir, *extra], check=True, env=env, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
     return time.perf_counter() - t0
 
 
@@ -59,17 +61,20 @@ def main() -> int:
         warm.append(time.perf_counter() - t0)
     warm_s = statistics.median(warm)
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
-        cli_cold = _cli_seconds(cache, out)
-        cli_cached = _cli_seconds(cache, out)
+        cli_cold = _cli_seconds(cache, out, "--no-report")
+        cli_cached = _cli_seconds(cache, out, "--no-report")
+        cli_report = _cli_seconds(cache, out)
     print(f"HFB-320 output error: {result.iterations} iterations, det R = {result.cost:.5e}, "
           f"{result.status.value}")
     print(f"  import + read data          {t_import:8.3f} s")
     print(f"  first estimate (compiling)  {cold:8.3f} s")
     print(f"  warm estimate (median/20)   {warm_s * 1e3:8.1f} ms   "
           f"({warm_s / result.iterations * 1e3:.1f} ms per iteration)")
-    print(f"  aerosid run, empty cache    {cli_cold:8.3f} s")
-    print(f"  aerosid run, cache filled   {cli_cached:8.3f} s   "
+    print(f"  aerosid run --no-report, empty cache    {cli_cold:8.3f} s")
+    print(f"  aerosid run --no-report, cache filled   {cli_cached:8.3f} s   "
           f"(cold/cached = {cli_cold / cli_cached:.1f}x)")
+    print(f"  aerosid run with HTML report, cached    {cli_report:8.3f} s   "
+          f"(report adds {cli_report - cli_cached:.1f} s)")
     print(f"  context: FVSysID CPU ≈ {PEER_CPU_S:.0f} s for the same estimate "
           f"(README, not measured here) -> warm ratio ≈ {PEER_CPU_S / warm_s:.0f}x")
     return 0
