@@ -88,3 +88,22 @@ def test_fisher_validation(hfb):
     ref = three_two_one_one(10.0 / 7.0, amplitude=0.01)
     tt = np.arange(0.025, 12.0, 0.05)  # off the switching instants
     np.testing.assert_allclose(s.sample(tt), ref.sample(tt), atol=1e-12)
+
+
+def test_optimised_multisine_amplitudes_beat_flat_power_at_same_peak(hfb):
+    from aerosid.design.fisher import MultisineFamily
+
+    model, t, u = hfb
+    de = u[:, 0]
+    amplitude = float(np.max(np.abs(de - de[0])))
+    base = u.copy()
+    base[:, 0] = de[0]
+    family = MultisineFamily(harmonics=tuple(range(1, 13)), length=40.0, amplitude=amplitude,
+                             t_start=2.0)
+    design = optimise_input(model, t, family, np.ones(12), input="de", base_inputs=base,
+                            noise_covariance=DIAG_R, x0=X0, max_evaluations=120)
+    pert = design.inputs[:, 0] - de[0]
+    assert np.max(np.abs(pert)) <= amplitude * (1 + 1e-9)  # the peak stays at the limit
+    assert design.prediction.log_det > design.start.log_det + 0.5  # power moved where it pays
+    with pytest.raises(SignalError, match="harmonics"):
+        MultisineFamily(harmonics=(1, 1), length=10.0, amplitude=0.01)

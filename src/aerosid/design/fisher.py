@@ -41,11 +41,12 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import minimize
 
-from aerosid.design.signals import InputSignal, Multistep, SignalError
+from aerosid.design.signals import InputSignal, Multisine, Multistep, SignalError, schroeder_phases
 from aerosid.errors import ModelError
 from aerosid.models.simulate import Layout, get_simulator
 
 __all__ = [
+    "MultisineFamily",
     "CRITERIA",
     "FisherPrediction",
     "InputDesign",
@@ -241,6 +242,12 @@ def predicted_information(
 
 
 # ---------------------------------------------------------------------------- families
+def _check_positive(obj, names) -> None:
+    for n in names:
+        if not (math.isfinite(getattr(obj, n)) and getattr(obj, n) > 0):
+            raise SignalError(f"{n} must be positive, got {getattr(obj, n)!r}")
+
+
 @dataclass(frozen=True, kw_only=True)
 class MultistepFamily:
     """Bang-bang multisteps with free switching times inside an amplitude limit.
@@ -276,9 +283,7 @@ class MultistepFamily:
     def __post_init__(self):
         if int(self.n_steps) < 1:
             raise SignalError(f"n_steps must be at least 1, got {self.n_steps!r}")
-        for n in ("length", "amplitude"):
-            if not (math.isfinite(getattr(self, n)) and getattr(self, n) > 0):
-                raise SignalError(f"{n} must be positive, got {getattr(self, n)!r}")
+        _check_positive(self, ("length", "amplitude"))
         if self.first_sign not in (1.0, -1.0, 1, -1):
             raise SignalError(f"first_sign must be +1 or -1, got {self.first_sign!r}")
 
@@ -301,6 +306,61 @@ class MultistepFamily:
         levels = self.first_sign * (-1.0) ** np.arange(w.size)
         return Multistep(widths=tuple(w), levels=tuple(levels), step_time=self.length,
                          amplitude=float(self.amplitude), bias=bias, t_start=self.t_start)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MultisineFamily:
+    """Multisines on fixed harmonics with free relative amplitudes, scaled to an amplitude limit.
+
+    Free variables are the relative amplitudes :math:`a_k \\ge` ``min_amplitude`` of the
+    components :math:`k \\omega_0`, :math:`\\omega_0 = 2\\pi/T` (``harmonics``); the
+    phases are Schroeder's for the resulting power spectrum (low peak factor), and
+    every member is scaled so that its largest excursion equals ``amplitude``.
+    Optimising the amplitudes distributes the input power over frequency
+    (Morelli's multisine design with the amplitude limit as the constraint).
+
+    Parameters
+    ----------
+    harmonics : sequence of int
+        Harmonic numbers :math:`k` of the components.
+    length : float
+        Period :math:`T` [s] (the signal lasts one period).
+    amplitude : float
+        Amplitude limit (e.g. [rad]).
+    t_start : float
+        Start [s].
+    min_amplitude : float
+        Lower bound of each relative amplitude (upper bound 1).
+    """
+
+    harmonics: tuple[int, ...]
+    length: float
+    amplitude: float
+    t_start: float = 0.0
+    min_amplitude: float = 0.02
+
+    def __post_init__(self):
+        k = tuple(int(h) for h in self.harmonics)
+        if not k or min(k) < 1 or len(set(k)) != len(k):
+            raise SignalError(
+                f"harmonics must be distinct positive integers, got {self.harmonics!r}")
+        object.__setattr__(self, "harmonics", k)
+        _check_positive(self, ("length", "amplitude"))
+
+    @property
+    def bounds(self) -> list[tuple[float, float]]:
+        return [(self.min_amplitude, 1.0)] * len(self.harmonics)
+
+    def signal(self, variables, *, bias: float = 0.0) -> Multisine:
+        a = np.asarray(variables, dtype=np.float64)
+        if a.shape != (len(self.harmonics),) or np.any(~np.isfinite(a)) or np.any(a <= 0):
+            raise SignalError(f"variables must be {len(self.harmonics)} positive amplitudes")
+        omega0 = 2.0 * math.pi / self.length
+        power = a**2 / np.sum(a**2)
+        ms = Multisine(omegas=tuple(omega0 * np.asarray(self.harmonics, dtype=float)),
+                       component_amplitudes=tuple(a), phases=tuple(schroeder_phases(power)),
+                       length=self.length, bias=bias, t_start=self.t_start)
+        return ms.with_peak(self.amplitude)
 
 
 @dataclass(frozen=True, eq=False)
