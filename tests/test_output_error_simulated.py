@@ -152,6 +152,11 @@ def test_front_door_errors_name_what_is_wrong():
     renamed = p.data[0].rename({"de": "elevator"})
     with pytest.raises(ChannelError, match="de"):
         output_error(p.model, renamed)
+    gap = p.data[0].values.copy()
+    gap[100, p.data[0].names.index("q")] = np.nan
+    holed = FlightData(p.data[0].time, gap, p.data[0].channels, allow_nonfinite=True)
+    with pytest.raises(ChannelError, match="'q' has 1 non-finite"):
+        output_error(p.model, holed, x0=[0.0, 0.0])
     r = output_error(p.model, renamed, inputs={"de": "elevator"}, fixed=("Z0", "M0"),
                      x0=[0.0, 0.0], max_iter=2)
     assert r.status.name in ("CONVERGED", "MAX_ITERATIONS") and r.iterations <= 2

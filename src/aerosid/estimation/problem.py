@@ -148,7 +148,18 @@ def _columns(d: FlightData, channels: Sequence[str], kind: str, k: int) -> np.nd
             f"{src}: {kind} channel(s) {missing} not in the data (channels: {', '.join(d.names)}); "
             f"map model {kind} to data channels with the '{kind}' option"
         )
-    return d.matrix(list(channels)) if channels else np.zeros((d.n_samples, 0))
+    if not channels:
+        return np.zeros((d.n_samples, 0))
+    values = d.matrix(list(channels))
+    bad = ~np.isfinite(values)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        src = d.metadata.get("source", f"maneuver {k + 1}")
+        raise ChannelError(
+            f"{src}: {kind} channel {channels[col]!r} has {int(bad[:, col].sum())} non-finite "
+            f"value(s), first at t = {d.time[row]:g} s; fill or cut the gap before estimating"
+        )
+    return values
 
 
 def initial_state_values(x0, model, d: FlightData, out_channels, k: int) -> np.ndarray:
