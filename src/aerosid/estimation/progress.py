@@ -25,5 +25,5 @@ def iteration_progress(method: str, enabled: bool | None):
     with console.status(f"{method}: starting") as status:
         def report(it: int, cost: float) -> None:
             status.update(f"{method}: iteration {it}, cost {cost:.6e}")
-            console.log(f"{method}: iteration {it:3d}  cost {cost:.6e}")
+            console.print(f"{method}: iteration {it:3d}  cost {cost:.6e}", highlight=False)
         yield report
