@@ -60,6 +60,30 @@ def save_figure(fig: Figure, path, *, dpi: int = 100) -> Path:
     return path
 
 
+def _panel_figure(width: float, height: float, *, left: float = 0.85, right: float = 0.2,
+                  top: float = 0.6, bottom: float = 0.5, hspace: float = 0.25,
+                  wspace: float = 0.28) -> Figure:
+    """A figure of panel grids with fixed margins in inches.
+
+    Fixed margins instead of matplotlib's constrained layout: the layout solver
+    measures every tick label twice and costs more than drawing the panels, and
+    stacked time-history panels need no solver.
+    """
+    fig = Figure(figsize=(width, height))
+    fig.subplots_adjust(left=left / width, right=1 - right / width, top=1 - top / height,
+                        bottom=bottom / height, hspace=hspace, wspace=wspace)
+    return fig
+
+
+def _label_lowest_panels(axes, label: str) -> None:
+    """Tick labels and ``label`` on the lowest visible panel of each column (shared x)."""
+    for col in axes.T:
+        visible = [a for a in col if a.get_visible()]
+        if visible:
+            visible[-1].xaxis.set_tick_params(labelbottom=True)
+            visible[-1].set_xlabel(label, fontsize=8)
+
+
 def plot_channels(data: FlightData, path, *, max_rows: int = 10, dpi: int = 100) -> Path:
     """Plot every channel of ``data`` against time, one small panel each, to a PNG.
 
@@ -82,7 +106,7 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, dpi: int = 100)
     n = max(len(data.channels), 1)
     ncols = math.ceil(n / max_rows)
     nrows = min(n, max_rows)
-    fig = Figure(figsize=(4.5 * ncols, 1.4 * nrows + 0.8), layout="constrained")
+    fig = _panel_figure(4.5 * ncols + 0.6, 1.4 * nrows + 0.8)
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
     for k, ax in enumerate(axes.T.flat):
         if k >= len(data.channels):
@@ -93,8 +117,7 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, dpi: int = 100)
         ax.set_ylabel(f"{ch.name} [{ch.unit}]" if ch.unit else ch.name, fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(True, lw=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]", fontsize=8)
+    _label_lowest_panels(axes, "time [s]")
     src = data.metadata.get("source", "")
     fig.suptitle(Path(str(src)).name if src else "flight data", fontsize=10)
     return save_figure(fig, path, dpi=dpi)
@@ -173,7 +196,7 @@ def plot_time_histories(result, *, units=None, max_maneuvers: int = 3, title: st
     fits, left = _maneuver_columns(result, max_maneuvers)
     names = list(result.outputs) + list(result.inputs)
     nrows, ncols = max(len(names), 1), len(fits)
-    fig = Figure(figsize=(5.2 * ncols + 1.0, 1.35 * nrows + 1.0), layout="constrained")
+    fig = _panel_figure(5.2 * ncols + 1.0, 1.35 * nrows + 1.0)
     axes = fig.subplots(nrows, ncols, sharex="col", squeeze=False)
     for c, m in enumerate(fits):
         for i, o in enumerate(result.outputs):
@@ -205,7 +228,7 @@ def plot_residuals(result, *, units=None, max_lag: int | None = None) -> Figure:
     from aerosid.validation.residuals import autocorrelation, ljung_box, whiteness_band
 
     ny = max(len(result.outputs), 1)
-    fig = Figure(figsize=(10.5, 1.4 * ny + 1.0), layout="constrained")
+    fig = _panel_figure(10.5, 1.4 * ny + 1.0, hspace=0.45)
     axes = fig.subplots(ny, 2, sharex="col", squeeze=False,
                         gridspec_kw={"width_ratios": [2.2, 1]})
     E = [m.residuals for m in result.maneuvers]
@@ -301,7 +324,7 @@ def plot_estimates(result, *, reference=None) -> Figure:
 
 def plot_convergence(result) -> Figure:
     """Cost and largest relative parameter change per iteration."""
-    fig = Figure(figsize=(8.0, 3.0), layout="constrained")
+    fig = _panel_figure(8.0, 3.0, top=0.35, wspace=0.35)
     a1, a2 = fig.subplots(1, 2)
     cost = np.asarray(result.cost_history, dtype=float)
     it = np.arange(cost.size)
@@ -363,7 +386,7 @@ def plot_spectra(result, *, units=None) -> Figure:
     n = max(len(names), 1)
     ncols = 2 if n > 3 else 1
     nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(5.0 * ncols, 1.6 * nrows + 0.9), layout="constrained")
+    fig = _panel_figure(5.0 * ncols + 0.5, 1.6 * nrows + 0.9, wspace=0.3)
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
     flat = list(axes.T.flat) if ncols > 1 else list(axes.flat)
     for k, ax in enumerate(flat):
@@ -386,8 +409,7 @@ def plot_spectra(result, *, units=None) -> Figure:
         ax.tick_params(labelsize=7)
         ax.grid(True, lw=0.3, which="both")
         ax.legend(fontsize=6, loc="upper right")
-    for ax in axes[-1]:
-        ax.set_xlabel("frequency [Hz]", fontsize=8)
+    _label_lowest_panels(axes, "frequency [Hz]")
     fig.suptitle("power spectral densities (Welch), maneuver 1", fontsize=10)
     return fig
 
