@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -47,9 +49,9 @@ def residual_covariance(residuals: Sequence[np.ndarray], *, full: bool = False) 
     return R if full else np.diag(np.diag(R))
 
 
-def _evaluate(problem: Problem, theta, full_R: bool):
+def _evaluate(problem: Problem, theta, full_R: bool, ys=None):
     """(outputs, R, det R) at theta; det R = inf when the simulation is not finite."""
-    ys = problem.simulate(theta)
+    ys = problem.simulate(theta) if ys is None else ys
     if not all(np.all(np.isfinite(y)) for y in ys):
         return ys, None, math.inf
     R = residual_covariance([m.measured - y for m, y in zip(problem.maneuvers, ys, strict=True)],
@@ -57,6 +59,38 @@ def _evaluate(problem: Problem, theta, full_R: bool):
     with np.errstate(over="ignore", invalid="ignore"):  # a diverged trial step: cost = inf
         det = float(np.linalg.det(R))
     return ys, R, det if np.isfinite(det) else math.inf
+
+
+@dataclass(frozen=True)
+class _Point:
+    """Outputs, R, cost and the Gauss–Newton normal equations (M, g) at one θ."""
+
+    ys: list
+    R: np.ndarray | None
+    cost: float
+    M: np.ndarray | None
+    g: np.ndarray | None
+
+
+def _point(problem: Problem, theta, *, full_R: bool, sensitivities: str) -> _Point:
+    """Evaluate θ; M and g use W = R(θ)⁻¹ (relaxation: R from the residuals at θ).
+
+    With diagonal R and exact sensitivities one compiled pass gives everything
+    (per-output moments, contracted with the weights afterwards); otherwise the
+    outputs come first and the information matrix in a second pass.
+    """
+    if not full_R and sensitivities == "exact":
+        ys, JtJ, Jte = problem.output_moments(theta)
+        ys, R, cost = _evaluate(problem, theta, full_R, ys)
+        if R is None or not math.isfinite(cost):
+            return _Point(ys, R, math.inf, None, None)
+        w = 1.0 / np.diag(R)
+        return _Point(ys, R, cost, np.einsum("i,iab->ab", w, JtJ), w @ Jte)
+    ys, R, cost = _evaluate(problem, theta, full_R)
+    if R is None or not math.isfinite(cost):
+        return _Point(ys, R, math.inf, None, None)
+    _, M, g = problem.information(theta, np.linalg.inv(R), sensitivities=sensitivities)
+    return _Point(ys, R, cost, M, g)
 
 
 def _active_set(theta, g, lo, hi) -> np.ndarray:
@@ -75,9 +109,10 @@ def _covariance(M: np.ndarray):
 
 
 def _result(problem, theta, ys, R, cost, costs, thetas, iterations, status, message, method,
-            options, extras=None) -> EstimationResult:
-    _, M, _ = problem.information(theta, np.linalg.inv(R),
-                                  sensitivities=options.get("sensitivities", "exact"))
+            options, extras=None, M=None) -> EstimationResult:
+    if M is None:
+        _, M, _ = problem.information(theta, np.linalg.inv(R),
+                                      sensitivities=options.get("sensitivities", "exact"))
     cov, ok = _covariance(M)
     if not ok and status is Status.CONVERGED:
         status = Status.SINGULAR
@@ -100,9 +135,10 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
                          progress, options) -> EstimationResult:
     theta = problem.theta0
     lo, hi = problem.lower, problem.upper
-    ys, R, cost = _evaluate(problem, theta, full_R)
-    costs, thetas = [cost], [theta.copy()]
-    if not math.isfinite(cost):
+    evaluate = partial(_point, problem, full_R=full_R, sensitivities=options["sensitivities"])
+    pt = evaluate(theta)
+    costs, thetas = [pt.cost], [theta.copy()]
+    if not math.isfinite(pt.cost):
         raise EstimationError(
             "the simulation with the start values is not finite (diverging or unstable model): "
             "check the start values, or use output error with artificial stabilisation "
@@ -111,40 +147,38 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
     state = optimizer.init()
     status, message, it = Status.MAX_ITERATIONS, f"stopped after max_iter = {max_iter}", 0
     with iteration_progress("output error", progress) as report:
-        report(0, cost)
+        report(0, pt.cost)
         while it < max_iter:
-            _, M, g = problem.information(theta, np.linalg.inv(R),
-                                          sensitivities=options["sensitivities"])
-            active = _active_set(theta, g, lo, hi)
+            active = _active_set(theta, pt.g, lo, hi)
             accepted = False
             for attempt in range(optimizer.max_tries):
-                delta = optimizer.step(M, g, active, state, attempt)
+                delta = optimizer.step(pt.M, pt.g, active, state, attempt)
                 trial = np.clip(theta + delta, lo, hi)
-                ys_t, R_t, cost_t = _evaluate(problem, trial, full_R)
-                if cost_t <= cost:
+                pt_t = evaluate(trial)
+                if pt_t.cost <= pt.cost:
                     accepted = True
                     state = optimizer.update(state, attempt)
                     break
             if not accepted:
-                status = Status.STALLED if math.isfinite(cost_t) else Status.DIVERGED
+                status = Status.STALLED if math.isfinite(pt_t.cost) else Status.DIVERGED
                 message = (f"no decrease of the cost after {optimizer.max_tries} trial steps "
                            f"in iteration {it + 1}")
                 break
             it += 1
-            rel_cost = abs(cost - cost_t) / abs(cost_t) if cost_t else 0.0
+            rel_cost = abs(pt.cost - pt_t.cost) / abs(pt_t.cost) if pt_t.cost else 0.0
             rel_param = float(np.max(np.abs(trial - theta) / np.maximum(np.abs(trial), 1e-12)))
-            theta, ys, R, cost = trial, ys_t, R_t, cost_t
-            costs.append(cost)
+            theta, pt = trial, pt_t
+            costs.append(pt.cost)
             thetas.append(theta.copy())
-            report(it, cost)
+            report(it, pt.cost)
             if rel_cost < tol_cost or rel_param < tol_param:
                 status = Status.CONVERGED
                 message = (f"relative cost change {rel_cost:.2e} < {tol_cost:g}"
                            if rel_cost < tol_cost else
                            f"relative parameter change {rel_param:.2e} < {tol_param:g}")
                 break
-    return _result(problem, theta, ys, R, cost, costs, thetas, it, status, message,
-                   "output_error", options)
+    return _result(problem, theta, pt.ys, pt.R, pt.cost, costs, thetas, it, status, message,
+                   "output_error", options, M=pt.M)
 
 
 def _nelder_mead(problem: Problem, weights, *, max_iter, tol_cost, full_R, progress, options):

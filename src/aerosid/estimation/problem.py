@@ -94,6 +94,23 @@ class Problem(FreeParameters):
         return [np.asarray(sim.outputs(self.full_vector(m, theta), m.time, m.inputs, m.measured))
                 for m in self.maneuvers]
 
+    def output_moments(self, theta):
+        """Outputs and the per-output moments ``(JᵀJ)_i``, ``(Jᵀe)_i`` over all maneuvers."""
+        n, ny = len(self.free), len(self.model.outputs)
+        JtJ, Jte, ys = np.zeros((ny, n, n)), np.zeros((ny, n)), []
+        theta = np.asarray(theta)
+        for m in self.maneuvers:
+            if not m.positions:
+                ys.append(np.asarray(self.simulator.outputs(m.full, m.time, m.inputs, m.measured)))
+                continue
+            y, A, b = self.simulator.output_moments(theta[m.theta_index], m.full, m.time,
+                                                    m.inputs, m.measured, m.positions)
+            ix = m.theta_index
+            np.add.at(JtJ, (slice(None), ix[:, None], ix[None, :]), np.asarray(A))
+            np.add.at(Jte, (slice(None), ix), np.asarray(b))
+            ys.append(np.asarray(y))
+        return ys, JtJ, Jte
+
     def information(self, theta, weight, *, sensitivities: str = "exact"):
         """Outputs, information matrix Σ Jᵀ W J and gradient Σ Jᵀ W e over all maneuvers.
 

@@ -221,6 +221,7 @@ class Simulator:
         self.states = jax.jit(self._states)
         self._jac = jax.jit(self._jacobian, static_argnames=("positions",))
         self._info = jax.jit(self._information, static_argnames=("positions",))
+        self._moments = jax.jit(self._output_moments, static_argnames=("positions",))
 
     # ---------------------------------------------------------------- pure kernels
     def _trajectory(self, full, t, u, z):
@@ -272,6 +273,10 @@ class Simulator:
         g = jnp.einsum("nia,ni->a", WJ, e)
         return y, M, g
 
+    def _output_moments(self, sub, full, t, u, z, positions):
+        y, J = self._jacobian(sub, full, t, u, z, positions)
+        return y, jnp.einsum("nia,nib->iab", J, J), jnp.einsum("nia,ni->ia", J, z - y)
+
     # ---------------------------------------------------------------- public API
     def jacobian(self, sub, full, t, u, z, positions, *, method: str = "exact", step=1e-6):
         """Outputs ``y`` (N, ny) and sensitivities ``dy/dsub`` (N, ny, n_sub).
@@ -296,6 +301,14 @@ class Simulator:
             dn = self.outputs(full.at[idx].set(sub.at[a].add(-h)), t, u, z)
             cols.append((up - dn) / (2.0 * h))
         return y, jnp.stack(cols, axis=-1)
+
+    def output_moments(self, sub, full, t, u, z, positions):
+        """Outputs and, per output i, ``Σ_k J_kiᵀ J_ki`` (ny, n, n) and ``Σ_k J_kiᵀ e_ki`` (ny, n).
+
+        With a diagonal weight W these give the Gauss–Newton normal equations
+        for any W after one pass: ``M = Σ_i W_ii (JᵀJ)_i``, ``g = Σ_i W_ii (Jᵀe)_i``.
+        """
+        return self._moments(sub, full, t, u, z, positions=tuple(positions))
 
     def information(self, sub, full, t, u, z, weight, positions):
         """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)``."""
