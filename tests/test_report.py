@@ -89,6 +89,15 @@ def test_attas_case_with_validation_data(tmp_path):
     page = (tmp_path / "report.html").read_text()
     assert "fit % validation: fAttasElv2.mat" in page
     assert 'id="fig-val0"' in page and 'id="fig-eig"' in page  # LinearModel: eigenvalues of A
+    # coloured-residual bounds: stored with the run, shown as a column, rebuilt by `report`
+    colored = record["colored_bounds"]
+    free = EstimationResult.from_dict(record).free_names
+    assert colored["names"] == list(free) and len(free) == 8
+    factor = np.array(colored["std_corrected"]) / np.array(colored["std"])
+    assert np.all(factor > 1.0)  # coloured residuals: the conventional bounds are optimistic
+    assert "std (coloured)" in page
+    assert main(["report", str(tmp_path / "result.json"), "-o", str(tmp_path / "again.html")]) == 0
+    assert "std (coloured)" in (tmp_path / "again.html").read_text()
 
 
 def test_report_warnings_and_missing_model():

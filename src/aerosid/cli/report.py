@@ -65,7 +65,22 @@ def write_run_report(record: dict, path, *, result=None, validation=None, model=
     if model is None:
         model = model_of(case)
     return write_report(path, result, case=case, model=model, validation=validation,
-                        reference=record.get("reference"))
+                        reference=record.get("reference"),
+                        corrected=colored_bounds_of(record))
+
+
+def colored_bounds_of(record: dict):
+    """The coloured-residual bounds stored in a run record, or None."""
+    stored = record.get("colored_bounds")
+    if not stored:
+        return None
+    import numpy as np
+
+    from aerosid.validation import CorrectedBounds
+
+    return CorrectedBounds(tuple(stored["names"]), np.asarray(stored["std"]),
+                           np.asarray(stored["std_corrected"]),
+                           np.asarray(stored["covariance"]))
 
 
 def run(args) -> int:

@@ -6,6 +6,9 @@ import json
 import sys
 
 _BULKY = ("maneuvers", "parameter_history", "covariance", "validation")
+# output-error settings that define the estimation problem (for the coloured-residual bounds)
+_PROBLEM_SETTINGS = ("inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
+                     "output_bias", "input_delay", "output_delay", "integrator", "stabilization")
 
 
 def register(sub) -> None:
@@ -46,6 +49,26 @@ def _validate(case, result):
     return model, out
 
 
+def _colored_bounds(case, result):
+    """Coloured-residual Cramér–Rao bounds of an output-error run (Morelli–Klein), or None."""
+    if case.method != "output_error":
+        return None
+    from aerosid.errors import AerosidError
+    from aerosid.estimation.runner import case_keywords
+    from aerosid.io.case import load_model, read_case_data
+    from aerosid.validation.bounds import corrected_bounds
+
+    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
+    data = read_case_data(case.data)
+    settings = {k: v for k, v in case_keywords(case, model, data).items()
+                if k in _PROBLEM_SETTINGS}
+    try:
+        return corrected_bounds(result, model, data, **settings)
+    except AerosidError as exc:  # an unusual setting: the run stands, the column is left out
+        print(f"coloured-residual bounds not computed: {exc}", file=sys.stderr)
+        return None
+
+
 def run(args) -> int:
     from pathlib import Path
 
@@ -66,6 +89,11 @@ def run(args) -> int:
     model, validation = _validate(case, result)
     if validation:
         record["validation"] = {k: v.to_dict() for k, v in validation.items()}
+    colored = None if args.no_report else _colored_bounds(case, result)  # shown in the report
+    if colored is not None:
+        record["colored_bounds"] = {"names": list(colored.names), "std": colored.std.tolist(),
+                                    "std_corrected": colored.std_corrected.tolist(),
+                                    "covariance": colored.covariance.tolist()}
     write_json(out_dir / "result.json", record)
     from aerosid.estimation.results import EstimationResult
 

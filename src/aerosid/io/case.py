@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import json
 import sys
 import tomllib
 from collections.abc import Mapping
@@ -157,11 +158,27 @@ def read_case_data(specs) -> list[FlightData]:
     return out
 
 
+_MODELS: dict[tuple, Any] = {}
+
+
 def load_model(source: str, *, base_dir, options: Mapping[str, Any] | None = None):
     """Return the model named by ``source`` (``"pkg.module:NAME"`` or ``"file.py:NAME"``).
 
-    The named object is called with ``options`` as keyword arguments.
+    The named object is called with ``options`` as keyword arguments. Within one
+    process the same source, options (and model-file modification time) give the
+    same model object, so its compiled simulation is reused by every step of a
+    run (estimation, validation, coloured-residual bounds, report).
     """
+    where = source.split(":")[0]
+    file = (Path(base_dir) / where).resolve() if where.endswith(".py") else None
+    key = (source, str(file), file.stat().st_mtime_ns if file and file.is_file() else None,
+           json.dumps(dict(options or {}), sort_keys=True, default=repr))
+    if key not in _MODELS:
+        _MODELS[key] = _build_model(source, base_dir, options)
+    return _MODELS[key]
+
+
+def _build_model(source: str, base_dir, options):
     if source.count(":") != 1:
         raise CaseFileError(f"model source {source!r} must look like 'module:function' or "
                             "'model.py:function'")

@@ -6,70 +6,44 @@
   (bandwidth factor of the airship study, Morelli–Klein autocorrelation correction);
 * :mod:`~aerosid.validation.prediction` — prediction with frozen derivatives and
   re-estimated initial states/biases, split-record validation, metrics tables.
+
+Names are re-exported lazily, so that e.g. the coloured-residual bounds load
+without the scipy.signal/scipy.stats imports of the residual tests.
 """
 
 from __future__ import annotations
 
-from aerosid.validation.bounds import (
-    CorrectedBounds,
-    bandwidth_factor,
-    colored_residual_covariance,
-    corrected_bounds,
-    cross_correlation,
-    sensitivities,
-)
-from aerosid.validation.metrics import (
-    METRIC_NAMES,
-    fit_metrics,
-    fit_percent,
-    r_squared,
-    residual_bias,
-    residual_rms,
-    result_metrics,
-    theil_inequality,
-)
-from aerosid.validation.prediction import (
-    REESTIMABLE,
-    SplitValidation,
-    bias_parameters,
-    format_metrics_table,
-    metrics_table,
-    predict,
-    split_record,
-)
-from aerosid.validation.residuals import (
-    LjungBox,
-    autocorrelation,
-    ljung_box,
-    residual_psd,
-    whiteness_band,
-)
+from aerosid._lazy import lazy_exports
 
-__all__ = [
-    "METRIC_NAMES",
-    "REESTIMABLE",
-    "CorrectedBounds",
-    "LjungBox",
-    "SplitValidation",
-    "autocorrelation",
-    "bandwidth_factor",
-    "bias_parameters",
-    "colored_residual_covariance",
-    "corrected_bounds",
-    "cross_correlation",
-    "fit_metrics",
-    "fit_percent",
-    "format_metrics_table",
-    "ljung_box",
-    "metrics_table",
-    "predict",
-    "r_squared",
-    "residual_bias",
-    "residual_psd",
-    "residual_rms",
-    "result_metrics",
-    "sensitivities",
-    "split_record",
-    "theil_inequality",
-    "whiteness_band",
-]
+_LAZY = {
+    "CorrectedBounds": "aerosid.validation.bounds",
+    "bandwidth_factor": "aerosid.validation.bounds",
+    "colored_residual_covariance": "aerosid.validation.bounds",
+    "corrected_bounds": "aerosid.validation.bounds",
+    "cross_correlation": "aerosid.validation.bounds",
+    "sensitivities": "aerosid.validation.bounds",
+    "METRIC_NAMES": "aerosid.validation.metrics",
+    "fit_metrics": "aerosid.validation.metrics",
+    "fit_percent": "aerosid.validation.metrics",
+    "r_squared": "aerosid.validation.metrics",
+    "residual_bias": "aerosid.validation.metrics",
+    "residual_rms": "aerosid.validation.metrics",
+    "result_metrics": "aerosid.validation.metrics",
+    "theil_inequality": "aerosid.validation.metrics",
+    "REESTIMABLE": "aerosid.validation.prediction",
+    "SplitValidation": "aerosid.validation.prediction",
+    "bias_parameters": "aerosid.validation.prediction",
+    "format_metrics_table": "aerosid.validation.prediction",
+    "metrics_table": "aerosid.validation.prediction",
+    "predict": "aerosid.validation.prediction",
+    "split_record": "aerosid.validation.prediction",
+    "LjungBox": "aerosid.validation.residuals",
+    "autocorrelation": "aerosid.validation.residuals",
+    "ljung_box": "aerosid.validation.residuals",
+    "residual_psd": "aerosid.validation.residuals",
+    "whiteness_band": "aerosid.validation.residuals",
+}
+
+__all__ = sorted(_LAZY)
+
+__getattr__, __dir__ = lazy_exports(globals(), _LAZY)
