@@ -61,6 +61,7 @@ import numpy as np
 from aerosid.data import frozen_array
 from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.problem import build_problem
+from aerosid.estimation.results import jsonable
 from aerosid.models.simulate import rk4_step
 
 __all__ = ["MerweScaledSigmaPoints", "RecursiveResult", "ekf", "rls", "ukf"]
@@ -141,22 +142,11 @@ class RecursiveResult:
                 "history": self.history.tolist(), "std_history": self.std_history.tolist(),
                 "covariance": self.covariance.tolist(),
                 "innovations": self.innovations.tolist(), "states": self.states.tolist(),
-                "options": _jsonable(dict(self.options))}
+                "options": jsonable(dict(self.options))}
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict())
 
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
 
 
 # ---------------------------------------------------------------------------- sigma points

@@ -79,6 +79,7 @@ from scipy import linalg, signal, stats
 
 from aerosid.data import frozen_array
 from aerosid.errors import EstimationError, OptionError
+from aerosid.estimation.results import jsonable
 
 __all__ = [
     "RegressionResult",
@@ -335,7 +336,7 @@ class RegressionResult:
             out[name] = float(getattr(self, name))
         out.update(n_samples=self.n_samples, dof=self.dof, method=self.method,
                    has_constant=self.has_constant, segments=list(self.segments),
-                   output=self.output, options=_jsonable(self.options))
+                   output=self.output, options=jsonable(self.options))
         return out
 
     def to_json(self, **kwargs) -> str:
@@ -358,17 +359,6 @@ class RegressionResult:
         """Rebuild from :meth:`to_json` output."""
         return cls.from_dict(json.loads(text))
 
-
-def _jsonable(obj):
-    if isinstance(obj, Mapping):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
 
 
 # ---------------------------------------------------------------------------- front door

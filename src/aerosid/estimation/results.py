@@ -25,7 +25,7 @@ from aerosid.data import frozen_array
 from aerosid.estimation.metrics import fit_percent, theil_inequality
 from aerosid.models.parameters import Parameter
 
-__all__ = ["EstimationResult", "ManeuverFit", "Status"]
+__all__ = ["EstimationResult", "ManeuverFit", "Status", "jsonable"]
 
 
 class Status(enum.Enum):
@@ -221,8 +221,8 @@ class EstimationResult:
             "outputs": list(self.outputs), "inputs": list(self.inputs),
             "high_correlations": [list(h) for h in self.high_correlations()],
             "maneuvers": [m.to_dict() for m in self.maneuvers],
-            "options": _jsonable(dict(self.options)),
-            "extras": _jsonable(dict(self.extras)),
+            "options": jsonable(dict(self.options)),
+            "extras": jsonable(dict(self.extras)),
         }
 
     def to_json(self) -> str:
@@ -260,11 +260,12 @@ def _inf(x, sign: int) -> float:
     return sign * math.inf if x is None else float(x)
 
 
-def _jsonable(obj):
+def jsonable(obj):
+    """``obj`` with numpy arrays/scalars as lists/floats and non-finite floats as None."""
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     if isinstance(obj, np.generic):
