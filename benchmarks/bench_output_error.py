@@ -63,6 +63,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
         cli_cold = _cli_seconds(cache, out, "--no-report")
         cli_cached = _cli_seconds(cache, out, "--no-report")
+        cli_report_first = _cli_seconds(cache, out)  # compiles the report's linearisation
         cli_report = _cli_seconds(cache, out)
     print(f"HFB-320 output error: {result.iterations} iterations, det R = {result.cost:.5e}, "
           f"{result.status.value}")
@@ -73,6 +74,7 @@ def main() -> int:
     print(f"  aerosid run --no-report, empty cache    {cli_cold:8.3f} s")
     print(f"  aerosid run --no-report, cache filled   {cli_cached:8.3f} s   "
           f"(cold/cached = {cli_cold / cli_cached:.1f}x)")
+    print(f"  aerosid run with HTML report, first     {cli_report_first:8.3f} s")
     print(f"  aerosid run with HTML report, cached    {cli_report:8.3f} s   "
           f"(report adds {cli_report - cli_cached:.1f} s)")
     print(f"  context: FVSysID CPU ≈ {PEER_CPU_S:.0f} s for the same estimate "
