@@ -196,3 +196,19 @@ def test_airship_apparent_mass_table_b4():
     assert c["Cm_q"] == pytest.approx(2 * F[2, 2] / (1.2 * u0 * 110.0 ** (2 / 3) * 16.0**2))
     with pytest.raises(ModelError, match="subsystem"):
         airship_force_derivatives(A, mass=am, u0=u0, subsystem="vertical")
+
+
+def test_lateral_modes_of_the_library_lateral_model_are_named():
+    """Roll, spiral and Dutch roll of the β-as-state lateral model, against numpy's eigenvalues."""
+    from aerosid.models.library import lateral_directional
+
+    model = lateral_directional(beta_as="state", V0=100.0, parameters={"N_beta": 3.0})
+    A, B, _, _ = (np.asarray(m) for m in model.matrices())
+    ma = modal_analysis(A, B, states=model.states, inputs=model.inputs, vehicle="aircraft")
+    lam = np.linalg.eigvals(A)
+    dutch = ma.mode("dutch roll")
+    osc = lam[np.abs(lam.imag) > 1e-9]
+    assert dutch.omega_n == pytest.approx(abs(osc[0]), rel=1e-10)
+    real = np.sort(lam[np.abs(lam.imag) <= 1e-9].real)
+    assert ma.mode("roll").eigenvalue.real == pytest.approx(real[0], rel=1e-10)  # fastest
+    assert ma.mode("spiral").eigenvalue.real == pytest.approx(real[-1], rel=1e-10)  # slowest
