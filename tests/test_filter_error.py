@@ -338,3 +338,20 @@ def test_hfb320_filter_error_extras(hfb320_cli):
     assert np.asarray(extras["K"]).shape == (4, 7)
     white = extras["whiteness"]
     assert len(white["inside_band"]) == 7 and 0 <= min(white["inside_band"]) <= 1
+
+
+def test_full_process_noise_matrix(model):
+    """A full F (here with a w–q cross entry) on data whose turbulence is uncorrelated."""
+    d = lotte_data(model, 7, TURBULENCE)
+    F0 = [[0.1, 0.01, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.0]]
+    res = filter_error(model, d, parameters=START, x0=[0.0, 0.0, 0.0], process_noise=F0,
+                       noise_fixed=("F_theta",), progress=False)
+    assert res.converged
+    v, s = res.values, res.std
+    assert {"F_w", "F_w_q", "F_q"} <= set(res.free_names)
+    assert abs(abs(v["F_w"]) - TURBULENCE["w"]) < 3 * s["F_w"]  # Q = F Fᵀ: sign is free
+    assert abs(abs(v["F_q"]) - TURBULENCE["q"]) < 3 * s["F_q"]
+    assert abs(v["F_w_q"]) < 3 * s["F_w_q"]  # no correlated turbulence in the data
+    for n in TRUTH:
+        assert abs(v[n] - TRUTH[n]) < 3 * s[n], n
+    assert np.asarray(res.extras["F"]).shape == (3, 3)
