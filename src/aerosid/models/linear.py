@@ -65,6 +65,13 @@ def _vector(spec, rows: Sequence[str], label: str, model: str):
     return [parse_expression(v) for v in vals]
 
 
+def _bias(entries, p, n: int):
+    """Bias vector of parsed ``entries`` at ``p`` (zeros of length ``n`` when absent)."""
+    if not entries:
+        return jnp.zeros(n)
+    return jnp.stack([jnp.asarray(e.evaluate(p), dtype=jnp.float64) for e in entries])
+
+
 def _evaluate(grid, p):
     if not grid or not grid[0]:
         return jnp.zeros((len(grid), 0))
@@ -129,13 +136,11 @@ class LinearModel(Model):
 
         def f(t, x, u, p):
             A_, B_, _, _ = matrices(p)
-            xdot = A_ @ x + B_ @ u
-            return xdot + jnp.stack([e.evaluate(p) for e in bx]) if bx else xdot
+            return A_ @ x + B_ @ u + _bias(bx, p, len(states))
 
         def h(t, x, u, p):
             _, _, C_, D_ = matrices(p)
-            y = C_ @ x + D_ @ u
-            return y + jnp.stack([e.evaluate(p) for e in by]) if by else y
+            return C_ @ x + D_ @ u + _bias(by, p, len(outputs))
 
         object.__setattr__(self, "spec", {"grids": grids, "state_bias": bx, "output_bias": by,
                                           "matrices": matrices})
@@ -152,6 +157,5 @@ class LinearModel(Model):
         """State and output bias vectors ``(b_x, b_y)`` at ``p`` (zeros when absent)."""
         pp = dict(self.parameters)
         pp.update(p or {})
-        bx, by = self.spec["state_bias"], self.spec["output_bias"]
-        return (jnp.stack([e.evaluate(pp) for e in bx]) if bx else jnp.zeros(self.n_states),
-                jnp.stack([e.evaluate(pp) for e in by]) if by else jnp.zeros(self.n_outputs))
+        return (_bias(self.spec["state_bias"], pp, self.n_states),
+                _bias(self.spec["output_bias"], pp, self.n_outputs))
