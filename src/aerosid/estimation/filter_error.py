@@ -543,7 +543,10 @@ def _revise(fp, theta, R, R_new, out, cost, full_R):
     if not mask.any():
         out2, R2, cost2 = _evaluate(fp, theta, R_new, full_R)
         return theta, R_new, out2, R2, cost2
-    C = out[0][2]
+    # the observation matrix of each maneuver (linearised per maneuver), its squares
+    # averaged with the sample counts as weights: the compensation uses C² only
+    n = np.array([m.time.size for m in fp.base.maneuvers], dtype=float)
+    C = np.sqrt(sum(nk * np.asarray(o[2]) ** 2 for nk, o in zip(n, out, strict=True)) / n.sum())
     F_old = fp.F_matrix(theta)
     F_new = compensate_F(F_old, C, R, R_new)
     free_cells = [c for c, p in zip(fp.entries, fp.noise, strict=True) if p.free]
