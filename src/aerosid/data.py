@@ -18,7 +18,7 @@ import numpy as np
 
 from aerosid.errors import ChannelError, OptionError, TimeVectorError
 
-__all__ = ["Channel", "FlightData", "frozen_array"]
+__all__ = ["Channel", "FlightData", "frozen_array", "time_defect"]
 
 
 @dataclass(frozen=True)
@@ -46,23 +46,38 @@ class Channel:
     description: str = ""
 
 
+def time_defect(t: np.ndarray) -> tuple[str, int] | None:
+    """First defect of a 1-D time vector, or None when finite and strictly increasing.
+
+    Returns ``('not finite', i)``, or ``('duplicate' | 'decreasing', i)`` where sample
+    ``i`` is not later than sample ``i − 1``. Callers word the message (readers name
+    file lines, FlightData names samples).
+    """
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        return "not finite", int(bad[0])
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0.0)
+    if bad.size:
+        k = int(bad[0])
+        return ("duplicate" if dt[k] == 0.0 else "decreasing"), k + 1
+    return None
+
+
 def _check_time(time, where: str) -> np.ndarray:
     t = np.asarray(time, dtype=np.float64)
     if t.ndim != 1 or t.size < 2:
         raise TimeVectorError(f"{where}: time must be a 1-D vector of at least 2 samples")
-    bad = np.flatnonzero(~np.isfinite(t))
-    if bad.size:
-        raise TimeVectorError(f"{where}: time is not finite at sample {bad[0]} (row {bad[0] + 1})")
-    dt = np.diff(t)
-    bad = np.flatnonzero(dt <= 0.0)
-    if bad.size:
-        k = bad[0]
-        kind = "duplicate" if dt[k] == 0.0 else "decreasing"
-        raise TimeVectorError(
-            f"{where}: time is not strictly increasing ({kind} time stamp {float(t[k + 1])!r} "
-            f"at sample {k + 1}, row {k + 2}, after {float(t[k])!r})"
-        )
-    return t
+    defect = time_defect(t)
+    if defect is None:
+        return t
+    kind, i = defect
+    if kind == "not finite":
+        raise TimeVectorError(f"{where}: time is not finite at sample {i} (row {i + 1})")
+    raise TimeVectorError(
+        f"{where}: time is not strictly increasing ({kind} time stamp {float(t[i])!r} "
+        f"at sample {i}, row {i + 1}, after {float(t[i - 1])!r})"
+    )
 
 
 def _freeze(value):

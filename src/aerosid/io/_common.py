@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from aerosid.data import Channel, FlightData
+from aerosid.data import Channel, FlightData, time_defect
 from aerosid.errors import ChannelError, DataFileError, TimeVectorError
 from aerosid.io.presets import COMBINE, Column, Preset
 from aerosid.units import lookup
@@ -157,19 +157,14 @@ def _apply_units(columns: Sequence[RawColumn], time_unit: str, units, source: st
 
 
 def _check_time(t: np.ndarray, source: str, row_label: Callable[[int], str]) -> None:
-    bad = np.flatnonzero(~np.isfinite(t))
-    if bad.size:
+    defect = time_defect(t)
+    if defect is not None:
+        kind, i = defect
+        if kind == "not finite":
+            raise TimeVectorError(f"{source}: time is not finite ({t[i]!r}) at {row_label(i)}")
         raise TimeVectorError(
-            f"{source}: time is not finite ({t[bad[0]]!r}) at {row_label(bad[0])}"
-        )
-    d = np.diff(t)
-    bad = np.flatnonzero(d <= 0.0)
-    if bad.size:
-        k = bad[0]
-        kind = "duplicate" if d[k] == 0.0 else "decreasing"
-        raise TimeVectorError(
-            f"{source}: time is not strictly increasing: {kind} time stamp {t[k + 1]:g} s at "
-            f"{row_label(k + 1)} (previous {t[k]:g} s at {row_label(k)})"
+            f"{source}: time is not strictly increasing: {kind} time stamp {t[i]:g} s at "
+            f"{row_label(i)} (previous {t[i - 1]:g} s at {row_label(i - 1)})"
         )
     if t.size < 2:
         raise TimeVectorError(f"{source}: only {t.size} sample; need at least 2")
