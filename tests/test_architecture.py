@@ -14,7 +14,7 @@ SRC = Path(aerosid.__file__).resolve().parent
 
 # bottom to top; a module may import only from its own layer or lower ones
 LAYERS = ["base", "io", "preprocess", "models", "design", "analysis", "estimation",
-          "validation", "batch", "report", "cli"]
+          "validation", "cases", "batch", "report", "cli"]
 BASE = {"data", "units", "atmosphere", "errors"}
 TOP_LEVEL = {"__init__", "__main__", "testing"}  # re-export / entry points / test helpers
 
@@ -58,6 +58,18 @@ def test_imports_point_only_downwards():
             if other is not None and LAYERS.index(other) > LAYERS.index(own):
                 bad.append(f"{module} ({own}) imports {imported} ({other})")
     assert not bad, "\n".join(bad)
+
+
+def test_numerical_layers_know_no_files():
+    """Estimators, models and validation never import the readers or the case layer."""
+    offenders = []
+    for module, path in _modules():
+        if _layer(module) not in ("estimation", "models", "validation"):
+            continue
+        for imported in _imports(path):
+            if imported.split(".")[:2] in (["aerosid", "io"], ["aerosid", "cases"]):
+                offenders.append(f"{module} imports {imported}")
+    assert not offenders, "\n".join(offenders)
 
 
 def test_only_report_imports_matplotlib():

@@ -8,12 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from aerosid.cases import load_case, run_case
 from aerosid.cli import main
 from aerosid.errors import CaseFileError
-from aerosid.estimation.case_methods import EquationErrorResult
+from aerosid.estimation.equation_error import EquationErrorResult
 from aerosid.estimation.results import EstimationResult
-from aerosid.estimation.runner import run_case
-from aerosid.io.case import load_case
 from conftest import shared_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -95,7 +94,7 @@ def test_stepwise_case_with_families_and_table_output(tmp_path, capsys):
     rc = main(["run", str(case), "--output", str(tmp_path), "--no-report"])
     text = capsys.readouterr().out
     assert rc == 0 and "stepwise regression:" in text and "enter" in text
-    result = run_case(load_case(case))
+    result = run_case(load_case(case)).result
     assert isinstance(result, EquationErrorResult)
     assert {"beta", "rhat", "dr"} <= set(result.regression.selected)
     assert len(result.regression.selected) <= 5
@@ -111,17 +110,18 @@ def _case(tmp_path, body: str) -> Path:
 @pytest.mark.parametrize("body, match", [
     ('[method]\nname = "least_squares"\n', r"needs a \[regression\] table"),
     ('[regression]\noutput = "z"\nterms = ["x_1"]\nbogus = 1\n[method]\nname = "least_squares"\n',
-     r"\[regression\] has unknown keys \['bogus'\]"),
+     r"\[regression\] bogus: unknown key"),
     ('[regression]\noutput = "z"\npool = { extra = ["x_1"] }\n[method]\nname = "least_squares"\n',
-     r"unknown keys \['pool'\]"),
-    ('[regression]\nterms = ["x_1"]\n[method]\nname = "least_squares"\n', "needs output"),
+     r"\[regression\] pool: unknown key"),
+    ('[regression]\nterms = ["x_1"]\n[method]\nname = "least_squares"\n',
+     r"\[regression\] output: missing"),
     ('[regression]\noutput = "z"\nterms = ["x_1"]\n[method]\nname = "least_squares"\nf_in = 4\n',
-     r"does not accept \['f_in'\]"),
+     r"\[method\] f_in: unknown key"),
     ('[regression]\noutput = "z"\npool = { extra = ["x_1"], fams = [] }\n'
-     '[method]\nname = "stepwise"\n', r"pool has unknown keys \['fams'\]"),
+     '[method]\nname = "stepwise"\n', r"pool.fams: unknown key \(did you mean 'pool.families'\?\)"),
     ('[regression]\noutput = "z"\npool = {}\n[method]\nname = "stepwise"\n', "holds no terms"),
     ('[regression]\noutput = "z"\nterms = ["x_1"]\n[parameters]\na = 1\n'
-     '[method]\nname = "least_squares"\n', r"\[parameters\] does not apply"),
+     '[method]\nname = "least_squares"\n', r"\[parameters\]: does not apply"),
     ('[regression]\noutput = "z"\nterms = ["x1"]\nchannels = { x1 = "nope" }\n'
      '[method]\nname = "least_squares"\n', r"no channel\(s\) \['nope'\]"),
 ])

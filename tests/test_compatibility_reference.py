@@ -105,10 +105,9 @@ def test_compat_writes_the_cleaned_data_set(compat_run):
 def test_rk4_integrator_differs_from_sidpac_only_in_the_gyro_bias():
     """aerosid's RK4 instead of SIDPAC's Adams–Bashforth: within 0.5 std but the q bias (~1.1)."""
     shared_file("sidpac/dca_lon_demo_data.mat")
-    from aerosid.estimation.compatibility import run_compatibility
-    from aerosid.io.case import load_case
+    from aerosid.cases import load_case, run_case
 
-    res = run_compatibility(load_case(CASE), integrator="rk4", progress=False)
+    res = run_case(load_case(CASE), integrator="rk4", progress=False).result
     for name, (ref, std, factor) in REFERENCE.items():
         dev = abs(res.values[name] * factor - ref) / std
         assert dev < (1.5 if name == "q_bias" else 0.5), (name, dev)

@@ -92,7 +92,9 @@ def test_case_with_a_model_file_next_to_it(tmp_path, capsys):
         "time,de,alpha,q\n" + "\n".join(",".join(f"{v:.17g}" for v in row) for row in rows)
         + "\n")
     (tmp_path / "my_model.py").write_text(
+        "from aerosid import model_factory\n"
         "from aerosid.models.library import short_period\n\n"
+        "@model_factory\n"
         "def build(scale=1.0):\n"
         "    return short_period(biases=False)\n")
     start = "\n".join(f"{k} = {v!r}" for k, v in p.start.items() if k not in SP_FIXED)

@@ -114,7 +114,7 @@ forgetting = 1.0
 
 
 def test_example_ekf_method_is_registered():
-    from aerosid.estimation.runner import METHODS
+    from aerosid.cases.registry import method_names
 
-    assert {"filter_error", "ekf", "ukf", "rls"} <= set(METHODS)
+    assert {"filter_error", "ekf", "ukf", "rls"} <= set(method_names())
     assert (ROOT / "examples" / "hfb320_filter_error.toml").is_file()

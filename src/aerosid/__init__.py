@@ -4,7 +4,7 @@ From recorded flight data to validated dynamic models (stability and control
 derivatives, nonlinear aerodynamic coefficient models) with Cramér–Rao error
 bounds. Layers, bottom to top: ``data``/``units``/``atmosphere``, ``io``,
 ``preprocess``, ``models``, ``design``, ``analysis``, ``estimation``,
-``validation``, ``batch``, ``report``, ``cli``.
+``validation``, ``cases``, ``batch``, ``report``, ``cli``.
 
 The public API is re-exported here lazily so that ``import aerosid`` stays fast
 and JAX is imported only when a model or estimator is used.
@@ -12,9 +12,28 @@ and JAX is imported only when a model or estimator is used.
 
 from __future__ import annotations
 
-from aerosid._lazy import lazy_exports
-from aerosid.data import Channel, FlightData
-from aerosid.errors import (
+import os as _os
+import sys as _sys
+
+
+def _drop_working_directory() -> None:
+    """Under ``python -m aerosid`` remove the working directory Python put first on sys.path.
+
+    Runs before anything else is imported, so no file in the working directory
+    (a ``numpy.py``, someone's ``model.py``) can be imported in place of a module.
+    """
+    argv = list(getattr(_sys, "orig_argv", ()))
+    target = argv[argv.index("-m") + 1:][:1] if "-m" in argv else []
+    if (_sys.argv[:1] == ["-m"] and target and target[0].split(".")[0] == "aerosid"
+            and _sys.path and _sys.path[0] in ("", _os.getcwd())):
+        del _sys.path[0]
+
+
+_drop_working_directory()
+
+from aerosid._lazy import lazy_exports  # noqa: E402
+from aerosid.data import Channel, FlightData  # noqa: E402
+from aerosid.errors import (  # noqa: E402
     AerosidError,
     AerosidWarning,
     CaseFileError,
@@ -37,13 +56,13 @@ _LAZY = {
     "to_si": "aerosid.units",
     "from_si": "aerosid.units",
     "read": "aerosid.io",
-    "load_case": "aerosid.io.case",
     "write_csv": "aerosid.io.writers",
     # models
     "Model": "aerosid.models",
     "LinearModel": "aerosid.models",
     "simulate": "aerosid.models",
     "Parameter": "aerosid.models.parameters",
+    "model_factory": "aerosid.models.factory",
     "flight_path_reconstruction": "aerosid.models.kinematics",
     # preprocess
     "differentiate": "aerosid.preprocess",
@@ -95,6 +114,9 @@ _LAZY = {
     "ljung_box": "aerosid.validation",
     "corrected_bounds": "aerosid.validation",
     "metrics_table": "aerosid.validation",
+    # cases
+    "load_case": "aerosid.cases",
+    "run_case": "aerosid.cases",
     # report
     "write_report": "aerosid.report.html",
 }

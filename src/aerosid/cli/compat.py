@@ -1,7 +1,7 @@
 """``aerosid compat CASE.toml``: data compatibility check writing the cleaned data set.
 
 Runs the case (``[method] name = "compatibility"``, see
-:mod:`aerosid.estimation.compatibility`), writes ``result.json`` and, for each
+:mod:`aerosid.cases.methods.compatibility`), writes ``result.json`` and, for each
 data file, ``<file stem>_cleaned.csv`` (instrument errors removed, sensors moved
 to the CG) into the output folder, and prints the parameter table with the
 plausibility verdict (or one JSON object with ``--json``). Exit status 0 when
@@ -28,32 +28,33 @@ def register(sub) -> None:
 def run(args) -> int:
     from pathlib import Path
 
+    from aerosid.cases import load_case, prepare, write_outputs
+    from aerosid.cases._check import Where
+    from aerosid.cases.methods.compatibility import check
     from aerosid.cli._cache import enable_compilation_cache
     from aerosid.cli.run import compact
-    from aerosid.errors import CaseFileError
-    from aerosid.estimation.compatibility import case_check, corrected_data
-    from aerosid.io.case import load_case
-    from aerosid.io.results import write_json
+    from aerosid.estimation.compatibility import corrected_data
     from aerosid.io.writers import write_csv
 
     case = load_case(args.case)
-    if case.method != "compatibility":
-        raise CaseFileError(f"{case.path}: aerosid compat needs [method] name = "
-                            f"\"compatibility\", got {case.method!r} (use aerosid run)")
-    enable_compilation_cache()
-    result, data, channels = case_check(case, progress=False if args.json else None)
+    if case.method.name != "compatibility":
+        raise Where(case.path, "method").error(
+            "name", f"aerosid compat needs name = \"compatibility\", got "
+                    f"{case.method.name!r} (use aerosid run)")
     out_dir = Path(args.output).resolve() if args.output else case.output
-    cleaned = []
-    for spec, d in zip(case.data, data, strict=True):
+    enable_compilation_cache()
+    job = prepare(case)
+    result, channels = check(job, progress=False if args.json else None)
+    writers = {}
+    for spec, d in zip(case.data, job.data, strict=True):
         clean = corrected_data(d, result, channels=channels, to_cg=not args.no_cg)
-        cleaned.append(str(write_csv(out_dir / f"{spec.path.stem}_cleaned.csv", clean)))
+        writers[f"{spec.path.stem}_cleaned.csv"] = lambda path, clean=clean: write_csv(path,
+                                                                                       clean)
     record = result.estimation.to_dict()
     record["compatibility"] = {k: v for k, v in result.to_dict().items() if k != "estimation"}
-    record["compatibility"]["cleaned_data"] = cleaned
-    record["case"] = {"name": case.name, "file": str(case.path),
-                      "data": [str(d.path) for d in case.data], "model": case.model,
-                      "model_options": dict(case.model_options)}
-    write_json(out_dir / "result.json", record)
+    record["compatibility"]["cleaned_data"] = [str(out_dir / name) for name in writers]
+    record["case"] = case.summary_dict()
+    written = write_outputs(out_dir, record, extra=writers)
     if args.json:
         view = compact(record)
         view["compatibility"] = record["compatibility"]
@@ -61,7 +62,7 @@ def run(args) -> int:
     else:
         print(f"case: {case.name}")
         print(result.summary())
-        for path in cleaned:
-            print(f"cleaned data written to {path}", file=sys.stderr)
-        print(f"result written to {out_dir / 'result.json'}", file=sys.stderr)
+        for name in writers:
+            print(f"cleaned data written to {written[name]}", file=sys.stderr)
+        print(f"result written to {written['result.json']}", file=sys.stderr)
     return 0 if result.accepted else 1

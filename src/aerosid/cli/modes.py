@@ -23,7 +23,6 @@ with the model, parameter values, operating point and the matrices A and B.
 from __future__ import annotations
 
 import json
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -62,9 +61,13 @@ def register(subparsers) -> None:
 
 # ---------------------------------------------------------------------------- loading
 def _model_of(case):
-    from aerosid.io.case import load_model
+    from aerosid.cases.run import case_model
 
-    return load_model(case.model, base_dir=case.path.parent, options=case.model_options)
+    model = case_model(case)
+    if model is None:
+        raise CaseFileError(f"{case.path}: aerosid modes needs a [model] table (method "
+                            f"{case.method.name!r} has none)")
+    return model
 
 
 def _point_from(parameters, first_inputs, model, source: str):
@@ -89,8 +92,8 @@ def _point_from(parameters, first_inputs, model, source: str):
 
 
 def _from_result(path: Path):
+    from aerosid.cases import load_case
     from aerosid.estimation.results import EstimationResult
-    from aerosid.io.case import load_case
 
     try:
         record = json.loads(path.read_text(encoding="utf-8"))
@@ -119,20 +122,20 @@ def _from_result(path: Path):
 
 
 def _from_case(path: Path):
+    from aerosid.cases import load_case, prepare
+    from aerosid.cases.job import estimator_keywords, parameter_settings
     from aerosid.estimation.problem import build_problem
-    from aerosid.estimation.runner import case_keywords
-    from aerosid.io.case import load_case, read_case_data
     from aerosid.models import LinearModel
 
     case = load_case(path)
     model = _model_of(case)
     if isinstance(model, LinearModel):  # no data needed: the start values are enough
-        kw = case_keywords(replace(case, initial_state={}), model, [])
-        values = {**dict(model.parameters), **kw["parameters"]}
+        values = {**dict(model.parameters), **parameter_settings(case.parameters)[0]}
         return model, values, None, f"start values of {case.path}"
-    data = read_case_data(case.data)
-    kw = case_keywords(case, model, data)
-    problem = build_problem(model, data, **{k: kw[k] for k in _PROBLEM_KEYS if k in kw})
+    job = prepare(case)
+    kw = estimator_keywords(job)
+    problem = build_problem(model, list(job.data),
+                            **{k: kw[k] for k in _PROBLEM_KEYS if k in kw})
     first = problem.maneuvers[0].inputs[0]
     values, point = _point_from(problem.parameters, first, model, str(case.path))
     return model, values, point, f"start values of {case.path}"

@@ -39,15 +39,22 @@ def load_record(path) -> dict:
 
 
 def model_of(case: dict):
-    """The case's model re-created from its source, or None when that is not possible."""
-    from aerosid.io.case import load_model
+    """The case's model re-created from its source, or None when that is not possible.
+
+    The source is resolved as in a case file (:mod:`aerosid.cases.models`): a
+    result.json cannot make the report run code a case file could not.
+    """
+    from aerosid.cases import load_model
+    from aerosid.cases._check import Where
 
     source = case.get("model")
-    if not source:
+    if not source or not isinstance(source, str):
         return None
-    base = Path(case.get("file", ".")).parent
+    file = Path(str(case.get("file", "case.toml")))
+    options = case.get("model_options") or {}
     try:
-        return load_model(source, base_dir=base, options=case.get("model_options") or {})
+        return load_model(source, base_dir=file.parent, where=Where(file),
+                          options=options if isinstance(options, dict) else {})
     except AerosidError:
         return None
 

@@ -6,9 +6,6 @@ import json
 import sys
 
 _BULKY = ("maneuvers", "parameter_history", "covariance", "validation")
-# output-error settings that define the estimation problem (for the coloured-residual bounds)
-_PROBLEM_SETTINGS = ("inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
-                     "output_bias", "input_delay", "output_delay", "integrator", "stabilization")
 
 
 def register(sub) -> None:
@@ -19,6 +16,8 @@ def register(sub) -> None:
     p.add_argument("--output", help="output folder (default: the case file's 'output')")
     p.add_argument("--no-report", action="store_true",
                    help="do not write report.html (the HTML report) next to result.json")
+    p.add_argument("--allow-external-model", action="store_true",
+                   help="allow [model] source to name a model.py outside the case folder")
     p.set_defaults(func=run)
 
 
@@ -30,85 +29,41 @@ def compact(result_dict: dict) -> dict:
     return out
 
 
-def _validate(case, result):
-    """The case's model and the predictions of its [validation] files (x0, biases re-estimated).
-
-    Each validation file is predicted on its own with the identified derivatives
-    frozen (:func:`aerosid.validation.predict`); labels are the file names.
-    """
-    if not case.validation:
-        return None, {}
-    from aerosid.io.case import load_model, read_case_data
-    from aerosid.validation import predict
-
-    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
-    out = {}
-    for spec, d in zip(case.validation, read_case_data(case.validation), strict=True):
-        out[spec.path.name] = predict(result, d, model=model, inputs=case.inputs or None,
-                                      outputs=case.outputs or None)
-    return model, out
-
-
-def _colored_bounds(case, result):
-    """Coloured-residual Cramér–Rao bounds of an output-error run (Morelli–Klein), or None."""
-    if case.method != "output_error":
-        return None
-    from aerosid.errors import AerosidError
-    from aerosid.estimation.runner import case_keywords
-    from aerosid.io.case import load_model, read_case_data
-    from aerosid.validation.bounds import corrected_bounds
-
-    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
-    data = read_case_data(case.data)
-    settings = {k: v for k, v in case_keywords(case, model, data).items()
-                if k in _PROBLEM_SETTINGS}
-    try:
-        return corrected_bounds(result, model, data, **settings)
-    except AerosidError as exc:  # an unusual setting: the run stands, the column is left out
-        print(f"coloured-residual bounds not computed: {exc}", file=sys.stderr)
-        return None
-
-
 def run(args) -> int:
     from pathlib import Path
 
+    from aerosid.cases import load_case, run_case, write_outputs
     from aerosid.cli._cache import enable_compilation_cache
-    from aerosid.estimation.runner import run_case
-    from aerosid.io.case import load_case
-    from aerosid.io.results import write_json
 
     case = load_case(args.case)
-    enable_compilation_cache()
-    result = run_case(case, progress=False if (args.quiet or args.json) else None)
     out_dir = Path(args.output).resolve() if args.output else case.output
-    record = result.to_dict()
-    record["case"] = {"name": case.name, "file": str(case.path),
-                      "data": [str(d.path) for d in case.data],
-                      "validation_data": [str(d.path) for d in case.validation],
-                      "model": case.model, "model_options": dict(case.model_options)}
-    model, validation = _validate(case, result)
-    if validation:
-        record["validation"] = {k: v.to_dict() for k, v in validation.items()}
-    colored = None if args.no_report else _colored_bounds(case, result)  # shown in the report
-    if colored is not None:
-        record["colored_bounds"] = {"names": list(colored.names), "std": colored.std.tolist(),
-                                    "std_corrected": colored.std_corrected.tolist(),
-                                    "covariance": colored.covariance.tolist()}
-    write_json(out_dir / "result.json", record)
+    enable_compilation_cache()
+    outcome = run_case(case, allow_external_model=args.allow_external_model,
+                       colored_bounds=not args.no_report,  # shown in the report only
+                       progress=False if (args.quiet or args.json) else None)
+    for note in outcome.notes:
+        print(note, file=sys.stderr)
     from aerosid.estimation.results import EstimationResult
 
+    record = outcome.to_dict()
+    result = outcome.result
+    report = None
     if not isinstance(result, EstimationResult):  # recursive results: parameter histories only
-        print(f"no HTML report for {case.method} results (result.json only)", file=sys.stderr)
+        print(f"no HTML report for {case.method.name} results (result.json only)",
+              file=sys.stderr)
     elif not args.no_report:
         from aerosid.cli.report import write_run_report
 
-        report = write_run_report(record, out_dir / "report.html", result=result,
-                                  validation=validation, model=model)
-        print(f"report written to {report}", file=sys.stderr)
+        def report(path):
+            return write_run_report(record, path, result=result,
+                                    validation=outcome.validation, model=outcome.model)
+
+    written = write_outputs(out_dir, record, report=report)
+    if "report.html" in written:
+        print(f"report written to {written['report.html']}", file=sys.stderr)
     if args.json:
         print(json.dumps(compact(record)))
     else:
-        print(f"case: {case.name}")
-        print(result.summary())
-        print(f"\nresult written to {out_dir / 'result.json'}", file=sys.stderr)
+        print(outcome.summary())
+        print(f"\nresult written to {written['result.json']}", file=sys.stderr)
     return 0

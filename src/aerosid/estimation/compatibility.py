@@ -12,9 +12,9 @@ below ``min_r_squared``) is not kinematically consistent (wind, turbulence,
 cross-coupling, bad sensors) and should not be used for estimation (airship
 study, appendix C.2.3; Jategaonkar 2015, ch. 10; Klein & Morelli 2006, ch. 10).
 
-:func:`compatibility_check` is the front door, :func:`corrected_data` returns the
-cleaned data set (instrument errors removed, optionally moved to the CG) and
-:func:`run_compatibility` runs a case file with ``[method] name = "compatibility"``.
+:func:`compatibility_check` is the front door and :func:`corrected_data` returns the
+cleaned data set (instrument errors removed, optionally moved to the CG); case files
+with ``[method] name = "compatibility"`` run through :mod:`aerosid.cases.methods.compatibility`.
 
 Integrators
 -----------
@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from aerosid.data import FlightData
-from aerosid.errors import CaseFileError, ChannelError, EstimationError
+from aerosid.errors import ChannelError, EstimationError
 from aerosid.estimation.output_error import output_error
 from aerosid.estimation.results import EstimationResult
 from aerosid.models.kinematics import (
@@ -55,7 +55,6 @@ __all__ = [
     "compatibility_check",
     "corrected_data",
     "initial_kinematic_state",
-    "run_compatibility",
 ]
 
 #: instrument errors estimated by default (SIDPAC ``dcmp_psel`` for the longitudinal case)
@@ -530,57 +529,4 @@ def corrected_data(data: FlightData, result, *, channels: Mapping[str, str] | No
                                f"compatibility corrections ({errs})"
                                + (", moved to the CG" if to_cg else ""))
     return FlightData(out.time, out.values, out.channels, md_out, out.allow_nonfinite)
-
-
-# ----------------------------------------------------------------------------- case files
-_CASE_KEYS = {"estimate", "channels", "x0", "x0_cutoff_hz", "scale_reference",
-              "derivative_method", "input_delay", "output_delay", "integrator", "optimizer",
-              "max_iter", "tol_cost", "tol_param", "min_r_squared"}
-
-
-def case_check(case, **overrides) -> tuple[CompatibilityResult, list[FlightData], dict]:
-    """Run a case file's compatibility check; returns (result, data, channel map)."""
-    from aerosid.io.case import load_model, read_case_data
-
-    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
-    if model.metadata.get("kind") != "flight_path_reconstruction":
-        raise CaseFileError(f"{case.path}: [method] compatibility needs [model] source = "
-                            "\"aerosid.models.kinematics:flight_path_reconstruction\"")
-    options = dict(case.method_options)
-    unknown = sorted(set(options) - _CASE_KEYS)
-    if unknown:
-        raise CaseFileError(f"{case.path}: [method] compatibility does not accept {unknown}; "
-                            f"accepted options: {sorted(_CASE_KEYS)}")
-    channels = {**dict(case.inputs), **dict(case.outputs), **dict(options.pop("channels", {}))}
-    values, fixed_x0 = {}, {}
-    for name, spec in case.parameters.items():
-        if isinstance(spec, Mapping):
-            values[name] = float(spec.get("value", 0.0))
-        else:
-            values[name] = float(spec)
-    table = dict(case.initial_state)
-    unknown = sorted(set(table) - {"values", "free"})
-    if unknown:
-        raise CaseFileError(f"{case.path}: [initial_state] has unknown keys {unknown}")
-    if "values" in table:
-        vals = table["values"]
-        fixed_x0 = vals if isinstance(vals, str | Mapping) else dict(
-            zip(model.states, [float(v) for v in vals], strict=True))
-    data = read_case_data(case.data)
-    kw = dict(options)
-    kw.update(overrides)
-    result = compatibility_check(
-        data, model=model, channels=channels, parameters=values,
-        x0=fixed_x0 or kw.pop("x0", "smoothed"), x0_free=table.get("free", True), **kw)
-    return result, data, channels
-
-
-def run_compatibility(case, **overrides) -> EstimationResult:
-    """Run a case whose method is ``compatibility`` (for ``aerosid run``).
-
-    Returns the estimation result; R², fit and the plausibility verdict are in
-    its ``extras``. ``aerosid compat`` also writes the cleaned data set.
-    """
-    result, _, _ = case_check(case, **overrides)
-    return result.estimation
 

@@ -695,14 +695,3 @@ def filter_error(
         status=status, message=message, outputs=model.outputs, inputs=model.inputs,
         maneuvers=fits, at_bound=at_bound, options=options, extras=extras)
 
-
-def run_filter_error(case, **overrides):
-    """Run a case whose method is ``filter_error`` (``[method] process_noise = {...}``)."""
-    from aerosid.estimation.runner import _check_keywords, case_keywords
-    from aerosid.io.case import load_model, read_case_data
-
-    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
-    data = read_case_data(case.data)
-    keywords = {**case_keywords(case, model, data), **overrides}
-    _check_keywords(case, filter_error, keywords)
-    return filter_error(model, data, **keywords)

@@ -77,6 +77,7 @@ import numpy as np
 
 from aerosid.atmosphere import G0
 from aerosid.errors import ModelError
+from aerosid.models.factory import model_factory
 from aerosid.models.model import Model
 
 __all__ = [
@@ -178,6 +179,7 @@ def _position(positions: Mapping[str, Sequence[float]] | None, key: str) -> tupl
     return tuple(float(v) for v in arr)
 
 
+@model_factory
 def flight_path_reconstruction(
     *,
     longitudinal: bool = False,

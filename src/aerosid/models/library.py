@@ -10,7 +10,7 @@ Ready-made models used by the examples, the tests and ``aerosid demo``:
 
 Case files refer to these as ``"aerosid.models.library:NAME"``; a library
 function takes only keyword arguments with defaults, so it can be called with
-none.
+none, and is declared a :func:`~aerosid.models.factory.model_factory`.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from collections.abc import Callable, Mapping
 import jax.numpy as jnp
 
 from aerosid.atmosphere import G0
+from aerosid.models.factory import model_factory
 from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
 
@@ -33,6 +34,7 @@ HFB320_START = {
 }
 
 
+@model_factory
 def hfb320_longitudinal(*, rho: float = 0.792, parameters: Mapping[str, float] | None = None):
     """HFB-320 longitudinal nonlinear model (Jategaonkar 2015, FVSysID test case 4).
 
@@ -102,6 +104,7 @@ def hfb320_longitudinal(*, rho: float = 0.792, parameters: Mapping[str, float] |
     )
 
 
+@model_factory
 def short_period(*, parameters: Mapping[str, float] | None = None, biases: bool = True):
     """Linear short-period model (FVSysID test case 11 form).
 
@@ -143,6 +146,7 @@ LATERAL_START = {
 }
 
 
+@model_factory
 def lateral_directional(*, beta_as: str = "input", V0: float = 100.0,
                         parameters: Mapping[str, float] | None = None):
     """Linear lateral-directional model, β as a measured input or as a state.
@@ -206,6 +210,7 @@ def lateral_directional(*, beta_as: str = "input", V0: float = 100.0,
     )
 
 
+@model_factory
 def rigid_body_6dof(
     *,
     coefficients: Callable | None = None,

@@ -1,0 +1,125 @@
+"""What a method adapter receives: one run (or stage) of a case, ready to estimate.
+
+A :class:`Job` holds the parsed case, the method table of this run, the model
+and the maneuvers after the data pipeline, and the parameter, initial-state and
+bias settings that apply (a stage may change them). :func:`estimator_keywords`
+turns them into the keyword arguments shared by the time-domain estimators
+(``output_error``, ``filter_error``, ``ekf``, ``ukf``); :func:`call_estimator`
+checks the method options against the estimator's signature and calls it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from aerosid.cases._check import Where, check_signature_options
+from aerosid.cases.schema import BiasSpec, Case, InitialStateSpec, MethodSpec, ParameterSpec
+from aerosid.data import FlightData
+
+__all__ = ["Job", "call_estimator", "estimator_keywords"]
+
+# estimator keywords that come from other tables than [method]
+_FROM_TABLES = {"inputs": "[model] inputs", "outputs": "[model] outputs",
+                "parameters": "[parameters]", "fixed": "[parameters] <name>.free",
+                "bounds": "[parameters] <name>.lower/upper", "x0": "[initial_state] values",
+                "x0_free": "[initial_state] free", "per_maneuver": "[biases] per_maneuver",
+                "output_bias": "[biases] outputs"}
+
+
+@dataclass(frozen=True)
+class Job:
+    """One estimation of a case: method, model, data and settings.
+
+    Attributes
+    ----------
+    case : Case
+        The parsed case file.
+    method : MethodSpec
+        The method and its options for this run.
+    model : Model or None
+        The model (None for methods that need none).
+    data : tuple of FlightData
+        The identification maneuvers after the data pipeline.
+    parameters, initial_state, biases
+        The settings of this run (the case's, or a stage's).
+    where : Where
+        The table errors of this run are reported in (``[method]`` or ``[[stage]] k``).
+    """
+
+    case: Case
+    method: MethodSpec
+    model: Any
+    data: tuple[FlightData, ...]
+    parameters: tuple[ParameterSpec, ...] = ()
+    initial_state: InitialStateSpec = InitialStateSpec()
+    biases: BiasSpec = BiasSpec()
+    inputs: Mapping[str, str] = field(default_factory=dict)
+    outputs: Mapping[str, str] = field(default_factory=dict)
+    where: Where | None = None
+
+    @property
+    def at(self) -> Where:
+        """Where errors of this job's method options are reported."""
+        return self.where or Where(self.case.path, "method")
+
+
+def parameter_settings(parameters) -> tuple[dict, list, dict]:
+    """Start values, fixed names and bounds from parameter specs."""
+    values, fixed, bounds = {}, [], {}
+    for p in parameters:
+        if p.value is not None:
+            values[p.name] = p.value
+        if not p.free:
+            fixed.append(p.name)
+        if p.bounded:
+            bounds[p.name] = (-math.inf if p.lower is None else p.lower,
+                              math.inf if p.upper is None else p.upper)
+    return values, fixed, bounds
+
+
+def initial_state(job: Job):
+    """``x0`` and ``x0_free`` of a time-domain estimator from the initial-state settings."""
+    spec = job.initial_state
+    x0 = "measured" if spec.values is None else spec.values
+    if isinstance(x0, tuple):
+        x0 = list(x0)
+    if spec.from_maneuver is not None:
+        k = spec.from_maneuver - 1
+        if k >= len(job.data):
+            raise Where(job.case.path, "initial_state").error(
+                "from_maneuver", f"{k + 1} but the case has {len(job.data)} data files")
+        from aerosid.estimation.problem import initial_state_values
+
+        outs = tuple(job.outputs.get(o, o) for o in job.model.outputs)
+        x0 = [initial_state_values(x0, job.model, job.data[k], outs, 0).tolist()] * len(job.data)
+    return x0, False if spec.free is None else (
+        spec.free if isinstance(spec.free, bool) else list(spec.free))
+
+
+def estimator_keywords(job: Job) -> dict:
+    """Keyword arguments of the time-domain estimators, from the job's tables."""
+    values, fixed, bounds = parameter_settings(job.parameters)
+    x0, x0_free = initial_state(job)
+    options = dict(job.method.options)
+    for key, table in _FROM_TABLES.items():
+        if key in options:
+            raise job.at.error(key, f"is set in {table}, not in the method table")
+    if "stabilization" in options:
+        import numpy as np
+
+        options["stabilization"] = np.asarray(options["stabilization"], dtype=float)
+    return dict(inputs=dict(job.inputs), outputs=dict(job.outputs), parameters=values,
+                fixed=fixed, bounds=bounds, x0=x0, x0_free=x0_free,
+                per_maneuver=job.biases.per_maneuver, output_bias=job.biases.outputs,
+                **options)
+
+
+def call_estimator(job: Job, function: Callable, keywords: Mapping[str, Any],
+                   overrides: Mapping[str, Any]):
+    """Check the method options against ``function``'s signature, then call it."""
+    check_signature_options(job.at, "", function, dict(job.method.options),
+                            skip=("model", "data"))
+    return function(job.model, list(job.data), **{**keywords, **overrides})

@@ -1,0 +1,260 @@
+"""Case-file schema: every bad input is one typed error naming file, table and key."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from aerosid.cases import load_case, run_case
+from aerosid.cases.schema import parse_case
+from aerosid.cli import main
+from aerosid.errors import CaseFileError
+from conftest import shared_file
+
+ROOT = Path(__file__).resolve().parents[1]
+HFB = ROOT.parent / "shared" / "data" / "fvsysid" / "hfb320_1_10.asc"
+GOOD = f"""name = "t"
+[data]
+files = ["{HFB}"]
+preset = "fvsysid-hfb320"
+[model]
+source = "aerosid.models.library:hfb320_longitudinal"
+options = {{ rho = 0.792 }}
+[parameters]
+CD0 = 5.67516e-3
+Cm_q = {{ value = -25.8, free = true, lower = -60.0, upper = 0.0 }}
+[initial_state]
+values = "measured"
+[method]
+name = "output_error"
+max_iter = 5
+tol_cost = 1e-4
+"""
+
+
+def _write(tmp_path, text: str | bytes, name="case.toml") -> Path:
+    path = tmp_path / name
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    return path
+
+
+def _replace(old: str, new: str) -> str:
+    assert old in GOOD
+    return GOOD.replace(old, new)
+
+
+# (case text, table/key the message must name, words of the message)
+BAD = [
+    (_replace("tol_cost = 1e-4", 'tol_cost = "x"'), "[method] tol_cost", "must be a number"),
+    (_replace("tol_cost = 1e-4", "tol_cost = -1e-4"), "[method] tol_cost", "must be positive"),
+    (_replace("tol_cost = 1e-4", "tol_cost = nan"), "[method] tol_cost", "finite"),
+    (_replace("tol_cost = 1e-4", "tol_cost = inf"), "[method] tol_cost", "finite"),
+    (_replace("tol_cost = 1e-4", "tol_cost = 0.0"), "[method] tol_cost", "must be positive"),
+    (_replace("max_iter = 5", "max_iter = 0"), "[method] max_iter", "at least 1"),
+    (_replace("max_iter = 5", "max_iter = 2.5"), "[method] max_iter", "integer"),
+    (_replace("CD0 = 5.67516e-3", 'CD0 = { value = "x" }'), "[parameters] CD0.value",
+     "must be a number"),
+    (_replace("CD0 = 5.67516e-3", 'CD0 = { value = 0.1, free = "no" }'),
+     "[parameters] CD0.free", "true or false"),
+    (_replace("CD0 = 5.67516e-3", "CD0 = { value = 0.1, fre = false }"),
+     "[parameters] CD0.fre", "did you mean 'CD0.free'"),
+    (_replace("CD0 = 5.67516e-3", "CD0 = { value = 0.1, lower = 1.0, upper = 0.0 }"),
+     "[parameters] CD0.upper", "not above lower"),
+    (_replace("CD0 = 5.67516e-3", "CD0 = nan"), "[parameters] CD0", "finite"),
+    (_replace('preset = "fvsysid-hfb320"', 'channel_map = "x"'),
+     "[data] files[1].channel_map", "must be a table"),
+    (_replace('preset = "fvsysid-hfb320"', "units = 5"), "[data] files[1].units",
+     "must be a table"),
+    (_replace('preset = "fvsysid-hfb320"', 'preset = "fvsysid-hfb320"\nt_start = "a"'),
+     "[data] files[1].t_start", "must be a number"),
+    (_replace('preset = "fvsysid-hfb320"', 'preset = "fvsysid-hfb320"\nt_start = 5.0\n'
+              "t_end = 2.0"), "[data] files[1].t_end", "not after t_start"),
+    (GOOD.replace(f'files = ["{HFB}"]', "files = [5]"), "[data] files[1]",
+     "path string or a table"),
+    (GOOD.replace(f'files = ["{HFB}"]', "files = []"), "[data] files",
+     "non-empty"),
+    (_replace('preset = "fvsysid-hfb320"', 'prest = "fvsysid-hfb320"'), "[data] prest",
+     "did you mean 'preset'"),
+    (_replace('source = "aerosid.models.library:hfb320_longitudinal"', 'source = ":"'),
+     "[model] source", "'module:function'"),
+    (_replace('source = "aerosid.models.library:hfb320_longitudinal"', "source = 5"),
+     "[model] source", "must be a string"),
+    (_replace('source = "aerosid.models.library:hfb320_longitudinal"',
+              'source = "a:b:c"'), "[model] source", "'module:function'"),
+    (_replace('options = { rho = 0.792 }', 'options = "rho"'), "[model] options",
+     "must be a table"),
+    (_replace('options = { rho = 0.792 }', 'inputs = { de = 5 }'), "[model] inputs.de",
+     "must be a string"),
+    (_replace('name = "output_error"', 'name = "output_eror"'), "[method] name",
+     "did you mean 'output_error'"),
+    (_replace('name = "output_error"', "name = 3"), "[method] name", "must be a string"),
+    (_replace('values = "measured"', 'values = "measurd"'), "[initial_state] values",
+     "did you mean 'measured'"),
+    (_replace('values = "measured"', 'values = "measured"\nfrom_maneuver = 0'),
+     "[initial_state] from_maneuver", "at least 1"),
+    (_replace('values = "measured"', 'values = "measured"\nfree = "yes"'),
+     "[initial_state] free", "true or false"),
+    (_replace('[initial_state]', '[initial_sate]'), "initial_sate",
+     "did you mean 'initial_state'"),
+    (_replace('[initial_state]', '[regression]\noutput = "Cm"\n[initial_state]'),
+     "regression", "does not apply to method 'output_error'"),
+    (_replace('name = "t"', "name = 5"), "name", "must be a string"),
+    (_replace('[method]\nname = "output_error"', '[method]\nmax_it = 1'), "[method] name",
+     "missing"),
+    ("[data\nfiles = 1\n", "", "invalid TOML"),
+    ("a = " + "[" * 5000 + "]" * 5000 + "\n", "", "invalid TOML"),
+]
+
+
+@pytest.mark.parametrize("text, where, words", BAD)
+def test_bad_inputs_name_file_table_and_key(tmp_path, text, where, words):
+    path = _write(tmp_path, text)
+    with pytest.raises(CaseFileError) as info:
+        load_case(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: "), message
+    assert where in message and words in message, message
+    assert "\n" not in message
+
+
+def test_bad_case_exits_2_with_one_line(tmp_path, capsys):
+    path = _write(tmp_path, _replace("tol_cost = 1e-4", 'tol_cost = "x"'))
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "[method] tol_cost" in err
+
+
+def test_non_utf8_and_existing_output_file(tmp_path):
+    path = _write(tmp_path, GOOD.encode() + b"# \xff\xfe\n")
+    with pytest.raises(CaseFileError, match="not UTF-8"):
+        load_case(path)
+    (tmp_path / "taken").write_text("x")
+    path = _write(tmp_path, 'output = "taken"\n' + GOOD)
+    with pytest.raises(CaseFileError, match=r"output: .*taken is an existing file"):
+        load_case(path)
+
+
+def test_good_case_parses_to_typed_tables(tmp_path):
+    case = load_case(_write(tmp_path, GOOD))
+    assert case.method.name == "output_error" and case.method.options == {
+        "max_iter": 5, "tol_cost": 1e-4}
+    assert case.model.options == {"rho": 0.792}
+    cd0, cmq = case.parameters
+    assert (cd0.name, cd0.value, cd0.free, cd0.bounded) == ("CD0", 5.67516e-3, True, False)
+    assert (cmq.value, cmq.lower, cmq.upper) == (-25.8, -60.0, 0.0)
+    assert case.output == (tmp_path / "out" / "case").resolve()
+    assert case.data[0].preset == "fvsysid-hfb320"
+
+
+def test_adapter_errors_before_any_estimation(tmp_path):
+    shared_file("fvsysid/hfb320_1_10.asc")
+    cases = [
+        (_replace("tol_cost = 1e-4", 'tol_cost = 1e-4\noptimiser = "lm"'),
+         "[method] optimiser", "did you mean 'optimizer'"),
+        (_replace("tol_cost = 1e-4", 'tol_cost = 1e-4\nfixed = ["CD0"]'),
+         "[method] fixed", "[parameters]"),
+        (_replace("tol_cost = 1e-4", "tol_cost = 1e-4\noptimizer = 5"),
+         "[method] optimizer", "must be a string"),
+    ]
+    for text, where, words in cases:
+        with pytest.raises(CaseFileError) as info:
+            run_case(load_case(_write(tmp_path, text)), progress=False)
+        assert where in str(info.value) and words in str(info.value), str(info.value)
+
+
+def test_terms_empty_without_constant(tmp_path):
+    data = shared_file("sidpac/swr_demo_data.mat")
+    path = _write(tmp_path, f'[data]\nfiles = ["{data}"]\n[regression]\noutput = "z"\n'
+                  'terms = []\nconstant = false\n[method]\nname = "least_squares"\n')
+    with pytest.raises(CaseFileError, match=r"\[regression\] terms: is empty and constant"):
+        run_case(load_case(path))
+
+
+def test_a_bad_case_fails_without_importing_jax_or_scipy(tmp_path):
+    path = _write(tmp_path, _replace("tol_cost = 1e-4", 'tol_cost = "x"'))
+    code = ("import sys\nfrom aerosid.cli import main\nrc = main(['run', sys.argv[1]])\n"
+            "print(rc, sorted(m for m in ('jax', 'scipy', 'matplotlib') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.stdout.split("\n")[0] == "2 []", proc.stdout + proc.stderr
+
+
+# ----------------------------------------------------------------------------- fuzzing
+_EXAMPLES = int(os.environ.get("AEROSID_FUZZ_EXAMPLES", "150"))
+_scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
+                     st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
+                     st.sampled_from(["measured", "smoothed", "output_error", "x.csv",
+                                      "aerosid.models.library:short_period", ":", "a:b"]))
+_values = st.recursive(_scalars, lambda inner: st.one_of(
+    st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=8), inner, max_size=4)),
+    max_leaves=12)
+_KEYS = {
+    "": ["name", "output", "description", "data", "model", "parameters", "initial_state",
+         "biases", "method", "validation", "regression", "bogus"],
+    "data": ["files", "preset", "channel_map", "units", "variable", "t_start", "t_end"],
+    "model": ["source", "options", "inputs", "outputs"],
+    "parameters": ["CD0", "Cm_q"],
+    "initial_state": ["values", "free", "from_maneuver"],
+    "biases": ["per_maneuver", "outputs"],
+    "method": ["name", "tol_cost", "max_iter", "tol_param", "optimizer"],
+}
+
+
+def _base() -> dict:
+    import tomllib
+
+    return tomllib.loads(GOOD)
+
+
+@st.composite
+def _mutated(draw):
+    doc = _base()
+    for _ in range(draw(st.integers(1, 4))):
+        table = draw(st.sampled_from(sorted(_KEYS)))
+        key = draw(st.sampled_from(_KEYS[table]))
+        value = draw(_values)
+        target = doc if not table else doc.setdefault(table, {})
+        if not isinstance(target, dict):
+            continue
+        if draw(st.booleans()) and key in target:
+            del target[key]
+        else:
+            target[key] = value
+    return doc
+
+
+@settings(max_examples=_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(doc=_mutated())
+def test_fuzzed_case_documents_parse_or_raise_case_file_error(doc):
+    path = Path("/nonexistent/case.toml")
+    try:
+        case = parse_case(doc, path)
+    except CaseFileError as exc:
+        assert str(exc).startswith(f"{path}: ") and "\n" not in str(exc)
+        return
+    for p in case.parameters:
+        assert p.value is None or math.isfinite(p.value)
+    for key in ("tol_cost", "tol_param"):
+        if key in case.method.options:
+            assert case.method.options[key] > 0 and math.isfinite(case.method.options[key])
+
+
+@settings(max_examples=_EXAMPLES, deadline=None)
+@given(data=st.binary(max_size=200) | st.text(max_size=200).map(str.encode))
+def test_fuzzed_case_bytes_raise_only_case_file_error(tmp_path_factory, data):
+    path = tmp_path_factory.mktemp("fuzz") / "case.toml"
+    path.write_bytes(data)
+    try:
+        load_case(path)
+    except CaseFileError as exc:
+        assert str(exc).startswith(f"{path}")
