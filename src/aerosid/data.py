@@ -101,8 +101,8 @@ def _thaw(value):
 
 
 def frozen_array(a) -> np.ndarray:
-    """A float64 copy of ``a`` that cannot be written to (for immutable containers)."""
-    a = np.array(a, dtype=np.float64, copy=True)
+    """A float64 (complex128 if ``a`` is complex) copy of ``a`` that cannot be written to."""
+    a = np.array(a, dtype=np.complex128 if np.iscomplexobj(a) else np.float64, copy=True)
     a.flags.writeable = False
     return a
 

@@ -42,6 +42,26 @@ predicted squared error
 .. math::  \mathrm{PSE} = \frac{\hat\nu^T\hat\nu}{N} + \sigma^2_{\max}\frac{p}{N},
            \qquad \sigma^2_{\max} = \frac1N\sum_{i=1}^N (z(i)-\bar z)^2 .
 
+**Complex data** (frequency-domain equation error, Klein & Morelli sec. 7.4): with
+complex regressors and dependent variable (Fourier transforms at ``N`` frequencies)
+and real parameters the cost :math:`\tfrac12\nu^H\nu` gives
+
+.. math::  \hat\theta = [\mathrm{Re}(X^HX)]^{-1}\mathrm{Re}(X^Hz),\qquad
+           \operatorname{Cov}\hat\theta = s^2[\mathrm{Re}(X^HX)]^{-1},\qquad
+           s^2 = \frac{\hat\nu^H\hat\nu}{N-p},
+
+computed by QR of the real and imaginary parts stacked; the degrees of freedom
+are ``N - p`` with ``N`` the number of complex equations, as SIDPAC's ``lesq``
+counts them. For circular complex noise (each Fourier coefficient's real and
+imaginary parts independent with equal variance, as for white noise away from 0
+and Nyquist) this :math:`s^2` is twice the per-component variance, so the
+standard errors are :math:`\sqrt2` times the scatter of the estimates: the
+peers' convention, kept so that results compare with theirs, and a cushion for
+frequencies spaced closer than :math:`1/T` (correlated coefficients). The
+coloured-residual correction (a time-domain autocorrelation)
+and total least squares have no complex variant here and raise
+:class:`~aerosid.errors.OptionError`.
+
 **Total least squares** (errors in the regressors as well as in ``z``): the
 estimate minimises the Frobenius norm of the corrections to ``[X z]``. Columns
 named in ``exact`` (by default every constant column) are free of error, which
@@ -102,32 +122,44 @@ class _Fit:
 
 
 def ols_kernel(X: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Least-squares estimate by thin QR.
+    r"""Least-squares estimate by thin QR.
 
     Parameters
     ----------
     X : ndarray, shape (N, p)
-        Regressors, full column rank.
+        Regressors, full column rank (real, or complex with ``z`` complex).
     z : ndarray, shape (N,)
         Dependent variable.
 
     Returns
     -------
     theta : ndarray, shape (p,)
+        Real estimate (for complex data the minimiser of :math:`\nu^H\nu`).
     xtx_inv : ndarray, shape (p, p)
-        :math:`(X^TX)^{-1} = R^{-1}R^{-T}`.
+        :math:`(X^TX)^{-1} = R^{-1}R^{-T}` (:math:`[\mathrm{Re}\,X^HX]^{-1}` for complex data).
     residuals : ndarray, shape (N,)
     """
-    Q, R = linalg.qr(X, mode="economic", check_finite=False)
-    theta = linalg.solve_triangular(R, Q.T @ z, check_finite=False)
+    A, b = (_stack_complex(X), _stack_complex(z)) if np.iscomplexobj(X) else (X, z)
+    Q, R = linalg.qr(A, mode="economic", check_finite=False)
+    theta = linalg.solve_triangular(R, Q.T @ b, check_finite=False)
     Rinv = linalg.solve_triangular(R, np.eye(R.shape[0]), check_finite=False)
     return theta, Rinv @ Rinv.T, z - X @ theta
+
+
+def _stack_complex(a: np.ndarray) -> np.ndarray:
+    """Real and imaginary parts stacked along the first axis (real parameters)."""
+    return np.concatenate([a.real, a.imag], axis=0)
+
+
+def _sumsq(v: np.ndarray) -> float:
+    """:math:`v^Hv` (real)."""
+    return float(np.vdot(v, v).real)
 
 
 def _ols(X, z) -> _Fit:
     theta, xtx_inv, v = ols_kernel(X, z)
     dof = X.shape[0] - X.shape[1]
-    return _Fit(theta, xtx_inv, v, float(v @ v) / dof)
+    return _Fit(theta, xtx_inv, v, _sumsq(v) / dof)
 
 
 def _tls(X, z, exact: np.ndarray) -> _Fit:
@@ -236,6 +268,7 @@ class RegressionResult:
     n_samples, dof : int
         N and N − p.
     fitted, residuals : ndarray, shape (N,)
+        Complex for complex (frequency-domain) data.
     method : str
         ``'ols'`` or ``'tls'``.
     has_constant : bool
@@ -331,7 +364,9 @@ class RegressionResult:
         for name in self._ARRAYS:
             if name in ("fitted", "residuals") and not include_series:
                 continue
-            out[name] = np.where(np.isfinite(a := getattr(self, name)), a, np.nan).tolist()
+            a = np.where(np.isfinite(a := getattr(self, name)), a, np.nan)
+            out[name] = ({"real": a.real.tolist(), "imag": a.imag.tolist()}
+                         if np.iscomplexobj(a) else a.tolist())
         for name in ("r2", "r2_adjusted", "fit_error", "f_total", "pse", "confidence"):
             out[name] = float(getattr(self, name))
         out.update(n_samples=self.n_samples, dof=self.dof, method=self.method,
@@ -348,7 +383,9 @@ class RegressionResult:
         """Rebuild from :meth:`to_dict` output."""
         if d.get("kind") != "RegressionResult":
             raise EstimationError("from_dict: not a RegressionResult dictionary (kind field)")
-        kw = {k: d[k] for k in d if k != "kind"}
+        kw = {k: (np.asarray(v["real"]) + 1j * np.asarray(v["imag"])
+                  if isinstance(v, Mapping) and set(v) == {"real", "imag"} else v)
+              for k, v in d.items() if k != "kind"}
         n = int(d["n_samples"])
         for name in ("fitted", "residuals"):
             kw.setdefault(name, np.full(n, np.nan))
@@ -363,8 +400,9 @@ class RegressionResult:
 
 # ---------------------------------------------------------------------------- front door
 def _check_inputs(X, z, names):
-    X = np.asarray(X, dtype=np.float64)
-    z = np.asarray(z, dtype=np.float64)
+    dtype = np.complex128 if np.iscomplexobj(X) or np.iscomplexobj(z) else np.float64
+    X = np.asarray(X, dtype=dtype)
+    z = np.asarray(z, dtype=dtype)
     if X.ndim == 1:
         X = X[:, None]
     if X.ndim != 2:
@@ -396,7 +434,8 @@ def _check_inputs(X, z, names):
 
 
 def _check_rank(X, names):
-    _, R, piv = linalg.qr(X, mode="economic", pivoting=True, check_finite=False)
+    A = _stack_complex(X) if np.iscomplexobj(X) else X
+    _, R, piv = linalg.qr(A, mode="economic", pivoting=True, check_finite=False)
     d = np.abs(np.diag(R))
     tol = max(X.shape) * np.finfo(float).eps * (d[0] if d.size else 0.0)
     dep = [names[piv[k]] for k in range(d.size) if d[k] <= tol]
@@ -417,7 +456,7 @@ def least_squares(
     names: Sequence[str] | None = None,
     *,
     method: str = "ols",
-    colored: bool = True,
+    colored: bool | None = None,
     segments: Sequence[int] | None = None,
     confidence: float = 0.95,
     exact: Sequence[str] | None = None,
@@ -430,15 +469,17 @@ def least_squares(
     ----------
     X : array_like, shape (N, p)
         Regressors, one column per parameter (include a column of ones for a
-        constant term; SIDPAC puts it last).
+        constant term; SIDPAC puts it last). Complex regressors (Fourier
+        transforms) give the real-parameter complex least-squares estimate.
     z : array_like, shape (N,)
-        Dependent variable (e.g. an in-flight coefficient).
+        Dependent variable (e.g. an in-flight coefficient), real or complex.
     names : sequence of str, optional
         Parameter names (default ``x1..xp``).
     method : {'ols', 'tls'}
         Ordinary or total least squares (errors in the regressors too).
-    colored : bool, default True
-        Also compute the covariance corrected for coloured residuals.
+    colored : bool, optional
+        Also compute the covariance corrected for coloured residuals (default:
+        True for real data; complex data have no such correction).
     segments : sequence of int, optional
         Lengths of concatenated maneuvers (data partitioning), summing to N.
     confidence : float, default 0.95
@@ -461,7 +502,8 @@ def least_squares(
     EstimationError
         Shapes, non-finite values, N ≤ p or linearly dependent regressors.
     OptionError
-        Unknown method, bad confidence level, ``segments`` not summing to N.
+        Unknown method, bad confidence level, ``segments`` not summing to N;
+        ``method='tls'`` or ``colored=True`` with complex data.
 
     Examples
     --------
@@ -479,6 +521,15 @@ def least_squares(
         raise OptionError(f"least_squares: confidence must lie in (0, 1), got {confidence!r}")
     X, z, names = _check_inputs(X, z, names)
     n, p = X.shape
+    if np.iscomplexobj(X):
+        if method == "tls" or colored:
+            what = "method='tls'" if method == "tls" else "colored=True"
+            raise OptionError(
+                f"least_squares: {what} has no complex (frequency-domain) variant; "
+                "use method='ols' with colored=False for complex regressors")
+        colored = False
+    elif colored is None:
+        colored = True
     if segments is None:
         segments = (n,)
     segments = tuple(int(s) for s in segments)
@@ -516,9 +567,8 @@ def _assemble(X, z, names, fit: _Fit, *, method, colored, segments, confidence, 
     n, p = X.shape
     dof = n - p
     v = fit.residuals
-    sse = float(v @ v)
-    zc = z - z.mean()
-    sst = float(zc @ zc)
+    sse = _sumsq(v)
+    sst = _sumsq(z - z.mean())
     cov = fit.cov_scale * fit.xtx_inv
     std = np.sqrt(np.diag(cov))
     if colored:

@@ -2,7 +2,8 @@
 
 Zero-phase filters (:mod:`~aerosid.preprocess.filters`), global Fourier smoothing
 with a Wiener filter (:mod:`~aerosid.preprocess.smoothing`), smoothed numerical
-differentiation (:mod:`~aerosid.preprocess.differentiation`), spectra and
+differentiation (:mod:`~aerosid.preprocess.differentiation`), finite Fourier
+transforms for frequency-domain estimation (:mod:`~aerosid.preprocess.fourier`), spectra and
 resampling (:mod:`~aerosid.preprocess.spectra`, :mod:`~aerosid.preprocess.resampling`).
 
 Every function takes plain arrays ``time`` (uniform, [s]) and ``values`` of shape
@@ -29,6 +30,7 @@ from aerosid.preprocess.filters import (
     moving_average,
     zero_phase_filter,
 )
+from aerosid.preprocess.fourier import RecursiveFourier, endpoint_detrend, fourier_transform
 from aerosid.preprocess.resampling import ANTI_ALIAS, decimate, resample
 from aerosid.preprocess.smoothing import (
     NOISE_FLOORS,
@@ -60,15 +62,18 @@ __all__ = [
     "FourierSmoothResult",
     "FourierSmoother",
     "PowerSpectrum",
+    "RecursiveFourier",
     "RateProposal",
     "SavitzkyGolay",
     "SymmetricFIR",
     "decimate",
     "differentiate",
     "differentiate_channels",
+    "endpoint_detrend",
     "filter_channels",
     "fourier_coefficients",
     "fourier_smooth",
+    "fourier_transform",
     "moving_average",
     "propose_sample_rate",
     "psd",
