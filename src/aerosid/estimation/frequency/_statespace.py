@@ -47,10 +47,22 @@ def _operating_point(values, names, what, where) -> np.ndarray:
     return v
 
 
+def start_values(model: Model, parameters, where: str) -> dict[str, float]:
+    """The model's parameter values updated with ``parameters`` (validated)."""
+    values = dict(model.parameters)
+    if parameters is not None:
+        unknown = sorted(set(parameters) - set(values))
+        if unknown:
+            raise EstimationError(f"{where}: parameters {unknown} are not parameters of "
+                                  f"{model.name!r}")
+        values.update({k: float(v) for k, v in parameters.items()})
+    return values
+
+
 def matrices_function(model: Model, names: Sequence[str], *, x0=None, u0=None,
-                      where: str) -> Callable:
-    """``theta (np,) -> (A, B, C, D)`` in JAX, the other parameters at the model's values."""
-    fixed = dict(model.parameters)
+                      where: str, values: Mapping[str, float] | None = None) -> Callable:
+    """``theta (np,) -> (A, B, C, D)`` in JAX; the other parameters at ``values``."""
+    fixed = dict(model.parameters if values is None else values)
     if isinstance(model, LinearModel):
         if x0 is not None or u0 is not None:
             raise OptionError(f"{where}: x0/u0 apply to nonlinear models, not to a LinearModel")

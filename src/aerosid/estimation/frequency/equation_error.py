@@ -37,7 +37,11 @@ import numpy as np
 
 from aerosid.errors import ChannelError, EstimationError
 from aerosid.estimation.frequency._spectra import frequency_grid, maneuvers, transforms
-from aerosid.estimation.frequency._statespace import free_names, matrices_function
+from aerosid.estimation.frequency._statespace import (
+    free_names,
+    matrices_function,
+    start_values,
+)
 from aerosid.estimation.regression import RegressionResult, least_squares
 
 __all__ = ["fd_equation_error", "fd_regression"]
@@ -131,6 +135,7 @@ def fd_equation_error(
     band=None,
     spacing=None,
     free: Sequence[str] | None = None,
+    parameters=None,
     x0=None,
     u0=None,
     detrend: str = "endpoints",
@@ -148,7 +153,9 @@ def fd_equation_error(
         states measured).
     frequency, band, spacing : see :func:`fd_regression`
     free : sequence of str, optional
-        Parameters to estimate (default all); the others stay at the model's values.
+        Parameters to estimate (default all).
+    parameters : mapping, optional
+        Values of the fixed parameters overriding the model's.
     x0, u0 : mapping or array_like, optional
         Operating point of a nonlinear model (default zeros).
     detrend : {'endpoints', 'none'}
@@ -172,8 +179,9 @@ def fd_equation_error(
     f = frequency_grid(where, frequency, band, spacing)
     items = maneuvers(data, where)
     names = free_names(model, free, where)
-    fn = matrices_function(model, names, x0=x0, u0=u0, where=where)
-    theta0 = np.array([model.parameters[n] for n in names])
+    values = start_values(model, parameters, where)
+    fn = matrices_function(model, names, x0=x0, u0=u0, where=where, values=values)
+    theta0 = np.array([values[n] for n in names])
     n, m = model.n_states, model.n_inputs
     if n == 0:
         raise ChannelError(f"{where}: the model has no states")

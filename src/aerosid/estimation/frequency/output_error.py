@@ -35,7 +35,7 @@ to aircraft at NASA Langley", *J. Aircraft* 42(1), 2005.
 from __future__ import annotations
 
 import weakref
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import jax
 import jax.numpy as jnp
@@ -43,7 +43,11 @@ import numpy as np
 
 from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.frequency._spectra import frequency_grid, maneuvers, transforms
-from aerosid.estimation.frequency._statespace import free_names, matrices_function
+from aerosid.estimation.frequency._statespace import (
+    free_names,
+    matrices_function,
+    start_values,
+)
 from aerosid.estimation.frequency.results import FrequencyDomainResult
 from aerosid.estimation.results import Status
 
@@ -61,13 +65,16 @@ def transfer_response(matrices, theta, U, jw):
     return X @ C.T.astype(U.dtype) + U @ D.T.astype(U.dtype)
 
 
-def _kernel(model, names: tuple[str, ...], x0, u0):
+def _kernel(model, names: tuple[str, ...], x0, u0, values: dict[str, float]):
     """One compiled ``(theta, U, jw) -> (Y, dY/dtheta)`` per model, parameter set and point."""
     per_model = _KERNELS.setdefault(model, {})
-    key = (names, None if x0 is None else tuple(np.ravel(x0)),
-           None if u0 is None else tuple(np.ravel(u0)))
+    point = tuple(None if v is None else tuple(np.ravel(
+        list(v.values()) if isinstance(v, Mapping) else v)) for v in (x0, u0))
+    fixed = tuple(sorted((k, v) for k, v in values.items() if k not in names))
+    key = (names, point, fixed)
     if key not in per_model:
-        matrices = matrices_function(model, names, x0=x0, u0=u0, where="fd_output_error")
+        matrices = matrices_function(model, names, x0=x0, u0=u0, where="fd_output_error",
+                                     values=values)
 
         def response(theta, U, jw):
             return transfer_response(matrices, theta, U, jw)
@@ -102,6 +109,7 @@ def fd_output_error(
     band=None,
     spacing=None,
     free: Sequence[str] | None = None,
+    parameters: Mapping[str, float] | None = None,
     x0=None,
     u0=None,
     detrend: str = "endpoints",
@@ -123,7 +131,9 @@ def fd_output_error(
     band, spacing : (float, float), float, optional
         Instead of ``frequency``: ``lo, lo + spacing, ... <= hi`` [Hz].
     free : sequence of str, optional
-        Parameters to estimate (default all); start values are the model's.
+        Parameters to estimate (default all).
+    parameters : mapping, optional
+        Start values (free parameters) and values (fixed ones) overriding the model's.
     x0, u0 : mapping or array_like, optional
         Operating point of a nonlinear model (linearised exactly at every step).
     detrend : {'endpoints', 'none'}
@@ -168,14 +178,15 @@ def fd_output_error(
     U = transforms(items, model.inputs, f, detrend=detrend, where=where)
     Z = transforms(items, model.outputs, f, detrend=detrend, where=where)
     jw = jnp.asarray(2j * np.pi * np.tile(f, len(items)))
-    kernel = _kernel(model, names, x0, u0)
+    values = start_values(model, parameters, where)
+    kernel = _kernel(model, names, x0, u0, values)
     Uj = jnp.asarray(U)
 
     def evaluate(theta):
         Y, S = kernel(jnp.asarray(theta), Uj, jw)
         return np.asarray(Y), np.asarray(S)
 
-    theta = np.array([model.parameters[n] for n in names], dtype=np.float64)
+    theta = np.array([values[n] for n in names], dtype=np.float64)
     Y, S = evaluate(theta)
     V = Z - Y
     if not np.all(np.isfinite(V)):

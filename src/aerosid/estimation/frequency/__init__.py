@@ -1,0 +1,16 @@
+"""Frequency-domain identification (Klein & Morelli ch. 7).
+
+- :mod:`~aerosid.estimation.frequency.equation_error` — complex least squares on
+  Fourier transforms: regressions (:func:`fd_regression`) and the state equations of
+  a state-space model (:func:`fd_equation_error`).
+- :mod:`~aerosid.estimation.frequency.output_error` — output error on the transfer
+  matrix with exact JAX sensitivities (:func:`fd_output_error`).
+"""
+
+from __future__ import annotations
+
+from aerosid.estimation.frequency.equation_error import fd_equation_error, fd_regression
+from aerosid.estimation.frequency.output_error import fd_output_error
+from aerosid.estimation.frequency.results import FrequencyDomainResult
+
+__all__ = ["FrequencyDomainResult", "fd_equation_error", "fd_output_error", "fd_regression"]

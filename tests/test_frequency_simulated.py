@@ -1,0 +1,82 @@
+"""Frequency-domain equation and output error on seeded simulations with known truth."""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from aerosid.errors import EstimationError, OptionError
+from aerosid.estimation.frequency import fd_equation_error, fd_output_error
+from aerosid.estimation.output_error import output_error
+from aerosid.models import LinearModel, Model
+from aerosid.testing import short_period_problem
+
+FREE = ["Z_alpha", "Z_q", "Z_de", "M_alpha", "M_q", "M_de"]
+BAND = {"band": (0.05, 2.0), "spacing": 0.04}
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return short_period_problem(3)
+
+
+@pytest.fixture(scope="module")
+def fd_fit(problem):
+    return fd_output_error(problem.model, problem.data, free=FREE, **BAND)
+
+
+def test_fd_output_error_recovers_truth(problem, fd_fit):
+    assert fd_fit.converged
+    err = [(fd_fit[n] - problem.truth[n]) / fd_fit.std[fd_fit.names.index(n)] for n in FREE]
+    assert np.all(np.abs(err) < 3), err
+    # std from the frequency-domain information matrix: one GN step from the estimate is 0
+    assert fd_fit.cost_history[-1] <= fd_fit.cost_history[0]
+
+
+def test_time_and_frequency_domain_output_error_agree(problem, fd_fit):
+    td = output_error(problem.model, problem.data, parameters=problem.start, fixed=["Z0", "M0"])
+    for n in FREE:
+        k = fd_fit.names.index(n)
+        both = np.hypot(fd_fit.std[k], td.std[n])
+        assert abs(fd_fit[n] - td.values[n]) < 3 * both, n
+
+
+def test_fd_output_error_of_a_nonlinear_model_linearised(problem, fd_fit):
+    """The same short period written as a Model (f, h) linearised exactly about zero."""
+    def f(t, x, u, p):
+        a, q = x
+        return jnp.stack([p["Z_alpha"] * a + (1 + p["Z_q"]) * q + p["Z_de"] * u[0],
+                          p["M_alpha"] * jnp.sin(a) + p["M_q"] * q + p["M_de"] * u[0]])
+
+    model = Model(states=["alpha", "q"], inputs=["de"], outputs=["alpha", "q"],
+                  parameters={n: problem.model.parameters[n] for n in FREE},
+                  f=f, h=lambda t, x, u, p: x)
+    res = fd_output_error(model, problem.data, **BAND, x0={"alpha": 0.0, "q": 0.0}, u0=[0.0])
+    np.testing.assert_allclose(res.estimates, fd_fit.estimates, rtol=1e-6)
+    np.testing.assert_allclose(res.std, fd_fit.std, rtol=1e-6)
+
+
+def test_fd_equation_error_state_space_recovers_truth():
+    quiet = short_period_problem(5, noise_std=(2e-4, 4e-4))
+    res = fd_equation_error(quiet.model, quiet.data, free=FREE, **BAND)
+    assert res.names == tuple(FREE)
+    err = (res.estimates - [quiet.truth[n] for n in FREE]) / res.std
+    assert np.all(np.abs(err) < 3), err
+
+
+def test_front_door_errors(problem):
+    m = problem.model
+    with pytest.raises(OptionError, match="either"):
+        fd_output_error(m, problem.data, frequency=[0.1, 0.2], band=(0.1, 1.0), spacing=0.1)
+    with pytest.raises(OptionError, match="> 0 Hz"):
+        fd_output_error(m, problem.data, frequency=[0.0, 0.2, 0.4])
+    with pytest.raises(EstimationError, match="not parameters"):
+        fd_output_error(m, problem.data, free=["X_u"], **BAND)
+    square = LinearModel(states=["alpha", "q"], inputs=["de"], outputs=["alpha", "q"],
+                         A=[[lambda p: p["Z_alpha"] ** 2, 1.0], ["M_alpha", "M_q"]],
+                         B=[["Z_de"], ["M_de"]], C=[[1, 0], [0, 1]],
+                         parameters={"Z_alpha": 1.0, "M_alpha": -5.0, "M_q": -2.0,
+                                     "Z_de": 0.0, "M_de": -9.0})
+    with pytest.raises(EstimationError, match="affine"):
+        fd_equation_error(square, problem.data, **BAND)
