@@ -5,6 +5,8 @@
   a state-space model (:func:`fd_equation_error`).
 - :mod:`~aerosid.estimation.frequency.output_error` — output error on the transfer
   matrix with exact JAX sensitivities (:func:`fd_output_error`).
+- :mod:`~aerosid.estimation.frequency.transfer` — transfer functions and low-order
+  equivalent systems with time delay (:func:`tfest`, :func:`loest`).
 """
 
 from __future__ import annotations
@@ -12,5 +14,7 @@ from __future__ import annotations
 from aerosid.estimation.frequency.equation_error import fd_equation_error, fd_regression
 from aerosid.estimation.frequency.output_error import fd_output_error
 from aerosid.estimation.frequency.results import FrequencyDomainResult
+from aerosid.estimation.frequency.transfer import TransferFunctionResult, loest, tfest
 
-__all__ = ["FrequencyDomainResult", "fd_equation_error", "fd_output_error", "fd_regression"]
+__all__ = ["FrequencyDomainResult", "TransferFunctionResult", "fd_equation_error",
+           "fd_output_error", "fd_regression", "loest", "tfest"]
