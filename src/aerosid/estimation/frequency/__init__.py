@@ -7,14 +7,22 @@
   matrix with exact JAX sensitivities (:func:`fd_output_error`).
 - :mod:`~aerosid.estimation.frequency.transfer` — transfer functions and low-order
   equivalent systems with time delay (:func:`tfest`, :func:`loest`).
+- :mod:`~aerosid.estimation.frequency.response` — SISO/MISO frequency responses,
+  coherence, random error, composite windows (:func:`frequency_response`).
 """
 
 from __future__ import annotations
 
 from aerosid.estimation.frequency.equation_error import fd_equation_error, fd_regression
 from aerosid.estimation.frequency.output_error import fd_output_error
+from aerosid.estimation.frequency.response import (
+    FrequencyResponse,
+    frequency_response,
+    log_frequencies,
+)
 from aerosid.estimation.frequency.results import FrequencyDomainResult
 from aerosid.estimation.frequency.transfer import TransferFunctionResult, loest, tfest
 
-__all__ = ["FrequencyDomainResult", "TransferFunctionResult", "fd_equation_error",
-           "fd_output_error", "fd_regression", "loest", "tfest"]
+__all__ = ["FrequencyDomainResult", "FrequencyResponse", "TransferFunctionResult",
+           "fd_equation_error", "fd_output_error", "fd_regression", "frequency_response",
+           "loest", "log_frequencies", "tfest"]
