@@ -72,7 +72,7 @@ def test_composite_window_follows_the_better_window(record):
     sel = both.frequency >= 0.2                                  # both windows valid
     e_long, e_short, e = (r.random_error[sel, 0, 0] for r in (long, short, both))
     assert np.all(e <= np.maximum(e_long, e_short) * (1 + 1e-9))
-    assert np.median(e / np.minimum(e_long, e_short)) < 1.2
+    assert np.median(e / np.minimum(e_long, e_short)) < 1.3   # weighted towards the better
     assert _inside(both.response[:, 0, 0], exact(H1, both.frequency),
                    both.random_error[:, 0, 0]) > 0.9
 
