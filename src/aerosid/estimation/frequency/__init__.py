@@ -9,12 +9,15 @@
   equivalent systems with time delay (:func:`tfest`, :func:`loest`).
 - :mod:`~aerosid.estimation.frequency.response` — SISO/MISO frequency responses,
   coherence, random error, composite windows (:func:`frequency_response`).
+- :mod:`~aerosid.estimation.frequency.realtime` — sequential least squares on the
+  recursive Fourier transform (:func:`realtime_fd_regression`, SIDPAC ``rtpid``).
 """
 
 from __future__ import annotations
 
 from aerosid.estimation.frequency.equation_error import fd_equation_error, fd_regression
 from aerosid.estimation.frequency.output_error import fd_output_error
+from aerosid.estimation.frequency.realtime import RealTimeResult, realtime_fd_regression
 from aerosid.estimation.frequency.response import (
     FrequencyResponse,
     frequency_response,
@@ -23,6 +26,6 @@ from aerosid.estimation.frequency.response import (
 from aerosid.estimation.frequency.results import FrequencyDomainResult
 from aerosid.estimation.frequency.transfer import TransferFunctionResult, loest, tfest
 
-__all__ = ["FrequencyDomainResult", "FrequencyResponse", "TransferFunctionResult",
-           "fd_equation_error", "fd_output_error", "fd_regression", "frequency_response",
-           "loest", "log_frequencies", "tfest"]
+__all__ = ["FrequencyDomainResult", "FrequencyResponse", "RealTimeResult",
+           "TransferFunctionResult", "fd_equation_error", "fd_output_error", "fd_regression",
+           "frequency_response", "loest", "log_frequencies", "realtime_fd_regression", "tfest"]
