@@ -4,15 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.io as sio
 
-from aerosid.data import FlightData
 from aerosid.estimation.frequency import fd_output_error, fd_regression
-from aerosid.models.nondimensional import lateral_nondimensional
+from aerosid.io import read
+from aerosid.models.nondimensional import lateral_nondimensional, mean_condition
 from conftest import shared_file
 
-DTR = np.pi / 180.0
-FT, SLUG, PSF = 0.3048, 14.59390294, 47.88025898
 F71 = np.arange(0.1, 1.5 + 1e-9, 0.02)
 
 # ../shared/data/README.md, frequency-domain references (SIDPAC 2.0 under Octave)
@@ -37,22 +34,9 @@ OE_REF = {"CY_beta": (-0.860832, 7.134e-3), "CY_r": (0.888834, 4.385e-2),
 
 
 def twin_otter_017():
-    """Example 7.1 data in SI/rad and the lateral model at its mean flight condition."""
-    d = sio.loadmat(shared_file("sidpac/totter_f1_017_data.mat"), squeeze_me=True,
-                    struct_as_record=False)
-    fd, t = d["fdata"], d["t"]
-    cols = {"beta": 2, "p": 4, "r": 6, "phi": 7, "da": 14, "dr": 15}
-    ch = {k: fd[:, j] * DTR for k, j in cols.items()}
-    ch.update(ay=fd[:, 11], phat=fd[:, 70], rhat=fd[:, 72], Cn=fd[:, 65], CY=fd[:, 61],
-              Cl=fd[:, 63])
-    data = FlightData.from_arrays(t, ch)
-    mean = fd.mean(axis=0)
-    model = lateral_nondimensional(
-        V0=mean[1] * FT, qbar=mean[26] * PSF, S=fd[0, 76] * FT ** 2, b=fd[0, 77] * FT,
-        mass=mean[47] * SLUG, Ixx=mean[48] * SLUG * FT ** 2, Izz=mean[50] * SLUG * FT ** 2,
-        Ixz=mean[51] * SLUG * FT ** 2, alpha0=mean[3] * DTR, theta0=mean[8] * DTR,
-        g=32.174 * FT)
-    return data, model
+    """Example 7.1 data (SI, rad, as the reader preset gives them) and the lateral model."""
+    data = read(shared_file("sidpac/totter_f1_017_data.mat"), preset="sidpac-standard")
+    return data, lateral_nondimensional(**mean_condition(data), g=32.174 * 0.3048)
 
 
 @pytest.fixture(scope="module")

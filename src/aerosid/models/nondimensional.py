@@ -1,7 +1,7 @@
 r"""Linear lateral-directional model in nondimensional derivatives (Klein & Morelli ex. 7.1).
 
 States :math:`\beta, p, r, \phi` [rad, rad/s], inputs :math:`\delta_a, \delta_r` [rad],
-outputs :math:`\beta, p, r, \phi` and the lateral acceleration :math:`a_y` [g]:
+outputs :math:`\beta, p, r, \phi` and the lateral acceleration :math:`a_y` [m/s²]:
 
 .. math::
     \dot\beta &= \frac{\bar qS}{mV_0}\Big(C_{Y_\beta}\beta + C_{Y_r}\frac{b}{2V_0}r
@@ -13,12 +13,14 @@ outputs :math:`\beta, p, r, \phi` and the lateral acceleration :math:`a_y` [g]:
     C_{l,n} = C_{\cdot\beta}\beta + C_{\cdot p}\frac{b}{2V_0}p + C_{\cdot r}\frac{b}{2V_0}r
               + C_{\cdot\delta_a}\delta_a + C_{\cdot\delta_r}\delta_r \\
     \dot\phi &= p + r\tan\theta_0 ,\qquad
-    a_y = \frac{\bar qS}{mg}\Big(C_{Y_\beta}\beta + C_{Y_r}\frac{b}{2V_0}r
+    a_y = \frac{\bar qS}{m}\Big(C_{Y_\beta}\beta + C_{Y_r}\frac{b}{2V_0}r
           + C_{Y_{\delta_r}}\delta_r\Big),
 
 the perturbation model of SIDPAC's ``fnlatss`` with 13 parameters named
 ``CY_beta, CY_r, CY_dr, Cl_beta, Cl_p, Cl_r, Cl_da, Cl_dr, Cn_beta, Cn_p, Cn_r,
-Cn_da, Cn_dr``. Any consistent units (SI by default, ``g`` in the same length unit).
+Cn_da, Cn_dr``. SIDPAC's ``fnlatss`` gives a_y in g (one constant factor on that
+output, which changes no maximum-likelihood estimate). :func:`mean_condition`
+reads the flight condition from a record (the means, as SIDPAC's ``compcss``).
 """
 
 from __future__ import annotations
@@ -30,7 +32,21 @@ import numpy as np
 from aerosid.errors import ModelError
 from aerosid.models.linear import LinearModel
 
-__all__ = ["LATERAL_PARAMETERS", "lateral_nondimensional"]
+__all__ = ["LATERAL_PARAMETERS", "lateral_nondimensional", "mean_condition"]
+
+
+def mean_condition(data) -> dict[str, float]:
+    """Keyword arguments of :func:`lateral_nondimensional` from a record's means.
+
+    ``data`` needs channels ``V, qbar, mass, Ixx, Izz, Ixz, alpha, theta, S, b``
+    in SI units (as the ``sidpac-standard`` reader preset delivers them).
+    """
+    names = {"V0": "V", "qbar": "qbar", "mass": "mass", "Ixx": "Ixx", "Izz": "Izz",
+             "Ixz": "Ixz", "alpha0": "alpha", "theta0": "theta", "S": "S", "b": "b"}
+    missing = [c for c in names.values() if c not in data]
+    if missing:
+        raise ModelError(f"mean_condition: the data lack channel(s) {missing}")
+    return {k: float(np.mean(data[c])) for k, c in names.items()}
 
 LATERAL_PARAMETERS = ("CY_beta", "CY_r", "CY_dr", "Cl_beta", "Cl_p", "Cl_r", "Cl_da", "Cl_dr",
                       "Cn_beta", "Cn_p", "Cn_r", "Cn_da", "Cn_dr")
@@ -57,7 +73,7 @@ def lateral_nondimensional(*, V0: float, qbar: float, S: float, b: float, mass: 
     alpha0, theta0 : float
         Trim angle of attack and pitch angle [rad].
     g : float
-        Gravity [m/s²].
+        Gravity [m/s²] (the bank-angle term of the sideslip equation).
     parameters : mapping, optional
         Start values (default zero for every derivative).
 
@@ -73,7 +89,7 @@ def lateral_nondimensional(*, V0: float, qbar: float, S: float, b: float, mass: 
     if gam <= 0:
         raise ModelError("lateral_nondimensional: Ixx Izz - Ixz² must be positive")
     qs = qbar * S
-    k1, k2, qsb, b2v = qs / (mass * V0), qs / (mass * g), qs * b, b / (2 * V0)
+    k1, k2, qsb, b2v = qs / (mass * V0), qs / mass, qs * b, b / (2 * V0)
     ci = qsb * np.array([[Izz, Ixz], [Ixz, Ixx]]) / gam
 
     def moment(row, name, scale=1.0):

@@ -25,7 +25,7 @@ __all__ = ["plot_bode", "plot_estimate_history", "plot_fd_fit", "plot_transfer_c
 
 def _figure(width: float, height: float) -> Figure:
     fig = Figure(figsize=(width, height))
-    fig.subplots_adjust(left=0.8 / width, right=1 - 0.2 / width, top=1 - 0.5 / height,
+    fig.subplots_adjust(left=0.8 / width, right=1 - 0.2 / width, top=1 - 0.75 / height,
                         bottom=0.5 / height, hspace=0.15, wspace=0.3)
     return fig
 

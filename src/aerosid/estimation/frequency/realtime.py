@@ -8,7 +8,8 @@ estimation instant (each ``update_s`` seconds from ``start_s`` on) the complex
 least-squares problem on the current transforms is solved,
 
 .. math:: \tilde z_k(\omega) = \tilde X_k(\omega)\theta + \tilde\nu ,\qquad
-          \hat\theta_k = [\mathrm{Re}\,\tilde X_k^H\tilde X_k]^{-1}\mathrm{Re}\,\tilde X_k^H\tilde z_k,
+          \hat\theta_k = [\mathrm{Re}\,\tilde X_k^H\tilde X_k]^{-1}
+                         \mathrm{Re}\,\tilde X_k^H\tilde z_k,
 
 with std from :math:`s^2[\mathrm{Re}\,\tilde X^H\tilde X]^{-1}`, ``N - p`` degrees of
 freedom. The cost per estimate does not grow with the record length (the
