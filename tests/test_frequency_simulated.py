@@ -80,3 +80,20 @@ def test_front_door_errors(problem):
                                      "Z_de": 0.0, "M_de": -9.0})
     with pytest.raises(EstimationError, match="affine"):
         fd_equation_error(square, problem.data, **BAND)
+
+
+def test_two_maneuvers_channel_map_status_and_json():
+    import json
+
+    two = short_period_problem(9, n_maneuvers=2)
+    renamed = [d.rename({"alpha": "ALFA"}) for d in two.data]
+    res = fd_output_error(two.model, renamed, free=FREE, **BAND, outputs={"alpha": "ALFA"})
+    assert res.measured.shape == (2 * res.frequency.size, 2)
+    err = [(res[n] - two.truth[n]) / res.std[res.names.index(n)] for n in FREE]
+    assert np.all(np.abs(err) < 3), err
+    json.dumps(res.to_dict())
+    short = fd_output_error(two.model, renamed, free=FREE, **BAND, outputs={"alpha": "ALFA"},
+                            max_iterations=1)
+    assert not short.converged and "without convergence" in short.message
+    with pytest.raises(OptionError, match="unknown model names"):
+        fd_output_error(two.model, renamed, free=FREE, **BAND, outputs={"AoA": "ALFA"})

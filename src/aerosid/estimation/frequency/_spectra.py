@@ -58,6 +58,15 @@ def frequency_grid(where: str, frequency=None, band=None, spacing=None) -> np.nd
     return f
 
 
+def channel_names(model_names: Sequence[str], channels, where: str) -> list[str]:
+    """Data channels of ``model_names``: ``channels[name]`` where given, else the name."""
+    channels = dict(channels or {})
+    unknown = sorted(set(channels) - set(model_names))
+    if unknown:
+        raise OptionError(f"{where}: channels maps unknown model names {unknown}")
+    return [str(channels.get(n, n)) for n in model_names]
+
+
 def maneuvers(data, where: str) -> list[FlightData]:
     """``data`` as a non-empty list of uniformly sampled FlightData."""
     seq = [data] if isinstance(data, FlightData) else list(data) if isinstance(

@@ -36,7 +36,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from aerosid.errors import ChannelError, EstimationError
-from aerosid.estimation.frequency._spectra import frequency_grid, maneuvers, transforms
+from aerosid.estimation.frequency._spectra import (
+    channel_names,
+    frequency_grid,
+    maneuvers,
+    transforms,
+)
 from aerosid.estimation.frequency._statespace import (
     free_names,
     matrices_function,
@@ -136,6 +141,8 @@ def fd_equation_error(
     spacing=None,
     free: Sequence[str] | None = None,
     parameters=None,
+    states=None,
+    inputs=None,
     x0=None,
     u0=None,
     detrend: str = "endpoints",
@@ -149,13 +156,15 @@ def fd_equation_error(
         A nonlinear model is linearised exactly about ``(x0, u0)``; its A and B
         must be affine in the free parameters.
     data : FlightData or sequence of FlightData
-        Maneuvers with channels named as the model's states and inputs (all
-        states measured).
+        Maneuvers with every state and input measured (channels of the same
+        names, or as mapped by ``states``/``inputs``).
     frequency, band, spacing : see :func:`fd_regression`
     free : sequence of str, optional
         Parameters to estimate (default all).
     parameters : mapping, optional
         Values of the fixed parameters overriding the model's.
+    states, inputs : mapping, optional
+        Model state/input name -> data channel, where they differ.
     x0, u0 : mapping or array_like, optional
         Operating point of a nonlinear model (default zeros).
     detrend : {'endpoints', 'none'}
@@ -200,8 +209,10 @@ def fd_equation_error(
     unused = [nm for k, nm in enumerate(names) if not (np.any(dA[:, :, k]) or np.any(dB[:, :, k]))]
     if unused:
         raise EstimationError(f"{where}: parameter(s) {unused} appear in no state equation")
-    Xs = transforms(items, model.states, f, detrend=detrend, where=where)
-    Us = transforms(items, model.inputs, f, detrend=detrend, where=where)
+    Xs = transforms(items, channel_names(model.states, states, where), f, detrend=detrend,
+                    where=where)
+    Us = transforms(items, channel_names(model.inputs, inputs, where), f, detrend=detrend,
+                    where=where)
     jw = 2j * np.pi * np.tile(f, len(items))
     eqs = []
     for i in rows:

@@ -42,7 +42,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from aerosid.errors import EstimationError, OptionError
-from aerosid.estimation.frequency._spectra import frequency_grid, maneuvers, transforms
+from aerosid.estimation.frequency._spectra import (
+    channel_names,
+    frequency_grid,
+    maneuvers,
+    transforms,
+)
 from aerosid.estimation.frequency._statespace import (
     free_names,
     matrices_function,
@@ -110,6 +115,8 @@ def fd_output_error(
     spacing=None,
     free: Sequence[str] | None = None,
     parameters: Mapping[str, float] | None = None,
+    inputs: Mapping[str, str] | None = None,
+    outputs: Mapping[str, str] | None = None,
     x0=None,
     u0=None,
     detrend: str = "endpoints",
@@ -122,8 +129,8 @@ def fd_output_error(
     Parameters
     ----------
     model : LinearModel or Model
-        States, inputs and outputs named as channels of the data (inputs and
-        outputs must be channels; states need not be measured).
+        Its inputs and outputs are read from the data channels of the same name
+        (or as mapped by ``inputs``/``outputs``); states need not be measured.
     data : FlightData or sequence of FlightData
         Uniformly sampled maneuvers; their frequencies are stacked.
     frequency : array_like, optional
@@ -134,6 +141,8 @@ def fd_output_error(
         Parameters to estimate (default all).
     parameters : mapping, optional
         Start values (free parameters) and values (fixed ones) overriding the model's.
+    inputs, outputs : mapping, optional
+        Model input/output name -> data channel, where they differ.
     x0, u0 : mapping or array_like, optional
         Operating point of a nonlinear model (linearised exactly at every step).
     detrend : {'endpoints', 'none'}
@@ -175,8 +184,10 @@ def fd_output_error(
     names = free_names(model, free, where)
     if model.n_states == 0:
         raise EstimationError(f"{where}: the model has no states")
-    U = transforms(items, model.inputs, f, detrend=detrend, where=where)
-    Z = transforms(items, model.outputs, f, detrend=detrend, where=where)
+    U = transforms(items, channel_names(model.inputs, inputs, where), f, detrend=detrend,
+                   where=where)
+    Z = transforms(items, channel_names(model.outputs, outputs, where), f, detrend=detrend,
+                   where=where)
     jw = jnp.asarray(2j * np.pi * np.tile(f, len(items)))
     values = start_values(model, parameters, where)
     kernel = _kernel(model, names, x0, u0, values)
