@@ -17,7 +17,8 @@ Gauss–Newton steps use the exact sensitivities :math:`S_k=\partial\hat y_k/\pa
 (``jax.jacfwd`` of the complex transfer matrix, compiled once per model and data
 shape): :math:`M = \mathrm{Re}\sum_k S_k^H R^{-1} S_k`,
 :math:`g = \mathrm{Re}\sum_k S_k^H R^{-1} v_k`, :math:`\Delta\theta = M^{-1}g`,
-with step halving when the cost rises. R is relaxed as SIDPAC's ``fdoe`` does it:
+with step halving when the cost rises (singular values of M below ``N·eps`` of the
+largest are dropped from the step, as SIDPAC does). R is relaxed as SIDPAC's ``fdoe`` does it:
 held fixed while Gauss–Newton converges, then re-estimated; the iteration stops
 once R's diagonal changed by at most ``r_tolerance`` (5 %) and θ has converged
 again for the new R. The Cramér–Rao bounds are
@@ -211,11 +212,9 @@ def fd_output_error(
         while it < max_iterations:                       # Gauss-Newton with R fixed
             it += 1
             M, g = _normal_equations(S, V, Rinv)
-            try:
-                step = np.linalg.solve(M, g)
-            except np.linalg.LinAlgError:
-                status, message = Status.SINGULAR, "information matrix singular"
-                break
+            # directions without information (e.g. every derivative zero at the start)
+            # are not moved: singular values below N * eps of the largest are dropped
+            step = np.linalg.pinv(M, rcond=Z.shape[0] * np.finfo(float).eps, hermitian=True) @ g
             cost0 = history[-1]
             for _ in range(12):
                 Yn, Sn = evaluate(theta + step)
@@ -228,7 +227,8 @@ def fd_output_error(
                 break
             theta, Y, S, V = theta + step, Yn, Sn, Vn
             history.append(_cost(V, Rinv))
-            rel_step = np.abs(step) / np.sqrt(np.abs(np.diag(np.linalg.pinv(M))))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rel_step = np.abs(step) / np.sqrt(np.abs(np.diag(np.linalg.pinv(M))))
             if abs(cost0 - history[-1]) <= tol * cost0 and np.all(rel_step < 1e-3):
                 inner_done = True
                 break
