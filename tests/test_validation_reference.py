@@ -61,8 +61,10 @@ def twin_otter():
 @pytest.fixture(scope="module")
 def otter():
     model, data, x0 = twin_otter()
-    result = output_error(model, data, x0=x0, max_iter=100, tol_cost=1e-10, progress=False)
-    bounds = {s: corrected_bounds(result, model, data, x0=x0, lag_symmetry=s)
+    # SIDPAC integrates with 2nd-order Runge-Kutta (lsims.m): so does aerosid here
+    result = output_error(model, data, x0=x0, max_iter=100, tol_cost=1e-10, progress=False,
+                          integrator="rk2")
+    bounds = {s: corrected_bounds(result, model, data, x0=x0, lag_symmetry=s, integrator="rk2")
               for s in ("sidpac", "transpose")}
     return result, bounds
 
@@ -71,10 +73,10 @@ def test_twin_otter_estimates_and_cr_bounds(otter):
     result, bounds = otter
     assert result.converged
     est = np.array([result.values[n] for n in NAMES])
-    # SIDPAC integrates with 2nd-order Runge-Kutta (lsims.m), aerosid with RK4: measured
-    # differences up to 0.76 σ (M_q, 0.49 %), relative up to 2.1 % (Z_de, 0.30 σ)
-    assert np.all(np.abs(est - SIDPAC_EST) < 0.8 * np.array(SIDPAC_CRB))
-    np.testing.assert_allclose(est, SIDPAC_EST, rtol=0.025)
+    # with SIDPAC's RK2 the estimates agree within 0.18 σ (Z_alpha), relative 0.57 % (Z_bias);
+    # with aerosid's RK4 they differ by up to 0.76 σ (M_q), relative 2.1 % (Z_de)
+    assert np.all(np.abs(est - SIDPAC_EST) < 0.2 * np.array(SIDPAC_CRB))
+    np.testing.assert_allclose(est, SIDPAC_EST, rtol=0.006)
     b = bounds["sidpac"]
     assert b.names == tuple(NAMES)
     np.testing.assert_allclose(b.std, SIDPAC_CRB, rtol=0.01)

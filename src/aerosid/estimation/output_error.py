@@ -249,6 +249,8 @@ def output_error(
     integrator: str = "rk4",
     sensitivities: str = "exact",
     stabilization=None,
+    stabilization_convention: str = "aerosid",
+    delay_convention: str = "interpolate",
     progress: bool | None = None,
 ) -> EstimationResult:
     """Estimate model parameters by maximum-likelihood output error.
@@ -279,7 +281,7 @@ def output_error(
     output_bias : sequence of str
         Outputs given a free additive bias per maneuver (``bias_<output>``).
     input_delay, output_delay : mapping name -> start delay [s], optional
-        Estimable time delays of inputs / outputs (linear interpolation).
+        Estimable time delays of inputs / outputs (see ``delay_convention``).
     optimizer : {'gauss-newton', 'levenberg-marquardt', 'nelder-mead'}
     noise : {'diagonal', 'full'}
         Structure of the estimated measurement-noise covariance R.
@@ -290,14 +292,27 @@ def output_error(
         Convergence on the relative change of det R.
     tol_param : float
         Convergence on the largest relative parameter change.
-    integrator : {'rk4', 'exact', 'ab3'}
-        See :mod:`aerosid.models.simulate`.
+    integrator : {'rk4', 'exact', 'rk2', 'ab3'}
+        See :mod:`aerosid.models.simulate` (``'rk2'``, ``'ab3'``: SIDPAC's schemes).
     sensitivities : {'exact', 'fd'}
         Exact forward-mode sensitivities (default) or central finite differences
         (as the peers use; for comparison only).
     stabilization : array_like, shape (n_states, n_outputs), optional
         Fixed gain K of output error with artificial stabilisation for open-loop
-        unstable models: the state is corrected by ``K (z − y)`` after each step.
+        unstable models: the state is corrected by ``K (z − y)``.
+    stabilization_convention : {'aerosid', 'fvsysid'}
+        ``'aerosid'`` corrects the state after each integration step (from
+        sample 1 on) and computes the outputs from the corrected state;
+        ``'fvsysid'`` computes each output from the predicted state and then
+        corrects it, at every sample including the first: FVSysID's convention,
+        with which its test case 9 (unstable aircraft, K = [0 0.05 0; 0 0 0])
+        is reproduced. The two give different estimates on the same data.
+    delay_convention : {'interpolate', 'fvsysid'}
+        ``'interpolate'``: a delayed signal is s(t − τ) interpolated linearly on
+        the record (a negative delay interpolates towards the next sample);
+        ``'fvsysid'``: the line through the current and the previous sample,
+        s_k + (τ/Δt)(s_{k−1} − s_k), so a negative delay extrapolates from the
+        past (FVSysID's ``timeDelay``, test case 33). Equal for 0 ≤ τ ≤ Δt.
     progress : bool or None
         Rich progress on stderr (None: only when stderr is a terminal).
 
@@ -329,11 +344,14 @@ def output_error(
         model, data, inputs=inputs, outputs=outputs, parameters=parameters, fixed=fixed,
         bounds=bounds, x0=x0, x0_free=x0_free, per_maneuver=per_maneuver,
         output_bias=output_bias, input_delay=input_delay, output_delay=output_delay,
-        integrator=integrator, stabilization=stabilization)
+        integrator=integrator, stabilization=stabilization,
+        stabilization_convention=stabilization_convention, delay_convention=delay_convention)
     options = {"optimizer": optimizer, "noise": noise, "max_iter": max_iter,
                "tol_cost": tol_cost, "tol_param": tol_param, "integrator": integrator,
                "sensitivities": sensitivities,
-               "stabilized": stabilization is not None}
+               "stabilized": stabilization is not None,
+               "stabilization_convention": stabilization_convention,
+               "delay_convention": delay_convention}
     full_R = noise == "full"
     if optimizer == "nelder-mead":
         return _nelder_mead(problem, weights, max_iter=max_iter, tol_cost=tol_cost,

@@ -230,6 +230,8 @@ def build_problem(
     output_delay=None,
     integrator: str = "rk4",
     stabilization=None,
+    stabilization_convention: str = "aerosid",
+    delay_convention: str = "interpolate",
 ) -> Problem:
     """Validate the estimation settings and assemble a :class:`Problem`.
 
@@ -326,7 +328,9 @@ def build_problem(
             if not d.is_uniform:
                 raise EstimationError(
                     f"maneuver {k + 1}: integrator 'exact' needs uniform sampling")
-    sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization)
+    sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization,
+                        stabilization_convention=stabilization_convention,
+                        delay_convention=delay_convention)
     if not any(p.free for p in params):
         raise EstimationError("no free parameters: everything is fixed")
     return Problem(model, layout, tuple(params), tuple(setups), sim, in_ch, out_ch)

@@ -11,8 +11,29 @@ stages the mean :math:`\\tfrac12(u(t_k) + u(t_{k+1}))` and the last stage
 sample intervals are allowed. For :class:`~aerosid.models.linear.LinearModel`
 the ``"exact"`` integrator discretises exactly for inputs that are linear
 between samples (first-order hold, via the matrix exponential of an augmented
-matrix); it needs a uniform grid. ``"ab3"`` is SIDPAC's third-order
-Adams–Bashforth scheme (``adamb3``), offered only to reproduce SIDPAC results.
+matrix); it needs a uniform grid. ``"rk2"`` is SIDPAC's second-order
+Runge–Kutta (midpoint) scheme of ``lsims``/``nldyn`` and ``"ab3"`` its
+third-order Adams–Bashforth scheme (``adamb3``), both offered only to reproduce
+SIDPAC results.
+
+Conventions of the peers
+------------------------
+Two details where FVSysID and aerosid differ are selectable:
+
+* ``stabilization_convention`` (output error with artificial stabilisation,
+  :math:`x \\leftarrow x + K(z_k - y_k)`): ``"aerosid"`` corrects the state
+  from sample 1 on and computes each output from the corrected state;
+  ``"fvsysid"`` (FVSysID's ``costfun_oem``, test case 9) computes each output
+  from the predicted state and then corrects it, at every sample including the
+  first.
+* ``delay_convention`` (estimable time delays): ``"interpolate"`` evaluates
+  :math:`s(t_k - \tau)` by linear interpolation on the record, so a negative
+  delay interpolates towards the next sample; ``"fvsysid"`` (FVSysID's
+  ``timeDelay``, test case 33) uses the straight line through the current and
+  the previous sample, :math:`s_k + \\tfrac{\\tau}{\\Delta t}(s_{k-1} - s_k)`, so a
+  negative delay extrapolates from the past (and, as in FVSysID, a delay longer
+  than one sample also extrapolates from these two samples). Both act on the
+  sample grid; the delayed inputs are then linear between samples as any input.
 
 Parameter vector
 ----------------
@@ -105,6 +126,17 @@ def _delayed(t, signal, delays):
     return jnp.stack(cols, axis=1)
 
 
+def _delayed_two_point(t, signal, delays):
+    """FVSysID's delay: s_k + (tau / dt_k)(s_{k-1} - s_k), with s_{-1} = s_0 (shape (N, n))."""
+    prev = jnp.concatenate([signal[:1], signal[:-1]], axis=0)
+    dt = jnp.concatenate([t[1:2] - t[:1], jnp.diff(t)])
+    return signal + (jnp.asarray(delays)[None, :] / dt[:, None]) * (prev - signal)
+
+
+#: delay conventions: name -> delayed(t, signal, delays)
+DELAYS = {"interpolate": _delayed, "fvsysid": _delayed_two_point}
+
+
 def rk4_step(f, tk, dt, x, uk, uk1, p):
     """One RK4 step over ``[tk, tk + dt]`` with the input linear between ``uk`` and ``uk1``.
 
@@ -119,16 +151,31 @@ def rk4_step(f, tk, dt, x, uk, uk1, p):
     return x + dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
 
 
-def _rk4_states(f, t, u, x0, p, correct):
-    """RK4 on the sample grid; ``correct(k+1, x)`` applies artificial stabilisation."""
-    def step(x, k_inputs):
-        tk, dt, uk, uk1, k1 = k_inputs
-        xn = correct(k1, rk4_step(f, tk, dt, x, uk, uk1, p))
-        return xn, xn
+def _rk2_midpoint(f, tk, dt, x, fk, uk, uk1, p):
+    """SIDPAC's RK2 (midpoint) step from ``x`` with slope ``fk``; input mean at the midpoint."""
+    return x + dt * f(tk + 0.5 * dt, x + 0.5 * dt * fk, 0.5 * (uk + uk1), p)
 
-    ks = jnp.arange(1, t.shape[0])
-    _, xs = jax.lax.scan(step, x0, (t[:-1], jnp.diff(t), u[:-1], u[1:], ks))
-    return jnp.concatenate([x0[None, :], xs], axis=0)
+
+def _one_step_states(advance):
+    """Integrator from a one-step map ``advance(f, tk, dt, x, uk, uk1, p)``.
+
+    ``correct(k, x)`` returns (state carried on, state stored) after step k
+    (artificial stabilisation, see :class:`Simulator`); the stored states of
+    samples 1..N-1 are returned, shape (N-1, n_states).
+    """
+    def states(f, t, u, x0, p, correct):
+        def step(x, k_inputs):
+            tk, dt, uk, uk1, k1 = k_inputs
+            return correct(k1, advance(f, tk, dt, x, uk, uk1, p))
+
+        ks = jnp.arange(1, t.shape[0])
+        return jax.lax.scan(step, x0, (t[:-1], jnp.diff(t), u[:-1], u[1:], ks))[1]
+
+    return states
+
+
+def _rk2_step(f, tk, dt, x, uk, uk1, p):
+    return _rk2_midpoint(f, tk, dt, x, f(tk, x, uk, p), uk, uk1, p)
 
 
 def _ab3_states(f, t, u, x0, p, correct):
@@ -144,18 +191,19 @@ def _ab3_states(f, t, u, x0, p, correct):
         x, f1, f2 = carry
         k, tk, dt, uk, uk1 = k_inputs
         fk = f(tk, x, uk, p)
-        rk2 = x + dt * f(tk + 0.5 * dt, x + 0.5 * dt * fk, 0.5 * (uk + uk1), p)
+        rk2 = _rk2_midpoint(f, tk, dt, x, fk, uk, uk1, p)
         ab3 = x + dt / 12.0 * (23.0 * fk - 16.0 * f1 + 5.0 * f2)
-        xn = correct(k + 1, jnp.where(k < 2, rk2, ab3))
-        return (xn, fk, f1), xn
+        xn, xs = correct(k + 1, jnp.where(k < 2, rk2, ab3))
+        return (xn, fk, f1), xs
 
     ks = jnp.arange(t.shape[0] - 1)
-    _, xs = jax.lax.scan(step, (x0, f0, f0), (ks, t[:-1], jnp.diff(t), u[:-1], u[1:]))
-    return jnp.concatenate([x0[None, :], xs], axis=0)
+    return jax.lax.scan(step, (x0, f0, f0), (ks, t[:-1], jnp.diff(t), u[:-1], u[1:]))[1]
 
 
-#: integrators for any model: name -> states(f, t, u, x0, p, correct)
-INTEGRATORS = {"rk4": _rk4_states, "ab3": _ab3_states}
+#: integrators for any model: name -> states(f, t, u, x0, p, correct), samples 1..N-1
+#: ("rk2": SIDPAC's midpoint scheme of lsims/nldyn, input mean at the midpoint)
+INTEGRATORS = {"rk4": _one_step_states(rk4_step), "rk2": _one_step_states(_rk2_step),
+               "ab3": _ab3_states}
 
 
 def _exact_linear_states(matrices, biases, t, u, x0, p, correct):
@@ -174,12 +222,10 @@ def _exact_linear_states(matrices, biases, t, u, x0, p, correct):
     # x_{k+1} = Phi x_k + G1 u_k + G2 (u_{k+1} - u_k)
     def step(x, k_inputs):
         uk, uk1, k1 = k_inputs
-        xn = correct(k1, Phi @ x + G1 @ uk + G2 @ (uk1 - uk))
-        return xn, xn
+        return correct(k1, Phi @ x + G1 @ uk + G2 @ (uk1 - uk))
 
     ks = jnp.arange(1, t.shape[0])
-    _, xs = jax.lax.scan(step, x0, (ub[:-1], ub[1:], ks))
-    return jnp.concatenate([x0[None, :], xs], axis=0)
+    return jax.lax.scan(step, x0, (ub[:-1], ub[1:], ks))[1]
 
 
 class Simulator:
@@ -192,19 +238,36 @@ class Simulator:
     model : Model
     layout : Layout
         Which entries make up the per-maneuver vector ``full``.
-    integrator : {'rk4', 'exact', 'ab3'}
+    integrator : {'rk4', 'exact', 'rk2', 'ab3'}
         ``'exact'`` needs a :class:`~aerosid.models.linear.LinearModel` and a uniform grid;
-        ``'ab3'`` is SIDPAC's Adams–Bashforth scheme (for comparisons with SIDPAC).
+        ``'rk2'`` and ``'ab3'`` are SIDPAC's midpoint Runge–Kutta and Adams–Bashforth
+        schemes (for comparisons with SIDPAC).
     stabilization : array_like, shape (n_states, n_outputs), optional
-        Fixed gain K of output error with artificial stabilisation: after each
-        step the state is corrected by ``K (z - y)`` (FVSysID test case 9),
-        which keeps the simulation of an open-loop unstable model bounded.
+        Fixed gain K of output error with artificial stabilisation: the state is
+        corrected by ``K (z - y)``, which keeps the simulation of an open-loop
+        unstable model bounded.
+    stabilization_convention : {'aerosid', 'fvsysid'}
+        ``'aerosid'``: correct after each step (from sample 1 on), outputs from the
+        corrected state. ``'fvsysid'``: outputs from the predicted state, then
+        correct, at every sample including the first (FVSysID test case 9).
+    delay_convention : {'interpolate', 'fvsysid'}
+        How delayed signals are evaluated on the sample grid (see the module notes).
     """
 
-    def __init__(self, model, layout: Layout, *, integrator: str = "rk4", stabilization=None):
+    def __init__(self, model, layout: Layout, *, integrator: str = "rk4", stabilization=None,
+                 stabilization_convention: str = "aerosid",
+                 delay_convention: str = "interpolate"):
         if integrator not in (*INTEGRATORS, "exact"):
             raise ModelError(f"integrator must be one of {[*INTEGRATORS, 'exact']}, "
                              f"got {integrator!r}")
+        if stabilization_convention not in ("aerosid", "fvsysid"):
+            raise ModelError("stabilization_convention must be 'aerosid' or 'fvsysid', "
+                             f"got {stabilization_convention!r}")
+        if delay_convention not in DELAYS:
+            raise ModelError(f"delay_convention must be one of {list(DELAYS)}, "
+                             f"got {delay_convention!r}")
+        self.stabilization_convention = stabilization_convention
+        self.delayed = DELAYS[delay_convention]
         if integrator == "exact" and not hasattr(model, "matrices"):
             raise ModelError(f"{model.name}: integrator 'exact' needs a LinearModel")
         self.model = model
@@ -229,26 +292,32 @@ class Simulator:
         p, x0, by, di, do = lay.split(full)
         if lay.input_delays:
             idx = [model.inputs.index(n) for n in lay.input_delays]
-            u = u.at[:, jnp.array(idx)].set(_delayed(t, u[:, jnp.array(idx)], di))
+            u = u.at[:, jnp.array(idx)].set(self.delayed(t, u[:, jnp.array(idx)], di))
         h = model.h
         K = self.stabilization
-        if K is None:
-            def correct(k, x):
-                return x
-        else:
-            def correct(k, x):
-                return x + K @ (z[k] - h(t[k], x, u[k], p))
+        predicted = self.stabilization_convention == "fvsysid"
+
+        def correct(k, x):  # (state carried on, state stored) at sample k
+            if K is None:
+                return x, x
+            xc = x + K @ (z[k] - h(t[k], x, u[k], p))
+            return xc, (x if predicted else xc)
 
         if not model.states:
             xs = jnp.zeros((t.shape[0], 0))
-        elif self.integrator == "exact":
-            xs = _exact_linear_states(model.spec["matrices"], model.biases, t, u, x0, p, correct)
         else:
-            xs = INTEGRATORS[self.integrator](model.f, t, u, x0, p, correct)
+            # FVSysID corrects the first sample too; aerosid starts from x0 as given
+            x_start = correct(0, x0)[0] if predicted else x0
+            if self.integrator == "exact":
+                later = _exact_linear_states(model.spec["matrices"], model.biases, t, u,
+                                             x_start, p, correct)
+            else:
+                later = INTEGRATORS[self.integrator](model.f, t, u, x_start, p, correct)
+            xs = jnp.concatenate([x0[None, :], later], axis=0)
         y = jax.vmap(lambda tk, xk, uk: h(tk, xk, uk, p))(t, xs, u) + by
         if lay.output_delays:
             idx = jnp.array([model.outputs.index(n) for n in lay.output_delays])
-            y = y.at[:, idx].set(_delayed(t, y[:, idx], do))
+            y = y.at[:, idx].set(self.delayed(t, y[:, idx], do))
         return xs, y
 
     def _outputs(self, full, t, u, z):
@@ -318,15 +387,19 @@ class Simulator:
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def get_simulator(model, layout: Layout, *, integrator: str = "rk4",
-                  stabilization=None) -> Simulator:
+def get_simulator(model, layout: Layout, *, integrator: str = "rk4", stabilization=None,
+                  stabilization_convention: str = "aerosid",
+                  delay_convention: str = "interpolate") -> Simulator:
     """The cached :class:`Simulator` for ``model`` with this layout and options."""
     per_model = _CACHE.setdefault(model, {})
     key = (layout, integrator,
-           None if stabilization is None else np.asarray(stabilization, dtype=float).tobytes())
+           None if stabilization is None else np.asarray(stabilization, dtype=float).tobytes(),
+           stabilization_convention, delay_convention)
     sim = per_model.get(key)
     if sim is None:
-        sim = Simulator(model, layout, integrator=integrator, stabilization=stabilization)
+        sim = Simulator(model, layout, integrator=integrator, stabilization=stabilization,
+                        stabilization_convention=stabilization_convention,
+                        delay_convention=delay_convention)
         per_model[key] = sim
     return sim
 
@@ -345,7 +418,7 @@ def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str =
         Parameter values overriding the model's start values.
     x0 : array_like, shape (n_states,), optional
         Initial state (default zeros).
-    integrator : {'rk4', 'exact', 'ab3'}
+    integrator : {'rk4', 'exact', 'rk2', 'ab3'}
 
     Returns
     -------

@@ -249,7 +249,7 @@ def sensitivities(result, model, data, **settings):
 
     problem_keys = {"inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
                     "output_bias", "input_delay", "output_delay", "integrator",
-                    "stabilization"}
+                    "stabilization", "stabilization_convention", "delay_convention"}
     unknown = sorted(set(settings) - problem_keys - {"parameters"})
     if unknown:
         raise EstimationError(f"sensitivities: unknown settings {unknown}; accepted: "
