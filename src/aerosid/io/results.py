@@ -7,23 +7,32 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["write_json", "write_text"]
+__all__ = ["write_bytes", "write_json", "write_text"]
 
 
-def write_text(path, text: str) -> Path:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and ``os.replace``."""
+def write_bytes(path, payload: bytes) -> Path:
+    """Write ``payload`` to ``path`` via a temporary file in the same folder and ``os.replace``.
+
+    The file gets the usual mode (0666 less the umask), not the 0600 of the
+    temporary file.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def write_text(path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically, see :func:`write_bytes`."""
+    return write_bytes(path, text.encode("utf-8"))
 
 
 def _umask() -> int:

@@ -2,8 +2,8 @@
 
 The file has a header row of channel names (``time`` first), a second row of
 SI units (``s`` for time; empty for dimensionless channels) and one row per
-sample with 17 significant digits, so reading it back gives the same float64
-values. Files are written atomically (temporary file, then ``os.replace``).
+sample, each value in the shortest form that reads back as the same float64
+(``repr``: ``0.1``, not ``0.10000000000000001``). Files are written atomically (temporary file, then ``os.replace``).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ __all__ = ["flight_data_csv", "write_csv"]
 
 
 def flight_data_csv(data: FlightData, *, channels=None) -> str:
-    """CSV text of ``data`` (header of names, row of SI units, 17-digit values).
+    """CSV text of ``data`` (header of names, row of SI units, shortest round-trip values).
 
     Parameters
     ----------
@@ -47,7 +47,7 @@ def flight_data_csv(data: FlightData, *, channels=None) -> str:
     w.writerow(["s", *(data.channel(n).unit for n in names)])
     values = np.column_stack([data.time, data.matrix(names)]) if names else data.time[:, None]
     for row in values:
-        w.writerow([format(float(v), ".17g") for v in row])
+        w.writerow([repr(v) for v in row.tolist()])
     return buf.getvalue()
 
 

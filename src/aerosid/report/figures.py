@@ -16,9 +16,8 @@ a temporary file in the target folder, then moved into place with
 
 from __future__ import annotations
 
+import io
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from aerosid.data import FlightData
+from aerosid.io.results import write_bytes
 
 __all__ = [
     "display_unit",
@@ -47,17 +47,9 @@ def save_figure(fig: Figure, path, *, dpi: int = 100) -> Path:
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
     FigureCanvasAgg(fig)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".{fmt}",
-                               dir=path.parent if str(path.parent) else ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi)
+    return write_bytes(path, buf.getvalue())  # atomic, with the usual file mode
 
 
 def _panel_figure(width: float, height: float, *, left: float = 0.85, right: float = 0.2,
