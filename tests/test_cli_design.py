@@ -163,3 +163,28 @@ def test_bad_output_extension_and_plot_folder(capsys, tmp_path):
     assert main(["design", "pulse", "--step-time", "1", "-o", str(tmp_path / "u.csv"),
                  "--plot", str(tmp_path / "no" / "p.png")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_console_summary_speaks_the_units_it_was_given(capsys, tmp_path):
+    # frequencies given in Hz are reported in Hz; amplitudes given in deg are shown in deg
+    assert main(["design", "sweep", "--f-min", "0.1", "--f-max", "2", "--duration", "20",
+                 "--amplitude", "2", "--unit", "deg", "-o", str(tmp_path / "s.csv")]) == 0
+    line = capsys.readouterr().out.splitlines()[1]
+    assert " Hz (ratio" in line and "rad/s" not in line
+    assert "range -2 … 2 deg" in line
+    lo, hi = (float(v) for v in line.split("E_max) ")[1].split(" Hz")[0].split(" … "))
+    assert 0.1 < lo < hi < 2.0
+    # --omega-n is in rad/s, and so is the report
+    assert main(["design", "doublet", "--omega-n", "2", "-o", str(tmp_path / "d.csv")]) == 0
+    assert "rad/s (ratio" in capsys.readouterr().out
+
+
+def test_one_sided_signals_have_no_peak_factor(capsys, tmp_path):
+    for signal, opt in (("pulse", "--step-time"), ("step", "--duration")):
+        s = design(capsys, signal, opt, 1.0, "-o", tmp_path / "p.csv")
+        assert s["channels"]["u"]["peak_factor"] is None
+        assert main(["design", signal, opt, "1", "-o", str(tmp_path / "p.csv")]) == 0
+        out = capsys.readouterr().out
+        assert "peak factor n/a (one-sided signal)" in out and "0.0000" not in out
+    assert design(capsys, "doublet", "--step-time", 1.0, "-o", tmp_path / "d.csv")[
+        "channels"]["u"]["peak_factor"] == pytest.approx(1 / math.sqrt(2))

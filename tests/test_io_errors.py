@@ -99,7 +99,7 @@ def test_non_numeric_cell_names_header_column(tmp_path):
 def test_nonfinite_values_reported_and_kept_on_request(tmp_path, bad):
     path = write(tmp_path, "gap.asc", f"0.0 1.0 2.0\n0.1 1.1 {bad}\n0.2 1.2 2.2\n")
     with raises(ChannelError, path, "channel 'x'", "column 3", "1 NaN/inf", "line 2",
-                "allow_nonfinite=True"):
+                "t_start/t_end", "[data] entry"):
         read(path, channel_map={"v": 2, "x": 3})
     d = read(path, channel_map={"v": 2, "x": 3}, allow_nonfinite=True)
     assert not np.isfinite(d["x"][1]) and d["x"][2] == 2.2

@@ -10,8 +10,11 @@ uniform grid ``t = 0, dt, ... , start + duration + tail`` and writes
 * ``OUT.json``: ``{"signal", "parameters", "summary", "time", "channels":
   {name: {"unit", "values"}}}``,
 
-both atomically. It prints a short summary:
-duration, relative peak factor of the samples and the useful bandwidth of the
+both atomically. It prints a short summary, frequencies in the unit they were
+given in (Hz with ``--f-min``/``--f-max``, rad/s otherwise) and the range in
+``--unit`` (the JSON summary stays in rad/s and rad):
+duration, relative peak factor of the samples (none for the one-sided pulse and
+step) and the useful bandwidth of the
 energy spectrum (:func:`aerosid.design.spectra.energy_spectrum`, band around the
 peak above ``--level`` of the peak energy; for multisines, whose energy sits in
 separate lines, the band of the component frequencies). ``--plot`` writes the
@@ -94,7 +97,9 @@ def register(subparsers) -> None:
     p.add_argument("--inputs", type=int, metavar="N",
                    help="number of orthogonal multisine inputs (default 2)")
     p.add_argument("--names", metavar="A,B,...",
-                   help="channel names (default u, or u1..uN for several inputs)")
+                   help="channel names (default u, or u1..uN for several inputs); name the "
+                        "column after the model input (--names de) and the file fits the "
+                        "model without a channel map")
     p.add_argument("--level", type=float, default=0.5,
                    help="bandwidth level, fraction of the peak energy (default 0.5, -3 dB)")
     p.add_argument("--plot", metavar="SPECTRUM.png", help="write the energy-spectrum figure")
@@ -255,8 +260,10 @@ def channel_summary(signal, time, u, scale, level):
     else:
         band = spectrum.bandwidth(level)
         band_kind = "spectrum"
-    info = {
-        "peak_factor": relative_peak_factor(u[inside] - signal.bias),
+    excursion = u[inside] - signal.bias
+    info = {  # a one-sided signal (pulse, step) has no relative peak factor
+        "peak_factor": (relative_peak_factor(excursion)
+                        if excursion.max() > 0 > excursion.min() else None),
         "min": float(u.min()), "max": float(u.max()),
         "peak_frequency": spectrum.peak_frequency,
         "bandwidth": {"low": band.low, "high": band.high, "level": band.level,
@@ -266,8 +273,13 @@ def channel_summary(signal, time, u, scale, level):
     return info, spectrum, band
 
 
-def _print_summary(summary: dict) -> None:
+def _print_summary(summary: dict, *, frequency_unit: str, unit: str) -> None:
+    """Print the summary with frequencies in ``frequency_unit`` ('Hz' or 'rad/s') and the
+    signal range in ``unit`` ('rad' or 'deg'): the units the options were given in."""
+    from aerosid.units import from_si
+
     s = summary
+    hz = 1.0 / (2 * math.pi) if frequency_unit == "Hz" else 1.0
     head = f"{s['signal']}: duration {s['duration']:.4g} s"
     if "step_time" in s["parameters"]:
         head += f", step time {s['parameters']['step_time']:.4g} s"
@@ -278,10 +290,13 @@ def _print_summary(summary: dict) -> None:
         ratio = "inf" if b["ratio"] is None else f"{b['ratio']:.3g}"
         what = ("component band" if b["from"] == "components"
                 else f"bandwidth (E >= {b['level']:g} E_max)")
-        print(f"  {name}: peak factor {c['peak_factor']:.4f}, {what} "
-              f"{b['low']:.4g} … {b['high']:.4g} rad/s (ratio 1:{ratio}), "
-              f"spectral peak at {c['peak_frequency']:.4g} rad/s, "
-              f"range {c['min']:.4g} … {c['max']:.4g} rad")
+        peak = ("n/a (one-sided signal)" if c["peak_factor"] is None
+                else f"{c['peak_factor']:.4f}")
+        lo, hi = (float(from_si(c[k], unit)) for k in ("min", "max"))
+        print(f"  {name}: peak factor {peak}, {what} "
+              f"{b['low'] * hz:.4g} … {b['high'] * hz:.4g} {frequency_unit} (ratio 1:{ratio}), "
+              f"spectral peak at {c['peak_frequency'] * hz:.4g} {frequency_unit}, "
+              f"range {lo:.4g} … {hi:.4g} {unit}")
 
 
 def run(args) -> int:
@@ -325,6 +340,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(summary, allow_nan=False))
     else:
-        _print_summary(summary)
+        _print_summary(summary, frequency_unit="Hz" if args.f_max is not None else "rad/s",
+                       unit=args.unit)
         print(f"written to {args.output}" + (f", spectrum plot {args.plot}" if args.plot else ""))
     return 0

@@ -200,8 +200,9 @@ def assemble(
             if bad.size:
                 raise ChannelError(
                     f"{source}: channel {c.name!r} ({c.source_name}) has {bad.size} NaN/inf "
-                    f"value(s), first at {row_label(bad[0])} (t = {t[bad[0]]:g} s); pass "
-                    "allow_nonfinite=True to keep them for gap handling"
+                    f"value(s), first at {row_label(bad[0])} (t = {t[bad[0]]:g} s); cut the "
+                    "gap out with t_start/t_end (a case file's [data] entry "
+                    "{path, t_start, t_end}) or fill it in the file"
                 )
         chans.append(Channel(c.name, u.si, c.unit, c.source_name, c.description))
         values.append(v)
