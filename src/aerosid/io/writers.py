@@ -3,7 +3,8 @@
 The file has a header row of channel names (``time`` first), a second row of
 SI units (``s`` for time; empty for dimensionless channels) and one row per
 sample, each value in the shortest form that reads back as the same float64
-(``repr``: ``0.1``, not ``0.10000000000000001``). Files are written atomically (temporary file, then ``os.replace``).
+(``repr``: ``0.1``, not ``0.10000000000000001``). Files are written atomically
+(temporary file, then ``os.replace``).
 """
 
 from __future__ import annotations
