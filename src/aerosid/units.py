@@ -17,7 +17,8 @@ import numpy as np
 
 from aerosid.errors import UnitError
 
-__all__ = ["UNITS", "UnitSpec", "from_si", "lookup", "si_unit", "to_si"]
+__all__ = ["UNITS", "UnitSpec", "angle_display", "format_unit", "from_si", "lookup", "si_unit",
+           "to_si", "unit_powers", "unit_quotient"]
 
 FT = 0.3048
 LBF = 4.4482216152605
@@ -178,3 +179,69 @@ def from_si(values, unit: str, *, where: str = ""):
     spec = lookup(unit, where=where)
     out = (np.asarray(values, dtype=np.float64) - spec.offset) / spec.factor
     return float(out) if out.ndim == 0 else out
+
+
+# ------------------------------------------------------------------ unit algebra
+# Units of estimated parameters are quotients of signal units (M_alpha: (rad/s^2)/rad = 1/s^2);
+# a unit is kept as {symbol: exponent} over the SI symbols of the table above.
+_SYMBOLS = ("kg", "m", "N", "Pa", "W", "V", "A", "K", "Hz", "s", "rad")
+
+
+def unit_powers(unit: str, *, where: str = "") -> dict[str, int]:
+    """``{symbol: exponent}`` of an SI unit string such as ``'m/s^2'``, ``'1/s'``, ``''``.
+
+    Products are written ``a*b``, quotients ``a/b`` (read left to right), powers ``a^n``.
+    Raises :class:`UnitError` for anything that is not a product of SI symbols.
+    """
+    powers: dict[str, int] = {}
+    text = unit.strip()
+    if text in ("", "1", "-"):
+        return powers
+    for k, chunk in enumerate(text.split("/")):
+        for factor in chunk.split("*"):
+            sym, _, exp = factor.strip().partition("^")
+            if sym == "1" and not exp:
+                continue
+            if sym not in _SYMBOLS or (exp and not exp.lstrip("-").isdigit()):
+                at = f" ({where})" if where else ""
+                raise UnitError(f"unit {unit!r}{at} is not a product of SI units "
+                                f"{', '.join(_SYMBOLS)} (write e.g. 'm/s^2', '1/s', 'rad/s')")
+            n = int(exp or 1) * (1 if k == 0 else -1)
+            powers[sym] = powers.get(sym, 0) + n
+    return {s: n for s, n in powers.items() if n}
+
+
+def format_unit(powers: dict[str, int]) -> str:
+    """The unit string of ``{symbol: exponent}`` (``{'m': 1, 's': -2}`` -> ``'m/s^2'``)."""
+    def term(sym, n):
+        return sym if n == 1 else f"{sym}^{n}"
+
+    order = sorted(powers, key=_SYMBOLS.index)
+    num = "*".join(term(s, powers[s]) for s in order if powers[s] > 0)
+    den = "/".join(term(s, -powers[s]) for s in order if powers[s] < 0)
+    if not den:
+        return num
+    return f"{num or '1'}/{den}"
+
+
+def unit_quotient(numerator: str, denominator: str) -> str:
+    """SI unit of ``numerator / denominator`` (``('rad/s^2', 'rad')`` -> ``'1/s^2'``)."""
+    a, b = unit_powers(numerator), unit_powers(denominator)
+    return format_unit({s: a.get(s, 0) - b.get(s, 0) for s in {*a, *b}})
+
+
+def angle_display(value, unit: str, angles: str = "rad"):
+    """``(value, unit)`` with every ``rad`` of an SI ``unit`` shown in ``angles`` ('rad'/'deg').
+
+    ``angle_display(0.1, 'rad/s', 'deg')`` -> ``(5.73, 'deg/s')``;
+    ``angle_display(-1.0, '1/rad', 'deg')`` -> ``(-0.01745, '1/deg')``.
+    """
+    if angles not in ("rad", "deg"):
+        raise UnitError(f"angles must be 'rad' or 'deg', got {angles!r}")
+    powers = unit_powers(unit)
+    n = powers.get("rad", 0)
+    if angles == "rad" or n == 0:
+        return value, unit
+    scale = (180.0 / math.pi) ** n
+    out = format_unit(powers).replace("rad", "deg")
+    return (None if value is None else value * scale), out

@@ -279,11 +279,11 @@ def build_problem(
         if n in per_maneuver:
             continue
         lo, hi = bounds.get(n, (-math.inf, math.inf))
-        shared[n] = add(Parameter(n, start[n], n not in fixed, lo, hi, "system"))
-    for n, v in in_delay.items():
-        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
-    for n, v in out_delay.items():
-        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
+        shared[n] = add(Parameter(n, start[n], n not in fixed, lo, hi, "system",
+                                  unit=model.unit(n)))
+    for n, v in (*in_delay.items(), *out_delay.items()):
+        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay",
+                                             unit="s"))
 
     entry_maps, x0s = [], []
     for k, d in enumerate(items):
@@ -291,15 +291,17 @@ def build_problem(
         emap = {}
         for n in per_maneuver:
             lo, hi = bounds.get(n, (-math.inf, math.inf))
-            emap[n] = add(Parameter(n + sfx, start[n], n not in fixed, lo, hi, "system", k))
+            emap[n] = add(Parameter(n + sfx, start[n], n not in fixed, lo, hi, "system", k,
+                                    model.unit(n)))
         x0k = initial_state_values(x0, model, d, out_ch, k)
         x0s.append(x0k)
         for s, v in zip(model.states, x0k, strict=True):
             emap[f"x0_{s}"] = add(Parameter(f"x0_{s}{sfx}", float(v), s in x0_free,
-                                            role="initial_state", maneuver=k))
+                                            role="initial_state", maneuver=k,
+                                            unit=model.unit(s)))
         for o in output_bias:
             emap[f"bias_{o}"] = add(Parameter(f"bias_{o}{sfx}", 0.0, True, role="output_bias",
-                                              maneuver=k))
+                                              maneuver=k, unit=model.unit(o)))
         entry_maps.append(emap)
 
     free_pos = {}

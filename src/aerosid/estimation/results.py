@@ -24,8 +24,10 @@ import numpy as np
 from aerosid.data import frozen_array
 from aerosid.estimation.metrics import fit_percent, theil_inequality
 from aerosid.models.parameters import Parameter
+from aerosid.units import angle_display
 
-__all__ = ["EstimationResult", "ManeuverFit", "Status", "jsonable"]
+__all__ = ["BIAS_CONVENTION", "EstimationResult", "ManeuverFit", "Status", "jsonable",
+           "table_notes"]
 
 
 class Status(enum.Enum):
@@ -180,21 +182,46 @@ class EstimationResult:
                 for i, o in enumerate(self.outputs)}
 
     # ------------------------------------------------------------------ presentation
-    def summary(self) -> str:
-        """The familiar parameter table (name, value, std, std %), status, R and fit."""
+    def summary(self, *, angles: str = "rad", corrected=None) -> str:
+        """The familiar parameter table (name, value, std, std %, unit), status, R and fit.
+
+        Parameters
+        ----------
+        angles : {'rad', 'deg'}
+            Display unit of angles in values, std and units (SI radians by default;
+            ``'deg'`` shows ``Cm_alpha`` per degree, rates in deg/s, ...).
+        corrected : CorrectedBounds, optional
+            Coloured-residual bounds (:func:`aerosid.validation.corrected_bounds`):
+            adds their std next to the Cramér–Rao std and says when the residuals
+            failed the whiteness test.
+        """
         std, pct = self.std, self.std_percent
+        cstd = (dict(zip(corrected.names, np.asarray(corrected.std_corrected).tolist(),
+                         strict=True)) if corrected is not None else {})
         lines = [f"{self.method} — {self.model}: {self.status.value} after {self.iterations} "
-                 f"iterations ({self.message})", f"cost = {self.cost:.6e}", "",
-                 f"{'parameter':<18}{'value':>14}{'std':>12}{'std %':>9}  note"]
+                 f"iterations ({self.message})", f"cost = {self.cost:.6e}", ""]
+        lines += table_notes(self.parameters, corrected)
+        head = f"{'parameter':<18}{'value':>14}{'std':>12}{'std %':>9}"
+        head += f"{'std (coloured)':>16}" if corrected is not None else ""
+        lines.append(head + f"  {'unit':<12}note")
         for p in self.parameters:
+            scale, shown = angle_display(1.0, p.unit or "", angles)
+            shown = "?" if p.unit is None else (shown or "-")
             if p.free:
                 note = "at bound" if p.name in self.at_bound else ""
-                lines.append(f"{p.name:<18}{p.value:>14.6g}{std[p.name]:>12.4g}"
-                             f"{pct[p.name]:>9.2f}  {note}")
+                row = (f"{p.name:<18}{p.value * scale:>14.6g}{std[p.name] * scale:>12.4g}"
+                       f"{pct[p.name]:>9.2f}")
+                if corrected is not None:
+                    c = cstd.get(p.name)
+                    row += f"{'' if c is None else format(c * scale, '.4g'):>16}"
             else:
-                lines.append(f"{p.name:<18}{p.value:>14.6g}{'':>12}{'':>9}  fixed")
+                note = "fixed"
+                row = f"{p.name:<18}{p.value * scale:>14.6g}{'':>12}{'':>9}"
+                row += f"{'':>16}" if corrected is not None else ""
+            lines.append(f"{row}  {shown:<12}{note}".rstrip())
         diag_R = zip(self.outputs, np.diag(self.R), strict=True)
-        lines += ["", "R (diagonal): " + "  ".join(f"{o}={r:.4e}" for o, r in diag_R)]
+        lines += ["", "R (diagonal, output units squared): "
+                  + "  ".join(f"{o}={r:.4e}" for o, r in diag_R)]
         lines.append("fit: " + "  ".join(f"{o}: TIC {m['tic']:.3f} fit {m['fit_percent']:.1f}%"
                                          for o, m in self.fit.items()))
         hc = self.high_correlations()
@@ -212,7 +239,7 @@ class EstimationResult:
             "parameters": {p.name: {"value": p.value, "std": std.get(p.name), "free": p.free,
                                     "lower": _num(p.lower), "upper": _num(p.upper),
                                     "role": p.role, "maneuver": p.maneuver,
-                                    "at_bound": p.name in self.at_bound}
+                                    "unit": p.unit, "at_bound": p.name in self.at_bound}
                            for p in self.parameters},
             "R": self.R.tolist(), "fit": self.fit,
             "covariance": self.covariance.tolist(),
@@ -232,7 +259,8 @@ class EstimationResult:
     def from_dict(cls, d: dict) -> EstimationResult:
         params = tuple(
             Parameter(name, v["value"], v["free"], _inf(v["lower"], -1), _inf(v["upper"], 1),
-                      v["role"], v["maneuver"]) for name, v in d["parameters"].items())
+                      v["role"], v["maneuver"], v.get("unit"))
+            for name, v in d["parameters"].items())
         n_free = sum(p.free for p in params)
         extras = {k: (np.asarray(v) if isinstance(v, list) else v)
                   for k, v in d.get("extras", {}).items()}
@@ -250,6 +278,28 @@ class EstimationResult:
     @classmethod
     def from_json(cls, text: str) -> EstimationResult:
         return cls.from_dict(json.loads(text))
+
+
+#: sign convention of additive biases, stated where biases appear in a table
+BIAS_CONVENTION = ("biases are measurement errors: measured = true + bias "
+                   "(SIDPAC's dcmp adds instrument biases with the opposite sign)")
+
+
+def table_notes(parameters, corrected=None) -> list[str]:
+    """Lines above a parameter table: unit convention, bias sign, coloured residuals.
+
+    Shared by :meth:`EstimationResult.summary` and the HTML report; the last line is empty.
+    """
+    notes = ["units: SI, angles as shown ('-': dimensionless, '?': not declared by the model)"]
+    if any(p.role == "output_bias" or p.name.endswith("_bias") for p in parameters):
+        notes.append(BIAS_CONVENTION)
+    coloured = getattr(corrected, "coloured_outputs", ())
+    if coloured:
+        ratio = np.asarray(corrected.std_corrected) / np.asarray(corrected.std)
+        notes.append(f"residuals are coloured (Ljung–Box rejects whiteness for "
+                     f"{', '.join(coloured)}): the Cramér–Rao std is optimistic, the "
+                     f"coloured-residual std is {ratio.min():.2g}–{ratio.max():.2g} x larger")
+    return [*notes, ""]
 
 
 def _num(x: float):

@@ -327,6 +327,15 @@ def flight_path_reconstruction(
         return jnp.stack([measured(p, o, true[o]) for o in outputs])
 
     variant = "longitudinal" if longitudinal else "full"
+    signal_units = {"u": "m/s", "v": "m/s", "w": "m/s", "V": "m/s", "h": "m", "ax": "m/s^2",
+                    "ay": "m/s^2", "az": "m/s^2", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+                    "pdot": "rad/s^2", "qdot": "rad/s^2", "rdot": "rad/s^2"}
+    units = {n: signal_units.get(n, "rad") for n in {*states, *inputs, *outputs}}
+    units.update({f"{s}_bias": units[s] for s in sensors})
+    for o in outputs:
+        units.update({f"{o}_scale": "", f"{o}_bias": units[o], f"{o}_ref": units[o]})
+    if wind:
+        units.update(dict.fromkeys(("wind_N", "wind_E", "wind_D"), "m/s"))
     return Model(
         states=states, inputs=inputs, outputs=outputs, parameters=start, f=f, h=h,
         name=f"flight_path_reconstruction_{variant}",
@@ -336,4 +345,5 @@ def flight_path_reconstruction(
                   "lateral_inputs": lateral_inputs, "altitude": altitude, "wind": wind,
                   "positions": {"acc": r_acc, **r_air}, "g": g,
                   "sensors": tuple(sensors)},
+        units=units,
     )

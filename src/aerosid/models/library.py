@@ -25,6 +25,20 @@ from aerosid.models.model import Model
 
 __all__ = ["hfb320_longitudinal", "lateral_directional", "rigid_body_6dof", "short_period"]
 
+#: SI units of the signals the library models use (states, inputs, outputs)
+SIGNAL_UNITS = {
+    "V": "m/s", "u": "m/s", "v": "m/s", "w": "m/s", "alpha": "rad", "beta": "rad",
+    "theta": "rad", "phi": "rad", "psi": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+    "qdot": "rad/s^2", "ax": "m/s^2", "ay": "m/s^2", "az": "m/s^2", "de": "rad", "da": "rad",
+    "dr": "rad", "thrust": "N",
+}
+
+
+def _units(*names: str, **parameters: str) -> dict[str, str]:
+    """Units of the named signals plus explicit parameter units."""
+    return {**{n: SIGNAL_UNITS[n] for n in names if n in SIGNAL_UNITS}, **parameters}
+
+
 HFB320_START = {
     "CD0": 5.67516e-3, "CD_V": 7.72612e-3, "CD_alpha": 0.674256,
     "CL0": -0.318267, "CL_V": 0.260317, "CL_alpha": 5.37576,
@@ -99,6 +113,9 @@ def hfb320_longitudinal(*, rho: float = 0.792, parameters: Mapping[str, float] |
         outputs=["V", "alpha", "theta", "q", "qdot", "ax", "az"],
         parameters=start, f=f, h=h, name="hfb320_longitudinal",
         description="HFB-320 longitudinal nonlinear model, FVSysID test case 4",
+        units=_units("V", "alpha", "theta", "q", "qdot", "ax", "az", "de", "thrust",
+                     **{n: ("1/rad" if n.endswith(("_alpha", "_q", "_de")) else "")
+                        for n in HFB320_START}),
     )
 
 
@@ -132,6 +149,7 @@ def short_period(*, parameters: Mapping[str, float] | None = None, biases: bool 
         C=[[1, 0], [0, 1]], state_bias=["Z0", "M0"] if biases else None,
         parameters=start, name="short_period",
         description="linear short-period model, FVSysID test case 11 form",
+        units=_units("alpha", "q", "de"),
     )
 
 
@@ -183,6 +201,7 @@ def lateral_directional(*, beta_as: str = "input", V0: float = 100.0,
             C=[[1, 0], [0, 1]], state_bias=["L0", "N0"], parameters=start,
             name="lateral_directional_beta_input",
             description="linear roll/yaw model with measured sideslip as pseudo-input",
+            units=_units("p", "r", "beta", "da", "dr"),
         )
     if beta_as != "state":
         from aerosid.errors import ModelError
@@ -203,6 +222,7 @@ def lateral_directional(*, beta_as: str = "input", V0: float = 100.0,
         state_bias={"p": "L0", "r": "N0"}, parameters=start,
         name="lateral_directional_beta_state",
         description="linear lateral-directional model with sideslip as a state",
+        units=_units("beta", "p", "r", "phi", "ay", "da", "dr"),
     )
 
 
@@ -297,6 +317,11 @@ def rigid_body_6dof(
         outputs=["V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "ax", "ay", "az"],
         parameters=defaults, f=f, h=h, name="rigid_body_6dof",
         description="nonlinear rigid-body 6-DoF model with user aerodynamic coefficients",
+        units=_units("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "V", "alpha", "beta",
+                     "ax", "ay", "az", *controls, "thrust",
+                     **({} if coefficients is not _linear_coefficients else
+                        {n: ("1/rad" if n.endswith(("_alpha", "_beta", "_de", "_da", "_dr"))
+                             else "") for n in _LINEAR_6DOF})),
     )
 
 

@@ -79,6 +79,50 @@ def _evaluate(grid, p):
                       for row in grid])
 
 
+def _lone_parameter(entry) -> str | None:
+    """The parameter of an entry that is ``p`` or ``c ± p`` (unit of p = unit of the entry)."""
+    if len(entry.names) != 1:
+        return None
+    (name,) = entry.names
+    try:
+        v = [float(entry.evaluate({name: x})) for x in (0.0, 1.0, 2.0)]
+    except (TypeError, ValueError, ZeroDivisionError):
+        return None
+    slope = v[1] - v[0]
+    return name if abs(abs(slope) - 1.0) < 1e-12 and abs(v[2] - v[1] - slope) < 1e-12 else None
+
+
+def _derived_units(grids, bx, by, states, inputs, outputs, units, model) -> dict[str, str]:
+    """Parameter units from the units of the signals each entry connects (see LinearModel)."""
+    from aerosid.units import unit_quotient
+
+    def rate(s):
+        return unit_quotient(units[s], "s") if s in units else None
+
+    rows = {"A": [rate(s) for s in states], "B": [rate(s) for s in states],
+            "C": [units.get(o) for o in outputs], "D": [units.get(o) for o in outputs]}
+    cols = {"A": states, "B": inputs, "C": states, "D": inputs}
+    found: dict[str, set] = {}
+
+    def note(entry, unit):
+        name = _lone_parameter(entry)
+        if name is not None:
+            found.setdefault(name, set()).add(unit)
+
+    for key, grid in grids.items():
+        for i, row in enumerate(grid):
+            for j, entry in enumerate(row):
+                col = cols[key][j]
+                if rows[key][i] is None or col not in units:
+                    note(entry, None)
+                else:
+                    note(entry, unit_quotient(rows[key][i], units[col]))
+    for entries, row_units in ((bx, rows["A"]), (by, rows["C"])):
+        for entry, unit in zip(entries or (), row_units, strict=False):
+            note(entry, unit)
+    return {n: next(iter(u)) for n, u in found.items() if len(u) == 1 and None not in u}
+
+
 @dataclass(frozen=True, eq=False, init=False)
 class LinearModel(Model):
     """Linear state-space model with named parameterised entries.
@@ -95,6 +139,13 @@ class LinearModel(Model):
     state_bias, output_bias : list or mapping ``name -> entry``, optional
         Bias vectors ``b_x`` and ``b_y``.
     name, description : str, optional
+    units : mapping of str to str, optional
+        SI units of states, inputs, outputs (and of parameters, to override the
+        derived ones). A parameter standing alone in an entry (or as ``c ± p``)
+        gets the entry's unit: A[i, j] is [ẋ_i]/[x_j], B[i, j] [ẋ_i]/[u_j],
+        C[i, j] [y_i]/[x_j], D[i, j] [y_i]/[u_j], b_x[i] [ẋ_i], b_y[i] [y_i]
+        (``M_alpha``: (rad/s²)/rad = 1/s²). Parameters whose entries disagree or
+        that enter scaled get no derived unit.
 
     Examples
     --------
@@ -110,7 +161,8 @@ class LinearModel(Model):
     spec: Mapping[str, Any] = field(default_factory=dict)
 
     def __init__(self, *, states, inputs, outputs, parameters, A=None, B=None, C=None, D=None,
-                 state_bias=None, output_bias=None, name="linear model", description=""):
+                 state_bias=None, output_bias=None, name="linear model", description="",
+                 units=None):
         states = check_names("states", states, model=name)
         inputs = check_names("inputs", inputs, model=name)
         outputs = check_names("outputs", outputs, model=name)
@@ -144,8 +196,11 @@ class LinearModel(Model):
 
         object.__setattr__(self, "spec", {"grids": grids, "state_bias": bx, "output_bias": by,
                                           "matrices": matrices})
+        units = dict(units or {})
+        derived = _derived_units(grids, bx, by, states, inputs, outputs, units, name)
         Model.__init__(self, states=states, inputs=inputs, outputs=outputs,
-                       parameters=parameters, f=f, h=h, name=name, description=description)
+                       parameters=parameters, f=f, h=h, name=name, description=description,
+                       units={**derived, **units})
 
     def matrices(self, p: Mapping[str, float] | None = None):
         """A, B, C, D evaluated at ``p`` (defaults: the start values), as JAX arrays."""

@@ -60,6 +60,11 @@ class Model:
         A label used in messages and reports.
     description : str, optional
         Free text (equations, provenance).
+    units : mapping of str to str, optional
+        SI unit of states, inputs, outputs and parameters by name (``'rad/s'``,
+        ``'1/s^2'``, ``''`` for dimensionless; see :func:`aerosid.units.unit_powers`).
+        Shown next to the values in tables and reports; names without a unit
+        are shown without one.
 
     Notes
     -----
@@ -76,6 +81,7 @@ class Model:
     name: str = "model"
     description: str = ""
     metadata: Mapping[str, Any] = field(default_factory=dict)
+    units: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -96,10 +102,29 @@ class Model:
             raise ModelError(f"{self.name}: names used both as parameter and state/input: {clash}")
         set_(self, "parameters", MappingProxyType(params))
         set_(self, "metadata", MappingProxyType(dict(self.metadata)))
+        set_(self, "units", MappingProxyType(self._checked_units(dict(self.units or {}))))
         if self.states and not callable(self.f):
             raise ModelError(f"{self.name}: a model with states needs a callable f(t, x, u, p)")
         if not callable(self.h):
             raise ModelError(f"{self.name}: h(t, x, u, p) must be callable")
+
+    def _checked_units(self, units: dict) -> dict[str, str]:
+        from aerosid.units import format_unit, unit_powers
+
+        known = {*self.states, *self.inputs, *self.outputs, *self.parameters}
+        unknown = sorted(set(units) - known)
+        if unknown:
+            raise ModelError(f"{self.name}: units given for unknown name(s) {unknown}")
+        out = {}
+        for k, v in units.items():
+            if not isinstance(v, str):
+                raise ModelError(f"{self.name}: unit of {k!r} must be a string, got {v!r}")
+            out[k] = format_unit(unit_powers(v, where=f"{self.name}, {k}"))
+        return out
+
+    def unit(self, name: str) -> str | None:
+        """SI unit of a state, input, output or parameter (None when not declared)."""
+        return self.units.get(name)
 
     @property
     def n_states(self) -> int:

@@ -35,6 +35,8 @@ class Parameter:
         One of :data:`ROLES`.
     maneuver : int or None
         Index of the maneuver it belongs to, None when shared by all.
+    unit : str or None
+        SI unit of the value (``'1/s^2'``, ``''`` dimensionless; None: not known).
     """
 
     name: str
@@ -44,6 +46,7 @@ class Parameter:
     upper: float = math.inf
     role: str = "system"
     maneuver: int | None = None
+    unit: str | None = None
 
     def __post_init__(self):
         if not math.isfinite(self.value):

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aerosid.estimation.results import table_notes
 from aerosid.validation.metrics import result_metrics
 from aerosid.validation.prediction import metrics_table
 
@@ -167,7 +168,7 @@ def _parameter_rows(result, corrected, reference):
     cstd = dict(zip(corrected.names, corrected.std_corrected, strict=True)) if corrected else {}
     rows, classes = [], []
     for p in result.parameters:
-        row = [p.name, p.role, _num(p.value)]
+        row = [p.name, p.role, _num(p.value), "?" if p.unit is None else (p.unit or "-")]
         if p.free:
             row += [_num(std[p.name], ".4g"), _num(pct[p.name], ".2f")]
             if corrected:
@@ -180,7 +181,7 @@ def _parameter_rows(result, corrected, reference):
         rows.append(row)
         flag = p.free and (pct[p.name] > WARN_STD_PERCENT or p.name in result.at_bound)
         classes.append("fixed" if not p.free else ("flag" if flag else ""))
-    head = ["parameter", "role", "value", "std", "std %"]
+    head = ["parameter", "role", "value", "unit", "std", "std %"]
     head += ["std (coloured)"] if corrected else []
     head += ["at bound", "fixed"] + (["reference"] if reference else [])
     return head, rows, classes
@@ -267,7 +268,9 @@ def render_report(result, *, case: Mapping | None = None, model=None,
     parts.append("".join(f'<div class="warn">{_e(w)}</div>' for w in warnings)
                  if warnings else '<div class="ok">none</div>')
     head, rows, classes = _parameter_rows(result, corrected, reference)
-    parts.append("<h2>Parameters</h2>" + _table(head, rows, left=2, row_classes=classes)
+    parts.append("<h2>Parameters</h2>" + "".join(
+        f"<p class='note'>{_e(n)}</p>" for n in table_notes(result.parameters, corrected) if n)
+                 + _table(head, rows, left=2, row_classes=classes)
                  + "<p class='note'>std: Cramér–Rao bound sqrt(diag M⁻¹)"
                  + ("; std (coloured): corrected for coloured residuals (Morelli–Klein)"
                     if corrected else "") + f"; rows flagged: std &gt; {WARN_STD_PERCENT:g} % "

@@ -50,11 +50,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from aerosid.errors import EstimationError
+from aerosid.validation.residuals import ljung_box
 
 __all__ = [
     "CorrectedBounds",
@@ -214,12 +216,23 @@ class CorrectedBounds:
         Bounds corrected for coloured residuals.
     covariance : ndarray, shape (n, n)
         Corrected covariance.
+    whiteness : mapping output -> float
+        Ljung–Box p-value of each output's residuals (all maneuvers in sequence).
+    alpha : float
+        Significance level of the whiteness test.
     """
 
     names: tuple[str, ...]
     std: np.ndarray
     std_corrected: np.ndarray
     covariance: np.ndarray
+    whiteness: Any = field(default_factory=dict)
+    alpha: float = 0.05
+
+    @property
+    def coloured_outputs(self) -> tuple[str, ...]:
+        """Outputs whose residuals fail the Ljung–Box whiteness test (p < alpha)."""
+        return tuple(o for o, p in dict(self.whiteness).items() if p < self.alpha)
 
     @property
     def factor(self) -> np.ndarray:
@@ -307,5 +320,9 @@ def corrected_bounds(result, model, data, *, max_lag: int | None = None,
     order = [names.index(n) for n in result.free_names]
     cov = cov[np.ix_(order, order)]
     conv = conv[np.ix_(order, order)]
+    residuals = np.concatenate([m.residuals for m in result.maneuvers])
+    tests = ljung_box(residuals)
+    tests = tests if isinstance(tests, list) else [tests]
+    whiteness = {o: t.pvalue for o, t in zip(result.outputs, tests, strict=True)}
     return CorrectedBounds(tuple(result.free_names), np.sqrt(np.diag(conv)),
-                           np.sqrt(np.clip(np.diag(cov), 0.0, None)), cov)
+                           np.sqrt(np.clip(np.diag(cov), 0.0, None)), cov, whiteness)
