@@ -69,6 +69,7 @@ Van Huffel, S. and Vandewalle, J., *The Total Least Squares Problem*, SIAM 1991.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -243,6 +244,9 @@ class RegressionResult:
         Lengths of the concatenated maneuvers.
     output : str
         Name of the dependent variable.
+    units : mapping name -> str
+        SI unit of each parameter where known ([output] / [regressor]; filled in by
+        :func:`least_squares_data` from the data's channel units).
     """
 
     names: tuple[str, ...]
@@ -271,6 +275,7 @@ class RegressionResult:
     segments: tuple[int, ...] = ()
     output: str = "z"
     options: Mapping[str, Any] = field(default_factory=dict)
+    units: Mapping[str, str] = field(default_factory=dict)
 
     _ARRAYS = ("estimates", "std", "std_colored", "covariance", "covariance_colored",
                "correlation", "f_partial", "t_values", "ci_lower", "ci_upper", "fitted",
@@ -282,6 +287,7 @@ class RegressionResult:
         object.__setattr__(self, "names", tuple(self.names))
         object.__setattr__(self, "segments", tuple(int(s) for s in self.segments))
         object.__setattr__(self, "options", dict(self.options))
+        object.__setattr__(self, "units", dict(self.units))
 
     @property
     def n_parameters(self) -> int:
@@ -304,18 +310,26 @@ class RegressionResult:
         return [(self.names[a], self.names[b], float(c[a, b])) for a, b in
                 zip(i[sel], j[sel], strict=True)]
 
-    def summary(self) -> str:
-        """Table: name, value, std, std %, coloured std, t, partial F; then fit statistics."""
+    def summary(self, *, angles: str = "rad") -> str:
+        """Table: name, value, std, std %, coloured std, t, partial F, unit; then fit statistics.
+
+        ``angles='deg'`` shows values, std and units per degree where the unit has radians.
+        """
+        from aerosid.units import angle_display
+
+        units = self.units
         head = (f"{'name':<18}{'value':>14}{'std':>12}{'std %':>9}{'std col.':>12}"
-                f"{'t':>10}{'F':>12}")
+                f"{'t':>10}{'F':>12}" + ("  unit" if units else ""))
         lines = [f"least squares ({self.method}) for {self.output}: N = {self.n_samples}, "
                  f"p = {self.n_parameters}", head, "-" * len(head)]
         for k, name in enumerate(self.names):
-            val, sd = self.estimates[k], self.std[k]
+            scale, unit = angle_display(1.0, units.get(name) or "", angles)
+            val, sd = self.estimates[k] * scale, self.std[k] * scale
             pct = 100.0 * sd / abs(val) if val != 0 else np.inf
+            shown = ("  " + ((unit or "-") if name in units else "?")) if units else ""
             lines.append(f"{name:<18}{val:>14.6g}{sd:>12.4g}{pct:>9.2f}"
-                         f"{self.std_colored[k]:>12.4g}{self.t_values[k]:>10.3g}"
-                         f"{self.f_partial[k]:>12.4g}")
+                         f"{self.std_colored[k] * scale:>12.4g}{self.t_values[k]:>10.3g}"
+                         f"{self.f_partial[k]:>12.4g}{shown}")
         lines.append("-" * len(head))
         lines.append(f"R^2 = {100 * self.r2:.3f} %   adj. R^2 = {100 * self.r2_adjusted:.3f} %   "
                      f"s = {self.fit_error:.6g}   F = {self.f_total:.5g}   PSE = {self.pse:.6g}")
@@ -336,7 +350,7 @@ class RegressionResult:
             out[name] = float(getattr(self, name))
         out.update(n_samples=self.n_samples, dof=self.dof, method=self.method,
                    has_constant=self.has_constant, segments=list(self.segments),
-                   output=self.output, options=jsonable(self.options))
+                   output=self.output, options=jsonable(self.options), units=dict(self.units))
         return out
 
     def to_json(self, **kwargs) -> str:
@@ -585,7 +599,12 @@ def least_squares_data(
     -------
     RegressionResult
     """
-    from aerosid.estimation.regressors import RegressorPool, stack_maneuvers
+    from aerosid.estimation.regressors import (
+        RegressorPool,
+        channel_units,
+        parameter_units,
+        stack_maneuvers,
+    )
 
     if "segments" in options or "names" in options:
         raise OptionError("least_squares_data: segments and names come from the data and terms")
@@ -598,4 +617,6 @@ def least_squares_data(
     if output not in source:
         raise EstimationError(f"least_squares_data: no output channel {output!r} in the data")
     z = np.asarray(source[output], dtype=np.float64)
-    return least_squares(X, z, pool.names, segments=segments, output=output, **options)
+    fit = least_squares(X, z, pool.names, segments=segments, output=output, **options)
+    return dataclasses.replace(fit, units=parameter_units(pool.terms, output,
+                                                          channel_units(data)))

@@ -337,6 +337,44 @@ def stack_maneuvers(data) -> tuple[Mapping[str, np.ndarray] | object, tuple[int,
     return source, tuple(d.n_samples for d in items)
 
 
+def channel_units(data) -> dict[str, str]:
+    """SI units of the channels of ``data`` (a FlightData or the first of a list; {} else)."""
+    from aerosid.data import FlightData
+
+    first = data if isinstance(data, FlightData) else (
+        data[0] if isinstance(data, list | tuple) and data else None)
+    if not isinstance(first, FlightData):
+        return {}
+    return {n: first.channel(n).unit for n in first.names}
+
+
+def parameter_units(terms, output: str, units: Mapping[str, str]) -> dict[str, str]:
+    """Unit of each term's parameter: [output] / [term] (terms whose units are known).
+
+    A step factor ``(x>c)`` is dimensionless; the constant term has the output's unit.
+    """
+    from aerosid.units import format_unit, unit_powers, unit_quotient
+
+    if output not in units:
+        return {}
+    out = {}
+    for term in map(parse_term, terms):
+        powers: dict[str, int] = {}
+        known = True
+        for f in term.factors:
+            if f.kind == "step":
+                continue
+            if f.variable not in units:
+                known = False
+                break
+            for sym, n in unit_powers(units[f.variable]).items():
+                powers[sym] = powers.get(sym, 0) + n * int(f.power)
+        if known:
+            out[term.name] = unit_quotient(units[output], format_unit(
+                {k: v for k, v in powers.items() if v}))
+    return out
+
+
 def _source_length(source) -> int:
     if hasattr(source, "n_samples"):
         return int(source.n_samples)

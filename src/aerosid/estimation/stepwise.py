@@ -66,6 +66,7 @@ Kutluay, Ü., Mahmutyazıcıoğlu, G. and Platin, B. E., AIAA 2009-5724.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time as _time
 from collections.abc import Mapping, Sequence
@@ -653,7 +654,12 @@ def stepwise_data(
     -------
     StepwiseResult
     """
-    from aerosid.estimation.regressors import RegressorPool, stack_maneuvers
+    from aerosid.estimation.regressors import (
+        RegressorPool,
+        channel_units,
+        parameter_units,
+        stack_maneuvers,
+    )
 
     opt = _build_options(options, option_values)
     pool = pool if isinstance(pool, RegressorPool) else RegressorPool.from_names(pool)
@@ -673,5 +679,9 @@ def stepwise_data(
         raise EstimationError("stepwise_data: the pool holds no candidate terms")
     if not np.isfinite(X).all() or not np.isfinite(z).all():
         raise EstimationError("stepwise_data: regressors or output hold non-finite values")
-    return _run(X, z, pool.names, opt, dterms, dX, segments=segments, output=output,
-                colored=colored)
+    result = _run(X, z, pool.names, opt, dterms, dX, segments=segments, output=output,
+                  colored=colored)
+    if result.fit is None:
+        return result
+    units = parameter_units(result.fit.names, output, channel_units(data))
+    return dataclasses.replace(result, fit=dataclasses.replace(result.fit, units=units))
