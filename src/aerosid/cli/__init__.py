@@ -17,7 +17,8 @@ from aerosid import __version__
 from aerosid.errors import AerosidError
 
 # sub-command modules, in the order shown by --help
-_COMMANDS = ("demo", "inspect", "run", "report", "smooth", "compat", "design", "modes")
+_COMMANDS = ("demo", "inspect", "run", "report", "smooth", "compat", "design", "modes",
+             "models")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -64,6 +64,10 @@ def register(subparsers) -> None:
 def _model_of(case):
     from aerosid.io.case import load_model
 
+    if case.model is None:  # equation error (least_squares, stepwise), compatibility
+        raise ModelError(f"{case.path}: method {case.method!r} has no state-space model "
+                         "(no [model] table), so there are no modes; use 'aerosid modes' on "
+                         "an output-error or filter-error case or its result")
     return load_model(case.model, base_dir=case.path.parent, options=case.model_options)
 
 
@@ -209,6 +213,12 @@ def display_scale(states) -> dict[str, str]:
     return scale
 
 
+def vehicle_model(model) -> bool:
+    """False for models that describe no vehicle dynamics (the kinematic model of the data
+    compatibility check): their modes get no aircraft/airship names."""
+    return model.metadata.get("kind") != "flight_path_reconstruction"
+
+
 def run(args) -> int:
     """Execute ``aerosid modes`` for parsed ``args``; returns the exit status."""
     from aerosid.analysis.modes import modal_analysis
@@ -219,7 +229,8 @@ def run(args) -> int:
     A, B, op = system(model, values, point, at=args.at, free=args.free)
     ma = modal_analysis(A, B, states=model.states, inputs=model.inputs,
                         state_scale=None if args.si else display_scale(model.states),
-                        vehicle=None if args.vehicle == "none" else args.vehicle)
+                        vehicle=None if args.vehicle == "none" or not vehicle_model(model)
+                        else args.vehicle)
     if args.json:
         out = {"source": str(args.source), "model": model.name, "parameters_from": origin,
                "parameters": values, "operating_point": op, "A": A.tolist(), "B": B.tolist(),
