@@ -58,11 +58,13 @@ __all__ = [
     "run_compatibility",
 ]
 
-#: instrument errors estimated by default (SIDPAC ``dcmp_psel`` for the longitudinal case)
+#: instrument errors estimated by default per model variant (SIDPAC ``dcmp_psel`` for the
+#: longitudinal case); True/False: longitudinal/full, as the ``longitudinal`` flag
 DEFAULT_ESTIMATES = {
     True: ("ax_bias", "az_bias", "q_bias", "alpha_scale", "theta_scale"),
     False: ("ax_bias", "ay_bias", "az_bias", "p_bias", "q_bias", "r_bias",
             "alpha_scale", "beta_scale"),
+    "lateral": ("ay_bias", "p_bias", "q_bias", "r_bias", "beta_scale"),
 }
 
 #: standard names the check looks up in the data (through ``channels``)
@@ -71,11 +73,11 @@ SIGNALS = ("ax", "ay", "az", "p", "q", "r", "pdot", "qdot", "rdot",
 
 
 @functools.lru_cache(maxsize=32)
-def _model(longitudinal, lateral_inputs, altitude, wind, positions, g):
+def _model(longitudinal, lateral, lateral_inputs, altitude, wind, positions, g):
     """One model object per structure, so its compiled simulation is reused across checks."""
     return flight_path_reconstruction(
-        longitudinal=longitudinal, lateral_inputs=lateral_inputs, altitude=altitude, wind=wind,
-        positions=dict(positions), g=g)
+        longitudinal=longitudinal, lateral=lateral, lateral_inputs=lateral_inputs,
+        altitude=altitude, wind=wind, positions=dict(positions), g=g)
 
 
 # ----------------------------------------------------------------------------- data
@@ -113,6 +115,13 @@ def _prepare(data: FlightData, model, channels, derivative_method, k) -> FlightD
             V = _require(data, channels, "V", "airspeed (for v = V sin beta)", k)
             beta = _require(data, channels, "beta", "sideslip (or v)", k)
             cols["v"] = V * np.sin(beta)
+        elif name in ("u", "w"):  # measured pseudo-inputs of the lateral variant
+            V = _require(data, channels, "V", f"airspeed (for {name} from V, alpha)", k)
+            alpha = _require(data, channels, "alpha", f"angle of attack (or {name})", k)
+            beta_ch = _resolve(data, channels, "beta")
+            beta = np.asarray(data[beta_ch], dtype=float) if beta_ch else np.zeros_like(V)
+            u, _, w = _body_velocity(V, alpha, beta)
+            cols[name] = u if name == "u" else w
         elif name in ("pdot", "qdot", "rdot"):
             from aerosid.preprocess import differentiate
 
@@ -261,6 +270,7 @@ def compatibility_check(
     data,
     *,
     longitudinal: bool = True,
+    lateral: bool = False,
     estimate: Sequence[str] | None = None,
     channels: Mapping[str, str] | None = None,
     model=None,
@@ -296,15 +306,23 @@ def compatibility_check(
         longitudinal model takes v from a channel ``v`` or as V sin β.
     longitudinal : bool, default True
         States u, w, θ and outputs V, α, θ; False: the full six-state model.
+    lateral : bool, default False
+        The lateral-only variant (states v, φ, ψ, outputs β, φ, ψ; u, w from the
+        measured V, α, β and θ measured, so air-data errors enter through them:
+        fit with the full model when β is large); overrides ``longitudinal``.
     estimate : sequence of str, optional
         Free instrument errors (model parameter names: ``ax_bias``, ``q_bias``,
-        ``alpha_scale``, ``V_bias``, ``wind_N`` …); default :data:`DEFAULT_ESTIMATES`.
+        ``alpha_scale``, ``V_bias``, ``wind_N`` …); default :data:`DEFAULT_ESTIMATES`
+        for the library model (required with a user's model).
     channels : mapping, optional
         Standard name (ax, …, pdot, qdot, rdot, v, h) -> data channel.
     model : Model, optional
         A prebuilt :func:`~aerosid.models.kinematics.flight_path_reconstruction`
-        model; otherwise one is built from ``longitudinal``, ``lateral_inputs``,
-        ``altitude``, ``wind``, ``positions``, ``g``.
+        model, or a user's kinematic model whose inputs and outputs carry the
+        standard names below (its states: u, v, w, φ, θ, ψ, h or channels of the
+        same names for the initial state); otherwise one is built from
+        ``longitudinal``, ``lateral``, ``lateral_inputs``, ``altitude``, ``wind``,
+        ``positions``, ``g``.
     lateral_inputs, altitude, wind, positions, g
         See :func:`~aerosid.models.kinematics.flight_path_reconstruction`. With an
         accelerometer position the rate derivatives come from channels
@@ -364,13 +382,21 @@ def compatibility_check(
         from aerosid.atmosphere import G0
 
         pos = tuple(sorted((k, tuple(float(c) for c in v)) for k, v in (positions or {}).items()))
-        model = _model(bool(longitudinal), bool(lateral_inputs), bool(altitude), bool(wind), pos,
-                       float(G0 if g is None else g))
+        model = _model(bool(longitudinal) and not lateral, bool(lateral), bool(lateral_inputs),
+                       bool(altitude), bool(wind), pos, float(G0 if g is None else g))
     elif model.metadata.get("kind") != "flight_path_reconstruction":
-        raise EstimationError("compatibility_check: model must come from "
-                              "aerosid.models.kinematics.flight_path_reconstruction")
-    longitudinal = bool(model.metadata["longitudinal"])
-    estimate = tuple(DEFAULT_ESTIMATES[longitudinal] if estimate is None else estimate)
+        foreign = sorted((set(model.inputs) | set(model.outputs)) - set(SIGNALS) - {"u", "w"})
+        if foreign:
+            raise EstimationError(
+                f"compatibility_check: model {model.name} has inputs/outputs {foreign} that "
+                f"are not standard signal names ({', '.join(SIGNALS)}, u, w); rename them")
+        if estimate is None:
+            raise EstimationError(f"compatibility_check: name the instrument errors of model "
+                                  f"{model.name} to estimate (estimate=[...])")
+    if estimate is None:
+        md = model.metadata
+        estimate = DEFAULT_ESTIMATES["lateral" if md.get("lateral") else bool(md["longitudinal"])]
+    estimate = tuple(estimate)
     names = set(model.parameter_names)
     bad = sorted((set(estimate) | set(parameters or {})) - names)
     if bad:

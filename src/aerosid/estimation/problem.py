@@ -180,7 +180,14 @@ def _columns(d: FlightData, channels: Sequence[str], kind: str, k: int) -> np.nd
 
 
 def initial_state_values(x0, model, d: FlightData, out_channels, k: int) -> np.ndarray:
-    """Initial state of maneuver ``k`` from 'measured', an array, a dict, or a per-maneuver list."""
+    """Initial state of maneuver ``k`` from 'measured', values, a dict, or a per-maneuver list.
+
+    Given values and measured ones may be mixed per state: a dict
+    ``{"V": 106.0, "alpha": "measured", "q": "q_filtered"}`` or a list
+    ``[106.0, "measured", ...]`` in state order. ``"measured"`` (and a state left
+    out of a dict) takes the first sample of the output, else the channel, named
+    like the state; another string names the channel whose first sample is used.
+    """
     states = model.states
     if isinstance(x0, list | tuple) and x0 and isinstance(x0[0], list | tuple | dict | np.ndarray):
         x0 = x0[k] if k < len(x0) else x0[-1]
@@ -188,20 +195,30 @@ def initial_state_values(x0, model, d: FlightData, out_channels, k: int) -> np.n
         if x0 != "measured":
             raise EstimationError(f"x0 must be 'measured', values or a dict, got {x0!r}")
         x0 = {}
+    if isinstance(x0, list | tuple) and any(isinstance(v, str) for v in x0):
+        if len(x0) != len(states):
+            raise EstimationError(f"x0 has {len(x0)} entries, the model has {len(states)} "
+                                  f"states {list(states)}")
+        x0 = dict(zip(states, x0, strict=True))
     if isinstance(x0, Mapping):
+        unknown = sorted(set(x0) - set(states))
+        if unknown:
+            raise EstimationError(f"x0 names unknown state(s) {unknown}; the states are "
+                                  f"{list(states)}")
         vals = []
         for s in states:
-            if s in x0:
-                v = x0[s]
-                vals.append(d[v][0] if isinstance(v, str) else float(v))
+            v = x0.get(s, "measured")
+            if not isinstance(v, str):
+                vals.append(float(v))
                 continue
-            chan = out_channels[model.outputs.index(s)] if s in model.outputs else s
-            if chan not in d:
+            if v == "measured":
+                v = out_channels[model.outputs.index(s)] if s in model.outputs else s
+            if v not in d:
                 raise EstimationError(
-                    f"x0 of state {s!r} cannot be taken from the data (no channel {chan!r}); "
-                    "give it in x0"
+                    f"x0 of state {s!r} cannot be taken from the data (no channel {v!r}); "
+                    "give it a value in x0"
                 )
-            vals.append(float(d[chan][0]))
+            vals.append(float(d[v][0]))
         return np.array(vals)
     arr = np.asarray(x0, dtype=float).reshape(-1)
     if arr.size != len(states):

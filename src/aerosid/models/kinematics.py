@@ -181,6 +181,7 @@ def _position(positions: Mapping[str, Sequence[float]] | None, key: str) -> tupl
 def flight_path_reconstruction(
     *,
     longitudinal: bool = False,
+    lateral: bool = False,
     lateral_inputs: bool = True,
     altitude: bool = False,
     wind: bool = False,
@@ -195,6 +196,10 @@ def flight_path_reconstruction(
     longitudinal : bool, default False
         States u, w, θ (outputs V, α, θ) instead of u, v, w, φ, θ, ψ
         (outputs V, α, β, φ, θ, ψ).
+    lateral : bool, default False
+        The lateral-directional variant: states v, φ, ψ (outputs β, φ, ψ) driven by
+        ay, p, q, r with u, w (from V, α) and θ as measured pseudo-inputs.
+        Excludes ``longitudinal``.
     lateral_inputs : bool, default True
         Longitudinal variant only: take p, r, v, φ as measured pseudo-inputs
         (SIDPAC); False sets them to zero (inputs ax, az, q only).
@@ -237,7 +242,15 @@ def flight_path_reconstruction(
     acc_offset = any(v != 0.0 for v in r_acc)
     g = float(g)
 
-    if longitudinal:
+    if longitudinal and lateral:
+        raise ModelError("flight_path_reconstruction: longitudinal and lateral exclude each "
+                         "other (neither: the full six-state model)")
+    if lateral:
+        states = ["v", "phi", "psi"]
+        inputs = ["ay", "p", "q", "r", "u", "w", "theta"]
+        outputs = ["beta", "phi", "psi"]
+        sensors = ["ay", "p", "q", "r"]
+    elif longitudinal:
         states = ["u", "w", "theta"]
         inputs = ["ax", "az", "p", "q", "r", "v", "phi"] if lateral_inputs else ["ax", "az", "q"]
         if wind:
@@ -326,7 +339,7 @@ def flight_path_reconstruction(
                 true[name] = x[si[name]]
         return jnp.stack([measured(p, o, true[o]) for o in outputs])
 
-    variant = "longitudinal" if longitudinal else "full"
+    variant = "longitudinal" if longitudinal else ("lateral" if lateral else "full")
     signal_units = {"u": "m/s", "v": "m/s", "w": "m/s", "V": "m/s", "h": "m", "ax": "m/s^2",
                     "ay": "m/s^2", "az": "m/s^2", "p": "rad/s", "q": "rad/s", "r": "rad/s",
                     "pdot": "rad/s^2", "qdot": "rad/s^2", "rdot": "rad/s^2"}
@@ -342,6 +355,7 @@ def flight_path_reconstruction(
         description="kinematic flight-path reconstruction (data compatibility check), body "
                     "axes FRD, ZYX Euler angles, NED",
         metadata={"kind": "flight_path_reconstruction", "longitudinal": longitudinal,
+                  "lateral": lateral, "variant": variant,
                   "lateral_inputs": lateral_inputs, "altitude": altitude, "wind": wind,
                   "positions": {"acc": r_acc, **r_air}, "g": g,
                   "sensors": tuple(sensors)},
