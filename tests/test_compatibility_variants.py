@@ -3,7 +3,6 @@ seeded six-degree-of-freedom trajectory of test_compatibility_simulated."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from aerosid.errors import EstimationError, ModelError
@@ -33,9 +32,9 @@ def test_lateral_variant_recovers_its_instrument_errors(lateral_check):
     assert m.converged and res.accepted
     assert tuple(m.outputs) == ("beta", "phi", "psi")
     assert set(m.options["estimate"]) == set(LATERAL)  # the lateral default
-    truth = {"ay_bias": SENSOR_BIAS["ay"], "p_bias": SENSOR_BIAS["p"], "q_bias": SENSOR_BIAS["q"],
+    known = {"ay_bias": SENSOR_BIAS["ay"], "p_bias": SENSOR_BIAS["p"], "q_bias": SENSOR_BIAS["q"],
              "r_bias": SENSOR_BIAS["r"], "beta_scale": 0.0}
-    for name, value in truth.items():
+    for name, value in known.items():
         assert abs(res.errors[name] - value) < 3 * res.std[name], name
     assert res.std["p_bias"] < 2e-4
 
