@@ -127,3 +127,15 @@ def test_regression_parameters_get_units_from_the_data_channels():
     row = _row(r.summary(angles="deg"), "alpha")
     assert row[-1] == "1/deg"
     assert float(row[1]) == pytest.approx(r["alpha"] * math.pi / 180, rel=1e-5)
+
+
+def test_corrected_bounds_round_trip_keeps_the_whiteness_verdict():
+    from aerosid.validation import CorrectedBounds
+
+    b = CorrectedBounds(("a", "b"), np.array([1.0, 2.0]), np.array([3.0, 4.0]), np.eye(2),
+                        {"alpha": 0.001, "q": 0.4})
+    back = CorrectedBounds.from_dict(b.to_dict())
+    assert back.coloured_outputs == ("alpha",)
+    np.testing.assert_array_equal(back.std_corrected, b.std_corrected)
+    old = {k: v for k, v in b.to_dict().items() if k not in ("whiteness", "alpha")}
+    assert CorrectedBounds.from_dict(old).coloured_outputs == ()

@@ -74,13 +74,9 @@ def colored_bounds_of(record: dict):
     stored = record.get("colored_bounds")
     if not stored:
         return None
-    import numpy as np
-
     from aerosid.validation import CorrectedBounds
 
-    return CorrectedBounds(tuple(stored["names"]), np.asarray(stored["std"]),
-                           np.asarray(stored["std_corrected"]),
-                           np.asarray(stored["covariance"]))
+    return CorrectedBounds.from_dict(stored)
 
 
 def run(args) -> int:

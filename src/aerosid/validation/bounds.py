@@ -239,6 +239,20 @@ class CorrectedBounds:
         """std_corrected / std per parameter."""
         return self.std_corrected / self.std
 
+    def to_dict(self) -> dict:
+        """JSON-ready record (``from_dict`` restores it)."""
+        return {"names": list(self.names), "std": self.std.tolist(),
+                "std_corrected": self.std_corrected.tolist(),
+                "covariance": self.covariance.tolist(), "whiteness": dict(self.whiteness),
+                "alpha": self.alpha}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> CorrectedBounds:
+        """Rebuild from :meth:`to_dict` (records without ``whiteness`` give no verdict)."""
+        return cls(tuple(d["names"]), np.asarray(d["std"]), np.asarray(d["std_corrected"]),
+                   np.asarray(d["covariance"]), dict(d.get("whiteness") or {}),
+                   float(d.get("alpha", 0.05)))
+
     def as_dict(self) -> dict[str, dict[str, float]]:
         return {n: {"std": float(a), "std_corrected": float(b)}
                 for n, a, b in zip(self.names, self.std, self.std_corrected, strict=True)}
