@@ -159,6 +159,28 @@ def test_fvsysid_stabilized_output_error_matches_the_peer_estimate(flight):
         assert all(abs(res.values[n] - TRUTH[n]) < 4 * res.std[n] for n in free)
 
 
+def test_fvsysid_test_case_9_when_its_data_is_present():
+    """FVSysID TC9 (unStabAC_sim.asc of the book's flt_data, if copied to ../shared/data)."""
+    from conftest import shared_file
+
+    raw = np.loadtxt(shared_file("fvsysid/unStabAC_sim.asc"))
+    t = np.arange(raw.shape[0]) * 0.05  # mDefCase09: new time axis, dt = 0.05 s
+    data = FlightData.from_arrays(t, {"de": raw[:, 4], "az": raw[:, 5], "w": raw[:, 2],
+                                      "q": raw[:, 3]})
+    start = dict(zip(NAMES, [-1.22871, -1.47680, -4.20491, 0.116197, -2.70670, -18.7718],
+                     strict=True))
+    model = unstable_model(start)
+    kw = dict(fixed=("Zq",), x0=[0.0, 0.0], stabilization=K, tol_cost=1e-10, progress=False)
+    fv = output_error(model, data, stabilization_convention="fvsysid", **kw)
+    own = output_error(model, data, **kw)
+    assert fv.converged and own.converged
+    z = data.matrix(["az", "w", "q"])
+    ref = fvsysid_stabilized_outputs(fv.values, t, data["de"], z, [0.0, 0.0], K)
+    assert fv.cost == pytest.approx(np.prod(np.mean((z - ref) ** 2, axis=0)), rel=1e-9)
+    # measured: the conventions differ by 5.2 std on Zde (Zeta), 1.2 on Zw, 1.0 on Mw
+    assert abs(own.values["Zde"] - fv.values["Zde"]) > 5 * fv.std["Zde"]
+
+
 def test_stabilization_convention_is_checked():
     model = unstable_model()
     layout = Layout(model.parameter_names, model.states, model.outputs)
