@@ -27,7 +27,7 @@ Two details where FVSysID and aerosid differ are selectable:
   from the predicted state and then corrects it, at every sample including the
   first.
 * ``delay_convention`` (estimable time delays): ``"interpolate"`` evaluates
-  :math:`s(t_k - \tau)` by linear interpolation on the record, so a negative
+  :math:`s(t_k - \\tau)` by linear interpolation on the record, so a negative
   delay interpolates towards the next sample; ``"fvsysid"`` (FVSysID's
   ``timeDelay``, test case 33) uses the straight line through the current and
   the previous sample, :math:`s_k + \\tfrac{\\tau}{\\Delta t}(s_{k-1} - s_k)`, so a
