@@ -180,7 +180,14 @@ def _columns(d: FlightData, channels: Sequence[str], kind: str, k: int) -> np.nd
 
 
 def initial_state_values(x0, model, d: FlightData, out_channels, k: int) -> np.ndarray:
-    """Initial state of maneuver ``k`` from 'measured', an array, a dict, or a per-maneuver list."""
+    """Initial state of maneuver ``k`` from 'measured', values, a dict, or a per-maneuver list.
+
+    Given values and measured ones may be mixed per state: a dict
+    ``{"V": 106.0, "alpha": "measured", "q": "q_filtered"}`` or a list
+    ``[106.0, "measured", ...]`` in state order. ``"measured"`` (and a state left
+    out of a dict) takes the first sample of the output, else the channel, named
+    like the state; another string names the channel whose first sample is used.
+    """
     states = model.states
     if isinstance(x0, list | tuple) and x0 and isinstance(x0[0], list | tuple | dict | np.ndarray):
         x0 = x0[k] if k < len(x0) else x0[-1]
@@ -188,20 +195,30 @@ def initial_state_values(x0, model, d: FlightData, out_channels, k: int) -> np.n
         if x0 != "measured":
             raise EstimationError(f"x0 must be 'measured', values or a dict, got {x0!r}")
         x0 = {}
+    if isinstance(x0, list | tuple) and any(isinstance(v, str) for v in x0):
+        if len(x0) != len(states):
+            raise EstimationError(f"x0 has {len(x0)} entries, the model has {len(states)} "
+                                  f"states {list(states)}")
+        x0 = dict(zip(states, x0, strict=True))
     if isinstance(x0, Mapping):
+        unknown = sorted(set(x0) - set(states))
+        if unknown:
+            raise EstimationError(f"x0 names unknown state(s) {unknown}; the states are "
+                                  f"{list(states)}")
         vals = []
         for s in states:
-            if s in x0:
-                v = x0[s]
-                vals.append(d[v][0] if isinstance(v, str) else float(v))
+            v = x0.get(s, "measured")
+            if not isinstance(v, str):
+                vals.append(float(v))
                 continue
-            chan = out_channels[model.outputs.index(s)] if s in model.outputs else s
-            if chan not in d:
+            if v == "measured":
+                v = out_channels[model.outputs.index(s)] if s in model.outputs else s
+            if v not in d:
                 raise EstimationError(
-                    f"x0 of state {s!r} cannot be taken from the data (no channel {chan!r}); "
-                    "give it in x0"
+                    f"x0 of state {s!r} cannot be taken from the data (no channel {v!r}); "
+                    "give it a value in x0"
                 )
-            vals.append(float(d[chan][0]))
+            vals.append(float(d[v][0]))
         return np.array(vals)
     arr = np.asarray(x0, dtype=float).reshape(-1)
     if arr.size != len(states):
@@ -230,6 +247,8 @@ def build_problem(
     output_delay=None,
     integrator: str = "rk4",
     stabilization=None,
+    stabilization_convention: str = "aerosid",
+    delay_convention: str = "interpolate",
 ) -> Problem:
     """Validate the estimation settings and assemble a :class:`Problem`.
 
@@ -277,11 +296,11 @@ def build_problem(
         if n in per_maneuver:
             continue
         lo, hi = bounds.get(n, (-math.inf, math.inf))
-        shared[n] = add(Parameter(n, start[n], n not in fixed, lo, hi, "system"))
-    for n, v in in_delay.items():
-        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
-    for n, v in out_delay.items():
-        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
+        shared[n] = add(Parameter(n, start[n], n not in fixed, lo, hi, "system",
+                                  unit=model.unit(n)))
+    for n, v in (*in_delay.items(), *out_delay.items()):
+        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay",
+                                             unit="s"))
 
     entry_maps, x0s = [], []
     for k, d in enumerate(items):
@@ -289,15 +308,17 @@ def build_problem(
         emap = {}
         for n in per_maneuver:
             lo, hi = bounds.get(n, (-math.inf, math.inf))
-            emap[n] = add(Parameter(n + sfx, start[n], n not in fixed, lo, hi, "system", k))
+            emap[n] = add(Parameter(n + sfx, start[n], n not in fixed, lo, hi, "system", k,
+                                    model.unit(n)))
         x0k = initial_state_values(x0, model, d, out_ch, k)
         x0s.append(x0k)
         for s, v in zip(model.states, x0k, strict=True):
             emap[f"x0_{s}"] = add(Parameter(f"x0_{s}{sfx}", float(v), s in x0_free,
-                                            role="initial_state", maneuver=k))
+                                            role="initial_state", maneuver=k,
+                                            unit=model.unit(s)))
         for o in output_bias:
             emap[f"bias_{o}"] = add(Parameter(f"bias_{o}{sfx}", 0.0, True, role="output_bias",
-                                              maneuver=k))
+                                              maneuver=k, unit=model.unit(o)))
         entry_maps.append(emap)
 
     free_pos = {}
@@ -326,7 +347,9 @@ def build_problem(
             if not d.is_uniform:
                 raise EstimationError(
                     f"maneuver {k + 1}: integrator 'exact' needs uniform sampling")
-    sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization)
+    sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization,
+                        stabilization_convention=stabilization_convention,
+                        delay_convention=delay_convention)
     if not any(p.free for p in params):
         raise EstimationError("no free parameters: everything is fixed")
     return Problem(model, layout, tuple(params), tuple(setups), sim, in_ch, out_ch)
