@@ -11,6 +11,7 @@ from __future__ import annotations
 __all__ = [
     "AerosidError",
     "AerosidWarning",
+    "BatchError",
     "CaseFileError",
     "ChannelError",
     "DataFileError",
@@ -65,3 +66,7 @@ class CaseFileError(AerosidError):
 
 class OptionError(AerosidError, ValueError):
     """A keyword option has an invalid value or does not apply to this call."""
+
+
+class BatchError(AerosidError):
+    """A batch run cannot start: no items, no Dask, or an unreachable scheduler."""

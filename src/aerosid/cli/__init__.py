@@ -17,7 +17,7 @@ from aerosid import __version__
 from aerosid.errors import AerosidError
 
 # sub-command modules, in the order shown by --help
-_COMMANDS = ("demo", "inspect", "run", "report", "smooth", "compat", "design", "modes")
+_COMMANDS = ("demo", "inspect", "run", "batch", "report", "smooth", "compat", "design", "modes")
 
 
 def build_parser() -> argparse.ArgumentParser:
