@@ -147,7 +147,7 @@ def execute_item(runner: Callable, item: BatchItem, key: str, output: str) -> di
     recorded (the batch goes on); the outcome of a finished item is in
     ``items/<key>.json``, that of a failed one in ``items/<key>.failed.json``.
     """
-    from aerosid.io.results import write_json
+    from aerosid.io.results import write_json, write_text
 
     folder = Path(output) / "items"
     start = time.process_time()
@@ -164,7 +164,10 @@ def execute_item(runner: Callable, item: BatchItem, key: str, output: str) -> di
                              "estimates": dict(outcome.estimates), "std": dict(outcome.std),
                              "fit_percent": dict(outcome.fit_percent),
                              "conditions": dict(outcome.conditions)})
-    write_json(result_file, {"outcome": outcome.to_dict(), "result": record})
+    # compact JSON (the C encoder: an indented dump of the time histories costs more
+    # than the estimate itself)
+    write_text(result_file, json.dumps({"outcome": outcome.to_dict(), "result": record},
+                                       allow_nan=False))
     (folder / f"{key}.failed.json").unlink(missing_ok=True)
     return outcome.to_dict()
 
