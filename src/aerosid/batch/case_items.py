@@ -8,8 +8,9 @@ anything runs), makes one item per data file (or segment), runs them with
     every finished item's result record (as ``aerosid run`` writes it) and outcome;
 ``summary.csv``, ``summary.parquet``, ``summary.json``
     the fleet table (:func:`aerosid.batch.fleet_rows`): one row per item;
-``fleet.html``
-    the fleet report (:mod:`aerosid.report.fleet`).
+
+The fleet report (``fleet.html``) is drawn by the report layer:
+:func:`aerosid.report.fleet.write_fleet_report` (``aerosid batch`` writes it).
 
 Each item replaces the case's ``[data] files`` by its own file (with the case's
 reader options: preset, channel map, units) and, for a segment, its time window;
@@ -59,12 +60,9 @@ def batch_items(patterns: Sequence[str]) -> list[BatchItem]:
 def case_digest(case) -> str:
     """Hash of what defines the case's identification: its tables and its model file."""
     h = hashlib.sha256(json.dumps(case.raw, sort_keys=True, default=str).encode())
-    source = case.model or ""
-    file = source.split(":")[0]
-    if file.endswith(".py"):
-        path = (case.path.parent / file)
-        if path.is_file():
-            h.update(path.read_bytes())
+    file = case.model.source.split(":")[0] if case.model is not None else ""
+    if file.endswith(".py") and (case.folder / file).is_file():
+        h.update((case.folder / file).read_bytes())
     return h.hexdigest()
 
 
@@ -84,7 +82,7 @@ def flight_conditions(data, model_options) -> dict[str, float]:
 
 @cache
 def _load(path: str):
-    from aerosid.io.case import load_case
+    from aerosid.cases import load_case
 
     return load_case(path)
 
@@ -96,21 +94,20 @@ class CaseItemRunner:
     case_path: str
 
     def __call__(self, item: BatchItem, key: str):
-        from aerosid.estimation.runner import run_case
-        from aerosid.io.case import read_case_data
+        from aerosid.cases import run_case
 
         case = _load(self.case_path)
         spec = replace(case.data[0], path=item.path, t_start=item.t_start, t_end=item.t_end)
         case = replace(case, data=(spec,), validation=())
-        result = run_case(case, progress=False)
-        record = result.to_dict()
-        record["case"] = {"name": case.name, "file": str(case.path), "data": [str(item.path)],
-                          "segment": [item.t_start, item.t_end], "model": case.model,
-                          "model_options": dict(case.model_options)}
+        run = run_case(case, colored_bounds=False, progress=False)
+        result = run.result
+        record = run.to_dict()
+        record["case"]["segment"] = [item.t_start, item.t_end]
         free = [p for p in getattr(result, "parameters", ()) if p.free]
         std = result.std
         fit = {o: m["fit_percent"] for o, m in result.fit.items()}
-        conditions = flight_conditions(read_case_data(case.data), case.model_options)
+        options = {} if case.model is None else case.model.options
+        conditions = flight_conditions(run.data, options)
         outcome = ItemOutcome(key=key, label=item.label, status="ok",
                               converged=bool(result.converged), iterations=int(result.iterations),
                               cost=float(result.cost), estimates={p.name: p.value for p in free},
@@ -121,7 +118,6 @@ class CaseItemRunner:
 
 def _write_summary(result: BatchResult) -> None:
     from aerosid.io.results import write_bytes, write_json, write_text
-    from aerosid.report.fleet import render_fleet_report
 
     rows = fleet_rows(result.outcomes)
     try:
@@ -140,12 +136,11 @@ def _write_summary(result: BatchResult) -> None:
                          ) from None
     write_bytes(out / "summary.parquet", buf.getvalue())
     write_json(out / "summary.json", result.to_dict())
-    write_text(out / "fleet.html", render_fleet_report(result))
 
 
 def run_case_batch(case_path, items: Sequence[BatchItem], *, output=None, workers=None,
                    scheduler=None, client=None, on_progress=None) -> BatchResult:
-    """Apply the case in ``case_path`` to every item and write the summary and fleet report.
+    """Apply the case in ``case_path`` to every item and write the summary tables.
 
     Parameters
     ----------
@@ -161,7 +156,7 @@ def run_case_batch(case_path, items: Sequence[BatchItem], *, output=None, worker
     -------
     BatchResult
     """
-    from aerosid.io.case import load_case
+    from aerosid.cases import load_case
 
     case = load_case(case_path)
     folder = Path(output) if output else case.output.with_name(case.output.name + "_batch")

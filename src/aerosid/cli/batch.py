@@ -61,6 +61,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from aerosid.batch.case_items import batch_items, run_case_batch
+    from aerosid.report.fleet import write_fleet_report
 
     items = batch_items(args.data)
     update, stop = _progress(not (args.quiet or args.json), len(items))
@@ -69,6 +70,7 @@ def run(args) -> int:
                                 scheduler=args.scheduler, on_progress=update)
     finally:
         stop()
+    write_fleet_report(result)
     if args.json:
         d = result.to_dict()
         d.pop("outcomes")

@@ -16,7 +16,7 @@ import numpy as np
 
 from aerosid.batch.fleet import CONDITIONS, fleet_rows, fleet_trend, parameter_names
 
-__all__ = ["plot_parameter_trend", "render_fleet_report"]
+__all__ = ["plot_parameter_trend", "render_fleet_report", "write_fleet_report"]
 
 _CSS = """body{font-family:system-ui,sans-serif;margin:2em;max-width:1200px;color:#222}
 table{border-collapse:collapse;font-size:0.85em}td,th{border:1px solid #ccc;padding:2px 6px}
@@ -109,3 +109,13 @@ def render_fleet_report(result, *, title: str = "aerosid batch", dpi: int = 80) 
         body.append(f"<tr class='{cls}'>{cells}</tr>")
     parts.append(f"<h2>Items</h2><table><tr>{head}</tr>{''.join(body)}</table></body></html>")
     return "".join(parts)
+
+
+def write_fleet_report(result, path=None, **options):
+    """Write :func:`render_fleet_report` atomically (default ``<output>/fleet.html``)."""
+    from pathlib import Path
+
+    from aerosid.io.results import write_text
+
+    return write_text(Path(path) if path else Path(result.output) / "fleet.html",
+                      render_fleet_report(result, **options))
