@@ -17,8 +17,8 @@ from aerosid import __version__
 from aerosid.errors import AerosidError
 
 # sub-command modules, in the order shown by --help
-_COMMANDS = ("demo", "inspect", "run", "report", "smooth", "compat", "design", "modes", "freq",
-             "models")
+_COMMANDS = ("demo", "inspect", "run", "batch", "report", "smooth", "compat", "design", "modes",
+             "freq", "models")
 
 
 def build_parser() -> argparse.ArgumentParser:
