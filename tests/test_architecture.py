@@ -15,7 +15,7 @@ SRC = Path(aerosid.__file__).resolve().parent
 # bottom to top; a module may import only from its own layer or lower ones
 LAYERS = ["base", "io", "preprocess", "models", "design", "analysis", "estimation",
           "validation", "cases", "batch", "report", "cli"]
-BASE = {"data", "units", "atmosphere", "errors"}
+BASE = {"data", "units", "atmosphere", "errors", "expressions"}
 TOP_LEVEL = {"__init__", "__main__", "testing"}  # re-export / entry points / test helpers
 
 

@@ -60,7 +60,7 @@ BAD = [
     (_replace("tol_cost = 1e-4", "tol_cost = nan"), "[method] tol_cost", "finite"),
     (_replace("tol_cost = 1e-4", "tol_cost = inf"), "[method] tol_cost", "finite"),
     (_replace("tol_cost = 1e-4", "tol_cost = 0.0"), "[method] tol_cost", "must be positive"),
-    (_replace("max_iter = 5", "max_iter = 0"), "[method] max_iter", "at least 1"),
+    (_replace("max_iter = 5", "max_iter = -1"), "[method] max_iter", "at least 0"),
     (_replace("max_iter = 5", "max_iter = 2.5"), "[method] max_iter", "integer"),
     (_replace("CD0 = 5.67516e-3", 'CD0 = { value = "x" }'), "[parameters] CD0.value",
      "must be a number"),

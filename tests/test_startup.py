@@ -8,8 +8,8 @@ import pytest
 from aerosid.errors import EstimationError, ModelError, OptionError
 from aerosid.estimation.output_error import output_error
 from aerosid.estimation.startup import affine_coefficients, startup_values
+from aerosid.expressions import parse_expression
 from aerosid.io import read
-from aerosid.models.expressions import parse_expression
 from aerosid.models.library import short_period
 from aerosid.models.linear import LinearModel
 from aerosid.testing import short_period_problem

@@ -46,7 +46,13 @@ class Job:
     parameters, initial_state, biases
         The settings of this run (the case's, or a stage's).
     where : Where
-        The table errors of this run are reported in (``[method]`` or ``[[stage]] k``).
+        The table errors of this run are reported in (``[method]`` or ``[stage k]``).
+    labels : tuple of str
+        Labels of the maneuvers in ``data``.
+    validation : tuple of (label, FlightData)
+        The validation maneuvers after the data pipeline.
+    stage : int or None
+        Index of the stage this job runs (None: the case's single method).
     """
 
     case: Case
@@ -59,6 +65,9 @@ class Job:
     inputs: Mapping[str, str] = field(default_factory=dict)
     outputs: Mapping[str, str] = field(default_factory=dict)
     where: Where | None = None
+    labels: tuple[str, ...] = ()
+    validation: tuple[tuple[str, FlightData], ...] = ()
+    stage: int | None = None
 
     @property
     def at(self) -> Where:
@@ -99,14 +108,36 @@ def initial_state(job: Job):
         spec.free if isinstance(spec.free, bool) else list(spec.free))
 
 
+def _delays(job: Job, options: dict, values: dict, bounds: dict) -> None:
+    """Move ``delay_<name>`` start values of [parameters] into input_delay/output_delay."""
+    for key in ("input_delay", "output_delay"):
+        if key not in options:
+            continue
+        table = dict(job.at.mapping(options[key], key))
+        for name in table:
+            delay = f"delay_{name}"
+            table[name] = job.at.number(table[name], f"{key}.{name}")
+            if delay in values:
+                table[name] = values.pop(delay)
+            if delay in bounds:
+                raise Where(job.case.path, "parameters").error(
+                    delay, "bounds of time delays are not supported")
+        options[key] = table
+
+
 def estimator_keywords(job: Job) -> dict:
-    """Keyword arguments of the time-domain estimators, from the job's tables."""
+    """Keyword arguments of the time-domain estimators, from the job's tables.
+
+    A ``delay_<name>`` entry of ``[parameters]`` sets the start value (and, with
+    ``free = false``, fixes) the delay that ``input_delay``/``output_delay`` declares.
+    """
     values, fixed, bounds = parameter_settings(job.parameters)
     x0, x0_free = initial_state(job)
     options = dict(job.method.options)
     for key, table in _FROM_TABLES.items():
         if key in options:
             raise job.at.error(key, f"is set in {table}, not in the method table")
+    _delays(job, options, values, bounds)
     if "stabilization" in options:
         import numpy as np
 

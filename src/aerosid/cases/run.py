@@ -1,30 +1,62 @@
-"""Running a case: read its data, build its model, call its method, predict validation sets.
+"""Running a case: read and prepare its data, build its model, run its method or stages.
 
-:func:`run_case` is the one runner behind ``aerosid run``; it returns a
-:class:`CaseRun` holding the method's result, the model, the data, the
-predictions of the ``[validation]`` files and (for output error) the
-coloured-residual Cramér–Rao bounds. :meth:`CaseRun.to_dict` is the record
-written to result.json.
+:func:`run_case` is the one runner behind ``aerosid run``. It
+
+1. builds the model (:mod:`.models`), reads the identification and validation
+   maneuvers and applies the data pipeline to both (:mod:`.pipeline`), and
+   checks every parameter, input, output and channel name of the case against
+   the model and the data — all before any estimation;
+2. runs the ``[method]``, or the ``[[stage]]`` tables in order: each stage
+   estimates its ``free`` parameters with all others fixed at the current
+   values, and its estimates carry forward to the next stage;
+3. predicts every validation maneuver with the final model (x0 and biases
+   re-estimated) and, for output error, computes the coloured-residual bounds.
+
+It returns a :class:`CaseRun`; :meth:`CaseRun.to_dict` is the result.json record
+(the final result, one record per stage, the final parameter table with the
+stage that estimated each parameter, the fit % / TIC of every data set, the
+reference comparison). When a stage or the validation fails after an earlier
+stage finished, :class:`StageFailed` carries the finished part (``partial``) so
+that it can still be written.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
-from aerosid.cases._check import Where
-from aerosid.cases.data import read_case_data
+from aerosid.cases._check import Where, did_you_mean
+from aerosid.cases.data import read_maneuvers
 from aerosid.cases.job import Job, estimator_keywords
 from aerosid.cases.models import load_model
+from aerosid.cases.pipeline import apply_pipeline
 from aerosid.cases.registry import method_entry
-from aerosid.cases.schema import Case
+from aerosid.cases.schema import Case, MethodSpec, ParameterSpec
+from aerosid.errors import AerosidError
 
-__all__ = ["CaseRun", "case_model", "prepare", "run_case"]
+__all__ = ["CaseRun", "StageFailed", "StageResult", "case_model", "prepare", "run_case"]
 
 # output-error settings that define the estimation problem (for the coloured-residual bounds)
 _PROBLEM_SETTINGS = ("inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
                      "output_bias", "input_delay", "output_delay", "integrator", "stabilization")
+_IDENTIFICATION = "identification"
+
+
+@dataclass(frozen=True, eq=False)
+class StageResult:
+    """One finished stage: its name, method, free parameters and result."""
+
+    name: str
+    method: str
+    free: tuple[str, ...]
+    result: Any
+    assigned: Mapping[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "method": self.method, "free": list(self.free),
+                "assigned": dict(self.assigned), "result": self.result.to_dict()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,46 +66,170 @@ class CaseRun:
     Attributes
     ----------
     case : Case
-    result : EstimationResult or RecursiveResult
-        The method's result.
+    result : EstimationResult or RecursiveResult or None
+        The result of the method (of the last stage); None when no stage finished.
     model : Model or None
     data : tuple of FlightData
-        The identification maneuvers as estimated on.
+        The identification maneuvers as estimated on (after the pipeline).
+    labels : tuple of str
+        Their labels.
+    stages : tuple of StageResult
+        The finished stages (empty for a single ``[method]``).
     validation : mapping
-        File name -> :class:`~aerosid.estimation.results.EstimationResult` of the
-        prediction of each ``[validation]`` file.
+        Label -> :class:`~aerosid.estimation.results.EstimationResult` of the
+        prediction of each validation maneuver.
     colored_bounds : CorrectedBounds or None
         Coloured-residual bounds (output error, when asked for).
     notes : tuple of str
         Things the run could not do (for example the bounds), for the console.
+    failed : str
+        Why the run stopped early ("" when it finished).
     """
 
     case: Case
     result: Any
     model: Any = None
     data: tuple = ()
+    labels: tuple[str, ...] = ()
+    stages: tuple[StageResult, ...] = ()
     validation: Mapping[str, Any] = field(default_factory=dict)
     colored_bounds: Any = None
     notes: tuple[str, ...] = ()
+    failed: str = ""
+
+    # ------------------------------------------------------------------ tables
+    def estimates(self) -> dict[str, dict]:
+        """Final parameter table: name -> {value, std, free, stage} (stage that estimated it)."""
+        out: dict[str, dict] = {}
+        for st in self.stages:
+            std = st.result.std if hasattr(st.result, "std") else {}
+            for name, value in st.assigned.items():
+                out[name] = {"value": value, "std": _finite(std.get(name)), "stage": st.name}
+        if not self.stages and hasattr(self.result, "std"):
+            std = self.result.std
+            for p in self.result.parameters:
+                if p.role == "system":
+                    out[p.name] = {"value": p.value, "std": _finite(std.get(p.name)),
+                                   "stage": "" if p.free else "fixed"}
+        return out
+
+    def fit_table(self) -> dict[str, dict[str, dict[str, float]]]:
+        """Fit % and TIC per data set and output: ``table[set][output] = {fit_percent, tic}``."""
+        from aerosid.estimation.results import EstimationResult
+        from aerosid.validation.metrics import result_metrics
+
+        sets = {_IDENTIFICATION: self.result, **self.validation}
+        table = {}
+        for label, r in sets.items():
+            if not isinstance(r, EstimationResult) or not r.maneuvers:
+                continue
+            table[label] = {o: {"fit_percent": m["fit_percent"], "tic": m["tic"]}
+                            for o, m in result_metrics(r).items()}
+        return table
+
+    def reference_table(self) -> dict[str, dict]:
+        """name -> {estimate, reference, abs_error, rel_error} for every ``[reference]`` entry."""
+        final = {n: e["value"] for n, e in self.estimates().items()}
+        if self.result is not None and hasattr(self.result, "values"):
+            final = {**self.result.values, **final}
+        out = {}
+        for name, ref in self.case.reference.items():
+            est = final.get(name)
+            err = None if est is None else est - ref
+            out[name] = {"estimate": est, "reference": ref, "abs_error": err,
+                         "rel_error": None if err is None or ref == 0 else err / abs(ref)}
+        return out
 
     def to_dict(self) -> dict:
-        """The result.json record: the result's ``to_dict()`` plus case, validation, bounds."""
-        record = self.result.to_dict()
+        """The result.json record: the final result's ``to_dict()`` plus case, stages,
+        estimates, validation, fit table, reference comparison and bounds."""
+        record = self.result.to_dict() if self.result is not None else {}
         record["case"] = self.case.summary_dict()
+        record["data_labels"] = list(self.labels)
+        if self.stages:
+            record["stages"] = [s.to_dict() for s in self.stages]
+            record["estimates"] = self.estimates()
         if self.validation:
             record["validation"] = {k: v.to_dict() for k, v in self.validation.items()}
+        fits = self.fit_table()
+        if fits:
+            record["fit_table"] = fits
+        if self.case.reference:
+            record["reference"] = dict(self.case.reference)
+            record["reference_comparison"] = self.reference_table()
         b = self.colored_bounds
         if b is not None:
             record["colored_bounds"] = {"names": list(b.names), "std": b.std.tolist(),
                                         "std_corrected": b.std_corrected.tolist(),
                                         "covariance": b.covariance.tolist()}
+        if self.failed:
+            record["failed"] = self.failed
         return record
 
     def summary(self) -> str:
-        """The case name and the result's table."""
-        return f"case: {self.case.name}\n{self.result.summary()}"
+        """The case name, each stage's table, the fit table and the reference comparison."""
+        lines = [f"case: {self.case.name}"]
+        for k, st in enumerate(self.stages):
+            lines += ["", f"stage {k + 1}: {st.name} ({st.method})", st.result.summary()]
+        if not self.stages and self.result is not None:
+            lines.append(self.result.summary())
+        if self.stages:
+            lines += ["", "final parameters (stage that estimated each):"]
+            lines += [f"  {n:<16} {e['value']:>14.6g}  {_std(e['std'])}  {e['stage']}"
+                      for n, e in self.estimates().items()]
+        fits = self.fit_table()
+        if len(fits) > 1 or self.validation:
+            lines += ["", _fit_text(fits)]
+        if self.case.reference:
+            lines += ["", "reference comparison:",
+                      f"  {'parameter':<16} {'estimate':>12} {'reference':>12} {'abs error':>12} "
+                      f"{'rel error %':>12}"]
+            for n, r in self.reference_table().items():
+                rel = "" if r["rel_error"] is None else f"{100 * r['rel_error']:.2f}"
+                est = "" if r["estimate"] is None else f"{r['estimate']:.6g}"
+                err = "" if r["abs_error"] is None else f"{r['abs_error']:.4g}"
+                lines.append(f"  {n:<16} {est:>12} {r['reference']:>12.6g} {err:>12} {rel:>12}")
+        return "\n".join(lines)
 
 
+def _std(s) -> str:
+    return f"± {s:<10.4g}" if s is not None else " " * 12
+
+
+def _finite(x):
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def _fit_text(fits: Mapping) -> str:
+    """One table: a row per output, fit % and TIC per data set (UAV study, tables 3 and 5)."""
+    sets = list(fits)
+    outputs = list(dict.fromkeys(o for per in fits.values() for o in per))
+    heads = [f"fit % {s}" for s in sets] + [f"TIC {s}" for s in sets]
+    widths = [max(len(h), 8) for h in heads]
+    lines = ["fit on the identification and validation sets:",
+             f"  {'output':<10}" + "".join(f"  {h:>{w}}" for h, w in zip(heads, widths,
+                                                                       strict=True))]
+    for o in outputs:
+        cells = [f"{fits[s][o]['fit_percent']:.1f}" if o in fits[s] else "" for s in sets]
+        cells += [f"{fits[s][o]['tic']:.3f}" if o in fits[s] else "" for s in sets]
+        lines.append(f"  {o:<10}" + "".join(f"  {c:>{w}}" for c, w in zip(cells, widths,
+                                                                         strict=True)))
+    return "\n".join(lines)
+
+
+class StageFailed(AerosidError):
+    """A stage (or the validation) failed after earlier work finished.
+
+    ``partial`` is the :class:`CaseRun` of what finished (its ``failed`` says what
+    did not), so that it can still be written.
+    """
+
+    def __init__(self, message: str, partial: CaseRun):
+        super().__init__(message)
+        self.partial = partial
+
+
+# ----------------------------------------------------------------------------- preparing
 def case_model(case: Case, *, allow_external_model: bool = False):
     """The model of ``case`` (None when it has no ``[model]`` table)."""
     if case.model is None:
@@ -82,31 +238,150 @@ def case_model(case: Case, *, allow_external_model: bool = False):
                       where=Where(case.path, "model"), allow_external=allow_external_model)
 
 
-def prepare(case: Case, *, allow_external_model: bool = False) -> Job:
-    """The :class:`~aerosid.cases.job.Job` of ``case``: model built, data read."""
-    entry = method_entry(case.method.name)
-    model = case_model(case, allow_external_model=allow_external_model) \
-        if entry.needs_model else None
-    data = read_case_data(case.data, where=Where(case.path, "data"))
+def _needs_model(case: Case) -> bool:
+    methods = [s.method.name for s in case.stages] or [case.method.name]
+    return any(method_entry(m).needs_model for m in methods)
+
+
+def _delay_names(case: Case) -> set[str]:
+    methods = [s.method for s in case.stages] or [case.method]
+    names = set()
+    for m in methods:
+        for key in ("input_delay", "output_delay"):
+            if isinstance(m.options.get(key), Mapping):
+                names |= {f"delay_{n}" for n in m.options[key]}
+    return names
+
+
+def _check_names(case: Case, model, data) -> None:
+    """Every parameter, input, output and channel name of the case exists (did-you-mean)."""
+    if model is None:
+        return
+    known = [*model.parameter_names, *sorted(_delay_names(case))]
+    checks = [("parameters", p.name) for p in case.parameters]
+    checks += [("reference", n) for n in case.reference]
+    for k, st in enumerate(case.stages):
+        checks += [(f"stage {k + 1}", n) for n in (st.free or ())]
+        checks += [(f"stage {k + 1}", n) for n in st.assign]
+    for table, name in checks:
+        if name not in known:
+            raise Where(case.path, table).error(
+                name, f"not a parameter of model {model.name}{did_you_mean(name, known)}")
+    for k, st in enumerate(case.stages):
+        for o in st.weights:
+            if o not in model.outputs:
+                raise Where(case.path, f"stage {k + 1}").error(
+                    f"weights.{o}", f"not an output of model {model.name}"
+                                    f"{did_you_mean(o, model.outputs)}")
     spec = case.model
-    return Job(case=case, method=case.method, model=model, data=tuple(data),
+    w = Where(case.path, "model")
+    for key, names in (("inputs", model.inputs), ("outputs", model.outputs)):
+        for name in getattr(spec, key):
+            if name not in names:
+                raise w.error(f"{key}.{name}", f"not an {key[:-1]} of model {model.name}"
+                                               f"{did_you_mean(name, names)}")
+    if not method_entry(case.method.name).needs_model:
+        return
+    for label, d in data:
+        for key, names in (("inputs", model.inputs), ("outputs", model.outputs)):
+            for name in names:
+                channel = getattr(spec, key).get(name, name)
+                if channel not in d:
+                    where = f"{key}.{name}" if name in getattr(spec, key) else key
+                    raise w.error(where, f"model {key[:-1]} {name!r}: {label} has no channel "
+                                         f"{channel!r}{did_you_mean(channel, d.names)}; map it "
+                                         f"with {key} = {{ {name} = \"CHANNEL\" }}")
+
+
+def prepare(case: Case, *, allow_external_model: bool = False) -> Job:
+    """The :class:`~aerosid.cases.job.Job` of ``case``: model built, data read and
+    prepared (identification and validation), names checked; nothing estimated."""
+    model = case_model(case, allow_external_model=allow_external_model) \
+        if _needs_model(case) or case.validation else None
+    maneuvers = apply_pipeline(read_maneuvers(case.data, where=Where(case.path, "data")),
+                               case.pipeline, path=case.path, constants=case.constants)
+    validation = ()
+    if case.validation:
+        validation = tuple(apply_pipeline(
+            read_maneuvers(case.validation, where=Where(case.path, "validation")),
+            case.pipeline, path=case.path, constants=case.constants))
+    _check_names(case, model, [*maneuvers, *validation])
+    spec = case.model
+    return Job(case=case, method=case.method, model=model,
+               data=tuple(d for _, d in maneuvers), labels=tuple(lab for lab, _ in maneuvers),
                parameters=case.parameters, initial_state=case.initial_state,
                biases=case.biases, inputs=dict(spec.inputs) if spec else {},
-               outputs=dict(spec.outputs) if spec else {})
+               outputs=dict(spec.outputs) if spec else {}, validation=validation)
 
 
+# ----------------------------------------------------------------------------- stages
+def _stage_job(job: Job, k: int, current: Mapping[str, float]) -> Job:
+    case = job.case
+    stage = case.stages[k]
+    specs = {p.name: p for p in case.parameters}
+    names = list(dict.fromkeys([*job.model.parameter_names, *specs])) if job.model \
+        else list(specs)
+    free = set(stage.free) if stage.free is not None else {
+        n for n in names if specs.get(n, ParameterSpec(n)).free}
+    parameters = tuple(
+        ParameterSpec(n, current.get(n, specs[n].value if n in specs else None), n in free,
+                      specs[n].lower if n in specs else None,
+                      specs[n].upper if n in specs else None) for n in names)
+    options = dict(stage.method.options)
+    where = Where(case.path, f"stage {k + 1}")
+    if stage.weights:
+        if options.get("optimizer") != "nelder-mead":
+            raise where.error("weights", "apply to options.optimizer = \"nelder-mead\"")
+        options["weights"] = [float(stage.weights.get(o, 0.0)) for o in job.model.outputs]
+    tables = {"regression": stage.regression} if stage.regression is not None else {}
+    return replace(job, case=replace(case, tables=tables),
+                   method=MethodSpec(stage.method.name, options), parameters=parameters,
+                   where=where, stage=k)
+
+
+def _assigned(stage, result, known) -> dict[str, float]:
+    """Model parameter values a stage's result gives (by ``assign`` or by equal names)."""
+    values = result.values if hasattr(result, "values") else {}
+    if stage.assign:
+        missing = sorted(v for v in stage.assign.values() if v not in values)
+        if missing:
+            raise AerosidError(f"assign names {missing} that the stage's result does not have "
+                               f"(its parameters: {', '.join(values)})")
+        return {m: float(values[r]) for m, r in stage.assign.items()}
+    free = set(getattr(result, "free_names", values))
+    return {n: float(v) for n, v in values.items() if n in known and n in free}
+
+
+def _run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]:
+    case = job.case
+    current = {p.name: p.value for p in case.parameters if p.value is not None}
+    known = {*(job.model.parameter_names if job.model is not None else ()), *_delay_names(case)}
+    done: list[StageResult] = []
+    for k, stage in enumerate(case.stages):
+        try:
+            sjob = _stage_job(job, k, current)
+            result = method_entry(stage.method.name).function()(sjob, **overrides)
+            assigned = _assigned(stage, result, known)
+        except AerosidError as exc:
+            text = str(exc).removeprefix(f"{case.path}: ")
+            message = f"{case.path}: [[stage]] {k + 1} ({stage.name!r}, {stage.method.name}) " \
+                      f"failed: {text}"
+            return (done[-1].result if done else None), tuple(done), message
+        current.update(assigned)
+        free = tuple(result.free_names) if hasattr(result, "free_names") else ()
+        done.append(StageResult(stage.name, stage.method.name, free, result, assigned))
+    return done[-1].result, tuple(done), ""
+
+
+# ----------------------------------------------------------------------------- running
 def _validate(job: Job, result, model) -> dict:
     from aerosid.validation import predict
 
-    files = job.case.validation
-    data = read_case_data(files, where=Where(job.case.path, "validation"))
-    return {f.path.name: predict(result, d, model=model, inputs=job.inputs or None,
-                                 outputs=job.outputs or None)
-            for f, d in zip(files, data, strict=True)}
+    return {label: predict(result, d, model=model, inputs=job.inputs or None,
+                           outputs=job.outputs or None) for label, d in job.validation}
 
 
 def _colored_bounds(job: Job, result):
-    from aerosid.errors import AerosidError
     from aerosid.validation.bounds import corrected_bounds
 
     settings = {k: v for k, v in estimator_keywords(job).items() if k in _PROBLEM_SETTINGS}
@@ -118,7 +393,7 @@ def _colored_bounds(job: Job, result):
 
 def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: bool = True,
              **overrides) -> CaseRun:
-    """Run ``case`` with its method.
+    """Run ``case``: its ``[method]`` or its ``[[stage]]`` tables, then its validation.
 
     Parameters
     ----------
@@ -127,20 +402,45 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
     allow_external_model : bool, default False
         Allow a ``model.py`` outside the case folder (absolute path or ``..``).
     colored_bounds : bool, default True
-        Compute the coloured-residual Cramér–Rao bounds of an output-error run.
+        Compute the coloured-residual Cramér–Rao bounds of an output-error result.
     **overrides
-        Keyword arguments for the estimator (e.g. ``progress=False``).
+        Keyword arguments for every estimator call (e.g. ``progress=False``).
+
+    Raises
+    ------
+    StageFailed
+        A stage or the validation failed after an earlier stage finished; its
+        ``partial`` holds what finished.
     """
     job = prepare(case, allow_external_model=allow_external_model)
-    result = method_entry(case.method.name).function()(job, **overrides)
-    model = job.model
-    validation = {}
-    if case.validation:
-        if model is None:
-            model = case_model(case, allow_external_model=allow_external_model)
-        validation = _validate(job, result, model)
-    bounds, notes = None, ()
-    if colored_bounds and case.method.name == "output_error":
-        bounds, notes = _colored_bounds(job, result)
-    return CaseRun(case=case, result=result, model=model, data=job.data,
-                   validation=validation, colored_bounds=bounds, notes=notes)
+    stages, failed = (), ""
+    if case.stages:
+        result, stages, failed = _run_stages(job, overrides)
+        if not stages:
+            raise StageFailed(failed, CaseRun(case=case, result=None, model=job.model,
+                                              data=job.data, labels=job.labels, failed=failed))
+        final_job = _stage_job(job, len(stages) - 1, {})
+        method = case.stages[len(stages) - 1].method.name
+    else:
+        result = method_entry(case.method.name).function()(job, **overrides)
+        final_job, method = job, case.method.name
+    run = CaseRun(case=case, result=result, model=job.model, data=job.data, labels=job.labels,
+                  stages=stages, failed=failed)
+    if failed:
+        raise StageFailed(failed, run)
+    validation, notes = {}, ()
+    if job.validation:
+        if not method_entry(method).needs_model:
+            notes = (f"validation files not predicted: the final method {method!r} has no "
+                     "model simulation",)
+        else:
+            try:
+                validation = _validate(job, result, job.model)
+            except AerosidError as exc:
+                message = f"{case.path}: [validation] prediction failed: {exc}"
+                raise StageFailed(message, replace(run, failed=message)) from None
+    bounds = None
+    if colored_bounds and method == "output_error":
+        bounds, more = _colored_bounds(final_job, result)
+        notes = (*notes, *more)
+    return replace(run, validation=validation, colored_bounds=bounds, notes=notes)

@@ -21,15 +21,19 @@ from types import MappingProxyType
 from typing import Any
 
 from aerosid.cases._check import Where
+from aerosid.cases.pipeline import step_entry, step_names
 from aerosid.cases.registry import method_entry, method_names, method_tables
-from aerosid.errors import CaseFileError
+from aerosid.errors import AerosidError, CaseFileError
 
 __all__ = ["SCHEMA", "BiasSpec", "Case", "DataFile", "InitialStateSpec", "MethodSpec",
-           "ModelSpec", "ParameterSpec", "load_case", "parse_case"]
+           "ModelSpec", "ParameterSpec", "PipelineStep", "StageSpec", "load_case", "parse_case",
+           "schema_markdown"]
 
 _TOP = ("name", "description", "output", "data", "validation", "model", "parameters",
-        "initial_state", "biases", "method")
-_FILE_KEYS = ("path", "preset", "channel_map", "units", "variable", "t_start", "t_end")
+        "initial_state", "biases", "method", "stage", "pipeline", "constants", "reference")
+_FILE_KEYS = ("path", "preset", "channel_map", "units", "variable", "t_start", "t_end",
+              "label", "segments")
+_STAGE_KEYS = ("name", "method", "free", "assign", "weights", "options", "regression")
 _READER_KEYS = ("preset", "channel_map", "units", "variable")
 _DATA_DEFAULTS = (*_READER_KEYS, "t_start", "t_end")
 _MODEL_KEYS = ("source", "options", "inputs", "outputs")
@@ -42,79 +46,128 @@ _TOLERANCES = ("tol_cost", "tol_param", "tol_gradient", "tol")
 _COUNTS = ("max_iter",)
 _MAX_BYTES = 16 * 2**20
 
-#: table -> {key: "type, default: meaning"}: every key a case file may hold
-SCHEMA: Mapping[str, Mapping[str, str]] = MappingProxyType({
+#: table -> {key: (type and default, meaning)}: every key a case file may hold
+SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
     "top level": {
-        "name": "string, default the file stem: title of the run",
-        "description": "string, default \"\": free text",
-        "output": "string, default \"out/<file stem>\": output folder for result.json and "
-                  "report.html (relative to the case file; must not be an existing file)",
+        "name": ("string, default the file stem", "title of the run"),
+        "description": ("string, default \"\"", "free text"),
+        "output": ("string, default \"out/<file stem>\"",
+                   "output folder of result.json and report.html, relative to the case file "
+                   "(not an existing file)"),
     },
     "data": {
-        "files": "array of strings or tables, required: the maneuvers (one per file)",
-        "preset": "string, optional: reader preset of every file",
-        "channel_map": "table, optional: name = column or [column, unit] (1-based)",
-        "units": "table, optional: channel = source unit",
-        "variable": "string, optional: MATLAB variable holding the matrix",
-        "t_start": "number, optional: time window start of every file [s]",
-        "t_end": "number, optional: time window end of every file [s]",
+        "files": ("array of strings or tables, required", "the maneuvers, one per file"),
+        "preset": ("string, optional", "reader preset of every file"),
+        "channel_map": ("table, optional", "name = column or [column, unit] (1-based)"),
+        "units": ("table, optional", "channel = source unit"),
+        "variable": ("string, optional", "MATLAB variable holding the matrix"),
+        "t_start": ("number, optional", "time window start of every file [s]"),
+        "t_end": ("number, optional", "time window end of every file [s]"),
     },
     "data.files[]": {
-        "path": "string, required: data file",
-        "preset": "string, default [data] preset",
-        "channel_map": "table, default [data] channel_map",
-        "units": "table, default [data] units",
-        "variable": "string, default [data] variable",
-        "t_start": "number, default [data] t_start: keep samples from this time [s]",
-        "t_end": "number, default [data] t_end: keep samples up to this time [s]",
+        "path": ("string, required", "data file"),
+        "preset": ("string, default [data] preset", "reader preset"),
+        "channel_map": ("table, default [data] channel_map", "channel map"),
+        "units": ("table, default [data] units", "source units"),
+        "variable": ("string, default [data] variable", "MATLAB variable"),
+        "t_start": ("number, default [data] t_start", "keep samples from this time [s]"),
+        "t_end": ("number, default [data] t_end", "keep samples up to this time [s]"),
+        "label": ("string, default the file name", "name of the maneuver in tables"),
+        "segments": ("table, optional", "segment = [t_start, t_end]: one maneuver per segment, "
+                                        "labelled \"<label>:<segment>\""),
     },
     "validation": {
-        "files": "array, optional: maneuvers predicted with the identified model (x0 and "
-                 "biases re-estimated); keys as [data]",
-        "preset": "string, default [data] preset",
-        "channel_map": "table, default [data] channel_map",
-        "units": "table, default [data] units",
-        "variable": "string, default [data] variable",
-        "t_start": "number, optional: time window start of every validation file [s]",
-        "t_end": "number, optional: time window end of every validation file [s]",
+        "files": ("array of strings or tables, optional",
+                  "maneuvers predicted with the final model (x0 and biases re-estimated); "
+                  "entries as in [data] files"),
+        "preset": ("string, default [data] preset", "reader preset"),
+        "channel_map": ("table, default [data] channel_map", "channel map"),
+        "units": ("table, default [data] units", "source units"),
+        "variable": ("string, default [data] variable", "MATLAB variable"),
+        "t_start": ("number, optional", "time window start of every validation file [s]"),
+        "t_end": ("number, optional", "time window end of every validation file [s]"),
     },
     "model": {
-        "source": "string, required unless the method needs no model: "
-                  "\"aerosid.models.library:NAME\", \"model.py:NAME\" or an entry point",
-        "options": "table, default {}: keyword arguments of the model factory",
-        "inputs": "table, default {}: model input = data channel",
-        "outputs": "table, default {}: model output = data channel",
+        "source": ("string, required unless no method needs a model",
+                   "\"aerosid.models.library:NAME\", \"model.py:NAME\" or an entry point"),
+        "options": ("table, default {}", "keyword arguments of the model factory"),
+        "inputs": ("table, default {}", "model input = data channel"),
+        "outputs": ("table, default {}", "model output = data channel"),
     },
     "parameters": {
-        "<name>": "number (free start value) or table {value, free, lower, upper}",
-        "<name>.value": "number, default the model's value",
-        "<name>.free": "boolean, default true",
-        "<name>.lower": "number, default -inf",
-        "<name>.upper": "number, default +inf",
+        "<name>": ("number or table", "a number: free, with this start value"),
+        "<name>.value": ("number, default the model's", "start value (SI)"),
+        "<name>.free": ("boolean, default true", "estimated (true) or held (false); a "
+                                                 "delay_<input> entry fixes a time delay"),
+        "<name>.lower": ("number, default -inf", "lower bound"),
+        "<name>.upper": ("number, default +inf", "upper bound"),
     },
     "initial_state": {
-        "values": "\"measured\", \"smoothed\", array of numbers or table state = value, "
-                  "default \"measured\"",
-        "free": "boolean or array of state names, default false (compatibility: true)",
-        "from_maneuver": "integer, optional: take maneuver k's measured x0 for every maneuver",
+        "values": ("\"measured\", \"smoothed\", array or table, default \"measured\"",
+                   "x0 of every maneuver (table: state = value or channel)"),
+        "free": ("boolean or array of states, default false (compatibility: true)",
+                 "x0 estimated per maneuver"),
+        "from_maneuver": ("integer, optional", "maneuver k's measured x0 for every maneuver"),
     },
     "biases": {
-        "per_maneuver": "array of strings, default []: parameters estimated per maneuver",
-        "outputs": "array of strings, default []: free additive output biases per maneuver",
+        "per_maneuver": ("array of strings, default []", "parameters estimated per maneuver"),
+        "outputs": ("array of strings, default []", "free additive output biases per maneuver"),
+    },
+    "constants": {
+        "<name>": ("number or table {value, unit}", "constant of the [[pipeline]] expressions, "
+                                                    "converted to SI"),
+    },
+    "pipeline[]": {
+        "step": ("string, required", "a registered step: " + ", ".join(step_names())),
+        "<option>": ("as the step function", "its keyword options"),
+    },
+    "reference": {
+        "<name>": ("number", "reference value (wind tunnel, CFD, handbook): estimate, reference, "
+                             "absolute and relative error are shown"),
+    },
+    "stage[]": {
+        "name": ("string, default \"stage <k>\"", "name in tables and the report"),
+        "method": ("string, required", "a registered method"),
+        "free": ("array of strings, default the [parameters] free flags",
+                 "parameters estimated in this stage; all others fixed at their current values"),
+        "assign": ("table, default {}", "model parameter = name in this stage's result "
+                                        "(Cm_alpha = \"alpha\" after a regression)"),
+        "weights": ("table, optional", "model output = weight of the Nelder-Mead cost "
+                                       "(others 0)"),
+        "options": ("table, default {}", "the method's keyword options"),
+        "regression": ("table, optional", "the [regression] table of an equation-error stage"),
     },
     "method": {
-        "name": "string, required: " + ", ".join(method_names()),
-        "<option>": "the estimator's keyword options (tolerances finite and positive, "
-                    "max_iter a positive integer)",
+        "name": ("string, required without [[stage]]", "one of " + ", ".join(method_names())),
+        "<option>": ("as the estimator", "its keyword options; tolerances (tol_*) finite and "
+                                         "positive, max_iter a non-negative integer"),
     },
     "regression": {
-        "output": "string, required: dependent channel",
-        "terms": "array of strings: least_squares model terms",
-        "constant": "boolean, default true: least_squares appends 'const'",
-        "pool": "table {families, variables, extra}: stepwise candidate pool",
-        "channels": "table, default {}: term variable = data channel",
+        "output": ("string, required", "dependent channel"),
+        "terms": ("array of strings", "least_squares: the model terms (alpha^2*de, "
+                                      "(alpha-0.1)+)"),
+        "constant": ("boolean, default true", "least_squares: append the term 'const'"),
+        "pool": ("table {families, variables, extra}", "stepwise: the candidate pool"),
+        "channels": ("table, default {}", "term variable = data channel"),
     },
 })
+
+
+def schema_markdown() -> str:
+    """:data:`SCHEMA` as the README's Markdown tables (the README is checked against it)."""
+    parts = []
+    for table, keys in SCHEMA.items():
+        if table == "top level":
+            title = "top level"
+        elif table == "data.files[]":
+            title = "[data] files = [{ ... }] (and [validation] files)"
+        elif table.endswith("[]"):
+            title = f"[[{table[:-2]}]]"
+        else:
+            title = f"[{table}]"
+        rows = "\n".join(f"| `{k}` | {kind} | {meaning} |" for k, (kind, meaning) in keys.items())
+        parts.append(f"**{title}**\n\n| key | type, default | meaning |\n|---|---|---|\n{rows}")
+    return "\n\n".join(parts) + "\n"
 
 
 # ----------------------------------------------------------------------------- types
@@ -129,6 +182,31 @@ class DataFile:
     variable: str | None = None
     t_start: float | None = None
     t_end: float | None = None
+    label: str = ""
+    segments: tuple[tuple[str, float, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class PipelineStep:
+    """One ``[[pipeline]]`` step: its registered name and keyword options."""
+
+    name: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"step": self.name, "options": dict(self.options)}
+
+
+@dataclass(frozen=True)
+class StageSpec:
+    """One ``[[stage]]``: a method run on the current parameter values."""
+
+    name: str
+    method: MethodSpec
+    free: tuple[str, ...] | None = None
+    assign: Mapping[str, str] = field(default_factory=dict)
+    weights: Mapping[str, float] = field(default_factory=dict)
+    regression: Mapping[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -200,6 +278,10 @@ class Case:
     biases: BiasSpec = BiasSpec()
     validation: tuple[DataFile, ...] = ()
     description: str = ""
+    stages: tuple[StageSpec, ...] = ()
+    pipeline: tuple[PipelineStep, ...] = ()
+    constants: Mapping[str, float] = field(default_factory=dict)
+    reference: Mapping[str, float] = field(default_factory=dict)
     tables: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     raw: Mapping[str, Any] = field(default_factory=dict)
 
@@ -210,11 +292,16 @@ class Case:
 
     def summary_dict(self) -> dict:
         """The ``case`` entry of result.json."""
-        return {"name": self.name, "file": str(self.path),
-                "data": [str(d.path) for d in self.data],
-                "validation_data": [str(d.path) for d in self.validation],
-                "model": None if self.model is None else self.model.source,
-                "model_options": {} if self.model is None else dict(self.model.options)}
+        out = {"name": self.name, "file": str(self.path),
+               "data": [str(d.path) for d in self.data],
+               "validation_data": [str(d.path) for d in self.validation],
+               "model": None if self.model is None else self.model.source,
+               "model_options": {} if self.model is None else dict(self.model.options)}
+        if self.pipeline:
+            out["pipeline"] = [p.to_dict() for p in self.pipeline]
+        if self.constants:
+            out["constants"] = dict(self.constants)
+        return out
 
 
 # ----------------------------------------------------------------------------- parsing
@@ -267,7 +354,29 @@ def _data_file(entry, base: Path, where: Where, key: str, defaults: dict) -> Dat
     if "t_start" in kw and "t_end" in kw and not kw["t_end"] > kw["t_start"]:
         raise where.error(f"{key}.t_end", f"{kw['t_end']:g} s is not after t_start = "
                                           f"{kw['t_start']:g} s")
-    return DataFile(path=(base / path).resolve(), **kw)
+    file = (base / path).resolve()
+    kw["label"] = where.string(entry["label"], f"{key}.label") if "label" in entry \
+        else file.name
+    if "segments" in entry:
+        kw["segments"] = _segments(entry["segments"], where, f"{key}.segments")
+    return DataFile(path=file, **kw)
+
+
+def _segments(value, where: Where, key: str) -> tuple[tuple[str, float, float], ...]:
+    table = where.mapping(value, key)
+    if not table:
+        raise where.error(key, "must name at least one segment = [t_start, t_end]")
+    out = []
+    for name, span in table.items():
+        if not isinstance(span, list) or len(span) != 2:
+            raise where.error(f"{key}.{name}", f"must be [t_start, t_end], got {span!r}")
+        t0 = where.number(span[0], f"{key}.{name}[1]")
+        t1 = where.number(span[1], f"{key}.{name}[2]")
+        if not t1 > t0:
+            raise where.error(f"{key}.{name}", f"t_end = {t1:g} s is not after t_start = "
+                                               f"{t0:g} s")
+        out.append((name, t0, t1))
+    return tuple(out)
 
 
 def _channel_map(value, where: Where, key: str) -> dict:
@@ -373,32 +482,114 @@ def _initial_state(table: dict, where: Where) -> InitialStateSpec:
     return InitialStateSpec(values, free, k)
 
 
-def check_method_options(options: Mapping, where: Where) -> None:
+def check_method_options(options: Mapping, where: Where, *, prefix: str = "") -> None:
     """Common checks of method options: tolerances finite and positive, counts positive."""
     for key in _TOLERANCES:
         if key in options:
-            where.number(options[key], key, positive=True)
+            where.number(options[key], prefix + key, positive=True)
     for key in _COUNTS:
         if key in options:
-            where.integer(options[key], key, minimum=1)
+            where.integer(options[key], prefix + key, minimum=0)
+
+
+def _method_name(value, w: Where, key: str) -> str:
+    name = w.string(value, key)
+    try:
+        method_entry(name)
+    except CaseFileError as exc:
+        raise w.error(key, str(exc)) from None
+    return name
 
 
 def _method(doc: dict, where: Where) -> MethodSpec:
     if "method" not in doc:
         raise where.error("method", "missing [method] table (name = \"output_error\" or another "
-                                    f"method: {', '.join(method_names())})")
+                                    f"method: {', '.join(method_names())}) or [[stage]] tables")
     table = _subtable(doc, "method", where)
     w = where.at("method")
     if "name" not in table:
         raise w.error("name", "missing: give name = \"output_error\" (or another method: "
                               f"{', '.join(method_names())})")
-    name = w.string(table.pop("name"), "name")
-    try:
-        method_entry(name)
-    except CaseFileError as exc:
-        raise w.error("name", str(exc)) from None
+    name = _method_name(table.pop("name"), w, "name")
     check_method_options(table, w)
     return MethodSpec(name, table)
+
+
+def _array_of_tables(doc: dict, key: str, where: Where) -> list[dict]:
+    value = doc[key]
+    if isinstance(value, Mapping):
+        value = [value]
+    if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
+        raise where.error(key, f"must be an array of tables [[{key}]]")
+    return [dict(v) for v in value]
+
+
+def _stages(doc: dict, where: Where) -> tuple[StageSpec, ...]:
+    out = []
+    for k, table in enumerate(_array_of_tables(doc, "stage", where)):
+        w = where.at(f"stage {k + 1}")
+        w.keys(table, _STAGE_KEYS)
+        if "method" not in table:
+            raise w.error("method", f"missing: give method = \"output_error\" (or another: "
+                                    f"{', '.join(method_names())})")
+        name = w.string(table.get("name", f"stage {k + 1}"), "name")
+        method = _method_name(table["method"], w, "method")
+        options = w.mapping(table.get("options", {}), "options")
+        check_method_options(options, w, prefix="options.")
+        free = w.strings(table["free"], "free") if "free" in table else None
+        weights = {o: w.number(v, f"weights.{o}")
+                   for o, v in w.mapping(table.get("weights", {}), "weights").items()}
+        regression = w.mapping(table["regression"], "regression") \
+            if "regression" in table else None
+        if regression is not None and "regression" not in method_entry(method).tables:
+            raise w.error("regression", f"does not apply to method {method!r}")
+        out.append(StageSpec(name, MethodSpec(method, options), free,
+                             w.string_table(table.get("assign", {}), "assign"), weights,
+                             regression))
+    if not out:
+        raise where.error("stage", "holds no stage")
+    names = [s.name for s in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise where.error("stage", f"stage names must differ: {dup} repeated")
+    return tuple(out)
+
+
+def _pipeline(doc: dict, where: Where) -> tuple[PipelineStep, ...]:
+    out = []
+    for k, table in enumerate(_array_of_tables(doc, "pipeline", where)):
+        w = where.at(f"pipeline {k + 1}")
+        if "step" not in table:
+            raise w.error("step", f"missing: give step = \"derive\" (or another: "
+                                  f"{', '.join(step_names())})")
+        name = w.string(table.pop("step"), "step")
+        try:
+            step_entry(name)
+        except CaseFileError as exc:
+            raise w.error("step", str(exc)) from None
+        out.append(PipelineStep(name, table))
+    return tuple(out)
+
+
+def _constants(table: dict, where: Where) -> dict[str, float]:
+    from aerosid.units import to_si
+
+    out = {}
+    for name, spec in table.items():
+        if not name.isidentifier():
+            raise where.error(name, "a constant name must be an identifier")
+        if isinstance(spec, Mapping):
+            where.keys({f"{name}.{k}": v for k, v in spec.items()},
+                       [f"{name}.value", f"{name}.unit"])
+            value = where.number(spec.get("value"), f"{name}.value")
+            unit = where.string(spec.get("unit", ""), f"{name}.unit")
+            try:
+                out[name] = float(to_si(value, unit)) if unit else value
+            except AerosidError as exc:
+                raise where.error(f"{name}.unit", str(exc)) from None
+        else:
+            out[name] = where.number(spec, name)
+    return out
 
 
 def parse_case(doc: Mapping, path) -> Case:
@@ -412,11 +603,16 @@ def parse_case(doc: Mapping, path) -> Case:
     for key in ("name", "description", "output"):
         if key in doc:
             where.string(doc[key], key)
-    method = _method(doc, where)
+    stages = _stages(doc, where) if "stage" in doc else ()
+    if stages and "method" in doc:
+        raise where.error("method", "give either [method] or [[stage]] tables, not both")
+    method = _method(doc, where) if not stages else stages[-1].method
     entry = method_entry(method.name)
     for key in sorted(extra - set(entry.tables)):
-        if key in doc:
+        if key in doc and not stages:
             raise where.error(key, f"table [{key}] does not apply to method {method.name!r}")
+    needs_model = any(method_entry(s.method.name).needs_model for s in stages) \
+        if stages else entry.needs_model
     base = path.parent
     if "data" not in doc:
         raise where.error("data", "missing [data] table with files = [...]")
@@ -435,7 +631,7 @@ def parse_case(doc: Mapping, path) -> Case:
                          **{k: vt[k] for k in _DATA_DEFAULTS if k in vt}}
             validation = _data_files(vt, base, wv, vdefaults)
     model = _model(doc, where)
-    if model is None and entry.needs_model:
+    if model is None and needs_model:
         raise where.error("model", f"missing [model] table: method {method.name!r} needs "
                                    "source = \"module:function\"")
     parameters = parse_parameters(_subtable(doc, "parameters", where), where.at("parameters")) \
@@ -451,10 +647,18 @@ def parse_case(doc: Mapping, path) -> Case:
     output = (base / str(doc.get("output", f"out/{path.stem}"))).resolve()
     if output.exists() and not output.is_dir():
         raise where.error("output", f"{output} is an existing file, not a folder")
+    reference = {}
+    if "reference" in doc:
+        wr = where.at("reference")
+        reference = {k: wr.number(v, k) for k, v in _subtable(doc, "reference", where).items()}
     return Case(path=path, name=str(doc.get("name", path.stem)), output=output, data=data,
                 method=method, model=model, parameters=parameters, initial_state=x0,
                 biases=biases, validation=validation,
-                description=str(doc.get("description", "")),
+                description=str(doc.get("description", "")), stages=stages,
+                pipeline=_pipeline(doc, where) if "pipeline" in doc else (),
+                constants=_constants(_subtable(doc, "constants", where),
+                                     where.at("constants")) if "constants" in doc else {},
+                reference=reference,
                 tables={k: _subtable(doc, k, where) for k in entry.tables if k in doc},
                 raw=doc)
 

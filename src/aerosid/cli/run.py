@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-_BULKY = ("maneuvers", "parameter_history", "covariance", "validation")
+_BULKY = ("maneuvers", "parameter_history", "covariance", "validation", "stages")
 
 
 def register(sub) -> None:
@@ -26,6 +26,11 @@ def compact(result_dict: dict) -> dict:
     out = {k: v for k, v in result_dict.items() if k not in _BULKY}
     out["parameters"] = {n: {k: v for k, v in p.items()}
                          for n, p in result_dict.get("parameters", {}).items()}
+    if "stages" in result_dict:
+        out["stages"] = [{"name": s["name"], "method": s["method"], "free": s["free"],
+                          "converged": s["result"].get("converged"),
+                          "iterations": s["result"].get("iterations")}
+                         for s in result_dict["stages"]]
     return out
 
 
@@ -33,14 +38,21 @@ def run(args) -> int:
     from pathlib import Path
 
     from aerosid.cases import load_case, run_case, write_outputs
+    from aerosid.cases.run import StageFailed
     from aerosid.cli._cache import enable_compilation_cache
 
     case = load_case(args.case)
     out_dir = Path(args.output).resolve() if args.output else case.output
     enable_compilation_cache()
-    outcome = run_case(case, allow_external_model=args.allow_external_model,
-                       colored_bounds=not args.no_report,  # shown in the report only
-                       progress=False if (args.quiet or args.json) else None)
+    try:
+        outcome = run_case(case, allow_external_model=args.allow_external_model,
+                           colored_bounds=not args.no_report,  # shown in the report only
+                           progress=False if (args.quiet or args.json) else None)
+    except StageFailed as exc:  # a late stage failed: keep what finished, then exit 2
+        if exc.partial.result is not None:
+            written = write_outputs(out_dir, exc.partial.to_dict())
+            print(f"finished stages written to {written['result.json']}", file=sys.stderr)
+        raise
     for note in outcome.notes:
         print(note, file=sys.stderr)
     from aerosid.estimation.results import EstimationResult

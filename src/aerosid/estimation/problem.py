@@ -240,9 +240,10 @@ def build_problem(
     names = model.parameter_names
     start = dict(model.parameters)
     parameters = dict(parameters or {})
+    delays = {f"delay_{n}" for n in (*dict(input_delay or {}), *dict(output_delay or {}))}
     for label, group in (("parameters", parameters), ("fixed", fixed), ("bounds", bounds or {}),
                          ("per_maneuver", per_maneuver)):
-        unknown = sorted(set(group) - set(names))
+        unknown = sorted(set(group) - set(names) - (delays if label == "fixed" else set()))
         if unknown:
             raise EstimationError(f"{label} names unknown model parameter(s) {unknown}; "
                                   f"the model has {list(names)}")
@@ -278,10 +279,9 @@ def build_problem(
             continue
         lo, hi = bounds.get(n, (-math.inf, math.inf))
         shared[n] = add(Parameter(n, start[n], n not in fixed, lo, hi, "system"))
-    for n, v in in_delay.items():
-        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
-    for n, v in out_delay.items():
-        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
+    for n, v in (*in_delay.items(), *out_delay.items()):
+        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), f"delay_{n}" not in fixed,
+                                             role="delay"))
 
     entry_maps, x0s = [], []
     for k, d in enumerate(items):

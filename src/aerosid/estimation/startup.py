@@ -63,7 +63,7 @@ def affine_coefficients(expression, parameter: str, values: Mapping[str, float],
     Parameters
     ----------
     expression : Expression
-        Parsed matrix entry (:func:`aerosid.models.expressions.parse_expression`).
+        Parsed matrix entry (:func:`aerosid.expressions.parse_expression`).
     parameter : str
         The free parameter θ the entry depends on.
     values : mapping

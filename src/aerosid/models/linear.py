@@ -21,7 +21,7 @@ from typing import Any
 import jax.numpy as jnp
 
 from aerosid.errors import ModelError
-from aerosid.models.expressions import parse_expression
+from aerosid.expressions import parse_expression
 from aerosid.models.model import Model, check_names
 
 __all__ = ["LinearModel"]

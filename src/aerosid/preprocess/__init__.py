@@ -3,13 +3,17 @@
 Zero-phase filters (:mod:`~aerosid.preprocess.filters`), global Fourier smoothing
 with a Wiener filter (:mod:`~aerosid.preprocess.smoothing`), smoothed numerical
 differentiation (:mod:`~aerosid.preprocess.differentiation`), spectra and
-resampling (:mod:`~aerosid.preprocess.spectra`, :mod:`~aerosid.preprocess.resampling`).
+resampling (:mod:`~aerosid.preprocess.spectra`, :mod:`~aerosid.preprocess.resampling`),
+channels derived from safe expressions (:mod:`~aerosid.preprocess.derived`) and air
+data (:mod:`~aerosid.preprocess.airdata`: α, β, V, ρ, Mach, q̄).
 
 Every function takes plain arrays ``time`` (uniform, [s]) and ``values`` of shape
 (n,) or (n, m); the ``*_channels`` conveniences take a :class:`~aerosid.FlightData`
 and return a new one. Nothing here shifts a signal in time.
 """
 
+from aerosid.preprocess.airdata import air_data, flow_conditions
+from aerosid.preprocess.derived import derive_channels
 from aerosid.preprocess.differentiation import (
     METHODS,
     CentralDifference,
@@ -63,11 +67,14 @@ __all__ = [
     "RateProposal",
     "SavitzkyGolay",
     "SymmetricFIR",
+    "air_data",
     "decimate",
+    "derive_channels",
     "differentiate",
     "differentiate_channels",
     "filter_channels",
     "fourier_coefficients",
+    "flow_conditions",
     "fourier_smooth",
     "moving_average",
     "propose_sample_rate",

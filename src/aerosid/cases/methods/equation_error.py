@@ -44,7 +44,8 @@ _LS_OPTIONS = ("variant", "colored", "confidence", "exact", "error_scale")
 
 def _regression_table(job: Job) -> tuple[dict, Where]:
     method = job.method.name
-    w = Where(job.case.path, "regression")
+    w = Where(job.case.path, "regression" if job.stage is None else
+              f"stage {job.stage + 1} regression")
     table = job.case.tables.get("regression")
     if table is None:
         raise w.error(None, f"method {method!r} needs a [regression] table with output = "
@@ -113,7 +114,8 @@ def run_least_squares(job: Job, **overrides):
     from aerosid.estimation.regressors import stack_maneuvers
     from aerosid.estimation.results import Status
 
-    _check_unused_tables(job)
+    if job.stage is None:
+        _check_unused_tables(job)
     table, w = _regression_table(job)
     if "terms" not in table:
         raise w.error("terms", "missing: give terms = [\"alpha\", \"q\", ...]")
@@ -143,7 +145,8 @@ def run_stepwise(job: Job, **overrides):
     from aerosid.estimation.results import Status
     from aerosid.estimation.stepwise import StepwiseOptions, stepwise_data
 
-    _check_unused_tables(job)
+    if job.stage is None:
+        _check_unused_tables(job)
     table, w = _regression_table(job)
     pool = _pool(table, w)
     accepted = ("default_model", "colored", *StepwiseOptions.__dataclass_fields__)
