@@ -256,3 +256,39 @@ def test_hfb320_three_stage_example(tmp_path, capsys):
     for name in HFB_NAMES:
         assert fe[name]["value"] == pytest.approx(direct.values[name], rel=1e-9)
         assert record["estimates"][name]["stage"] == "filter error"
+
+
+# ----------------------------------------------------------------------------- pseudo-inputs
+def test_substitute_states_feeds_the_measured_state():
+    from aerosid.models import simulate
+    from aerosid.models.transform import select_outputs, substitute_states
+
+    model, d = SP.model, SP.data[0]
+    sub = substitute_states(model, ["alpha"])
+    assert (sub.states, sub.inputs, sub.outputs) == (("q",), ("de", "alpha"), model.outputs)
+    assert substitute_states(model, ["alpha"]) is sub            # one object, compiled once
+    truth = {**model.parameters, **SP.truth}
+    _, y_full = simulate(model, d.time, d.matrix(["de"]), x0=[0.0, 0.0], parameters=truth)
+    alpha = np.asarray(y_full)[:, model.outputs.index("alpha")]
+    _, y_part = simulate(sub, d.time, np.column_stack([d["de"], alpha]), x0=[0.0],
+                         parameters=truth)
+    q_full = np.asarray(y_full)[:, model.outputs.index("q")]
+    q_part = np.asarray(y_part)[:, model.outputs.index("q")]
+    assert np.max(np.abs(q_part - q_full)) < 1e-3 * np.max(np.abs(q_full))
+    assert select_outputs(sub, ["q"]).outputs == ("q",)
+
+
+def test_stage_with_pseudo_inputs_and_an_output_subset(tmp_path):
+    body = TWO_STAGES.replace('free = ["M_alpha", "M_q", "M_de"]',
+                              'free = ["M_alpha", "M_q", "M_de"]\n'
+                              'pseudo_inputs = { alpha = "alpha" }\noutputs = ["q"]')
+    run = run_case(load_case(_case(tmp_path, body)), progress=False)
+    first, second = run.stages
+    assert first.result.outputs == ("q",) and "de" in first.result.inputs
+    for n in ("M_alpha", "M_q", "M_de"):    # q equation with measured alpha: near the truth
+        assert abs(first.result.values[n] - SP.truth[n]) < 4 * first.result.std[n], n
+    assert set(second.free) == set(FREE) and second.result.outputs == ("alpha", "q")
+    bad = TWO_STAGES.replace('free = ["M_alpha", "M_q", "M_de"]',
+                             'pseudo_inputs = { alpa = "alpha" }')
+    with pytest.raises(CaseFileError, match=r"\[stage 1\] pseudo_inputs.alpa: not a state"):
+        run_case(load_case(_case(tmp_path, bad)))

@@ -268,11 +268,20 @@ def _check_names(case: Case, model, data) -> None:
             raise Where(case.path, table).error(
                 name, f"not a parameter of model {model.name}{did_you_mean(name, known)}")
     for k, st in enumerate(case.stages):
-        for o in st.weights:
-            if o not in model.outputs:
-                raise Where(case.path, f"stage {k + 1}").error(
-                    f"weights.{o}", f"not an output of model {model.name}"
-                                    f"{did_you_mean(o, model.outputs)}")
+        w = Where(case.path, f"stage {k + 1}")
+        for key, names, pool in (("weights", st.weights, model.outputs),
+                                 ("outputs", st.outputs or (), model.outputs),
+                                 ("pseudo_inputs", st.pseudo_inputs, model.states)):
+            kind = "a state" if key == "pseudo_inputs" else "an output"
+            for n in names:
+                if n not in pool:
+                    raise w.error(f"{key}.{n}", f"not {kind} of model {model.name}"
+                                                f"{did_you_mean(n, pool)}")
+        for state, channel in st.pseudo_inputs.items():
+            for label, d in data:
+                if channel not in d:
+                    raise w.error(f"pseudo_inputs.{state}", f"{label} has no channel {channel!r}"
+                                                            f"{did_you_mean(channel, d.names)}")
     spec = case.model
     w = Where(case.path, "model")
     for key, names in (("inputs", model.inputs), ("outputs", model.outputs)):
@@ -315,6 +324,31 @@ def prepare(case: Case, *, allow_external_model: bool = False) -> Job:
 
 
 # ----------------------------------------------------------------------------- stages
+def _stage_model(job: Job, stage, where: Where):
+    """The stage's (sub-)model, input/output maps and x0 values."""
+    from aerosid.models.transform import select_outputs, substitute_states
+
+    model, inputs, outputs = job.model, dict(job.inputs), dict(job.outputs)
+    x0 = job.initial_state
+    if model is None or not (stage.pseudo_inputs or stage.outputs):
+        return model, inputs, outputs, x0
+    try:
+        if stage.pseudo_inputs:
+            model = substitute_states(model, list(stage.pseudo_inputs))
+            inputs.update(stage.pseudo_inputs)
+            if isinstance(x0.values, tuple):
+                full = job.model.states
+                x0 = replace(x0, values=tuple(v for s, v in zip(full, x0.values, strict=True)
+                                              if s in model.states))
+        if stage.outputs:
+            model = select_outputs(model, stage.outputs)
+            outputs = {o: c for o, c in outputs.items() if o in model.outputs}
+    except AerosidError as exc:
+        raise where.error("pseudo_inputs" if stage.pseudo_inputs else "outputs",
+                          str(exc)) from None
+    return model, inputs, outputs, x0
+
+
 def _stage_job(job: Job, k: int, current: Mapping[str, float]) -> Job:
     case = job.case
     stage = case.stages[k]
@@ -329,14 +363,15 @@ def _stage_job(job: Job, k: int, current: Mapping[str, float]) -> Job:
                       specs[n].upper if n in specs else None) for n in names)
     options = dict(stage.method.options)
     where = Where(case.path, f"stage {k + 1}")
+    model, inputs, outputs, x0 = _stage_model(job, stage, where)
     if stage.weights:
         if options.get("optimizer") != "nelder-mead":
             raise where.error("weights", "apply to options.optimizer = \"nelder-mead\"")
-        options["weights"] = [float(stage.weights.get(o, 0.0)) for o in job.model.outputs]
+        options["weights"] = [float(stage.weights.get(o, 0.0)) for o in model.outputs]
     tables = {"regression": stage.regression} if stage.regression is not None else {}
-    return replace(job, case=replace(case, tables=tables),
+    return replace(job, case=replace(case, tables=tables), model=model,
                    method=MethodSpec(stage.method.name, options), parameters=parameters,
-                   where=where, stage=k)
+                   inputs=inputs, outputs=outputs, initial_state=x0, where=where, stage=k)
 
 
 def _assigned(stage, result, known) -> dict[str, float]:
@@ -435,7 +470,7 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
                      "model simulation",)
         else:
             try:
-                validation = _validate(job, result, job.model)
+                validation = _validate(final_job, result, final_job.model)
             except AerosidError as exc:
                 message = f"{case.path}: [validation] prediction failed: {exc}"
                 raise StageFailed(message, replace(run, failed=message)) from None
@@ -443,4 +478,5 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
     if colored_bounds and method == "output_error":
         bounds, more = _colored_bounds(final_job, result)
         notes = (*notes, *more)
-    return replace(run, validation=validation, colored_bounds=bounds, notes=notes)
+    return replace(run, model=final_job.model, validation=validation, colored_bounds=bounds,
+                   notes=notes)

@@ -33,7 +33,8 @@ _TOP = ("name", "description", "output", "data", "validation", "model", "paramet
         "initial_state", "biases", "method", "stage", "pipeline", "constants", "reference")
 _FILE_KEYS = ("path", "preset", "channel_map", "units", "variable", "t_start", "t_end",
               "label", "segments")
-_STAGE_KEYS = ("name", "method", "free", "assign", "weights", "options", "regression")
+_STAGE_KEYS = ("name", "method", "free", "assign", "outputs", "weights", "pseudo_inputs",
+               "options", "regression")
 _READER_KEYS = ("preset", "channel_map", "units", "variable")
 _DATA_DEFAULTS = (*_READER_KEYS, "t_start", "t_end")
 _MODEL_KEYS = ("source", "options", "inputs", "outputs")
@@ -132,8 +133,11 @@ SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
                  "parameters estimated in this stage; all others fixed at their current values"),
         "assign": ("table, default {}", "model parameter = name in this stage's result "
                                         "(Cm_alpha = \"alpha\" after a regression)"),
+        "outputs": ("array of strings, default all", "model outputs fitted in this stage"),
         "weights": ("table, optional", "model output = weight of the Nelder-Mead cost "
                                        "(others 0)"),
+        "pseudo_inputs": ("table, default {}", "model state = data channel: the measured "
+                                               "signal replaces the state in this stage"),
         "options": ("table, default {}", "the method's keyword options"),
         "regression": ("table, optional", "the [regression] table of an equation-error stage"),
     },
@@ -207,6 +211,8 @@ class StageSpec:
     assign: Mapping[str, str] = field(default_factory=dict)
     weights: Mapping[str, float] = field(default_factory=dict)
     regression: Mapping[str, Any] | None = None
+    outputs: tuple[str, ...] | None = None
+    pseudo_inputs: Mapping[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -543,9 +549,12 @@ def _stages(doc: dict, where: Where) -> tuple[StageSpec, ...]:
             if "regression" in table else None
         if regression is not None and "regression" not in method_entry(method).tables:
             raise w.error("regression", f"does not apply to method {method!r}")
+        outputs = w.strings(table["outputs"], "outputs", allow_empty=False) \
+            if "outputs" in table else None
         out.append(StageSpec(name, MethodSpec(method, options), free,
                              w.string_table(table.get("assign", {}), "assign"), weights,
-                             regression))
+                             regression, outputs,
+                             w.string_table(table.get("pseudo_inputs", {}), "pseudo_inputs")))
     if not out:
         raise where.error("stage", "holds no stage")
     names = [s.name for s in out]
