@@ -292,3 +292,21 @@ def test_stage_with_pseudo_inputs_and_an_output_subset(tmp_path):
                              'pseudo_inputs = { alpa = "alpha" }')
     with pytest.raises(CaseFileError, match=r"\[stage 1\] pseudo_inputs.alpa: not a state"):
         run_case(load_case(_case(tmp_path, bad)))
+
+
+def test_report_of_a_staged_run_shows_stages_and_reference_errors(tmp_path, capsys):
+    ref = f"[reference]\nM_alpha = {SP.truth['M_alpha']!r}\n"
+    path = _case(tmp_path, ref + TWO_STAGES)
+    assert main(["run", str(path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "stage 1: pitch (output_error)" in out and "reference comparison:" in out
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "Stage 1: pitch (output_error)" in html and "Stage 2: all (output_error)" in html
+    assert "estimated in stage" in html and "rel error %" in html
+    record = json.loads((tmp_path / "out" / "result.json").read_text())
+    err = record["reference_comparison"]["M_alpha"]
+    assert err["abs_error"] == record["parameters"]["M_alpha"]["value"] - SP.truth["M_alpha"]
+    # the report rebuilt from result.json alone has the same sections
+    assert main(["report", str(tmp_path / "out" / "result.json"), "-o",
+                 str(tmp_path / "again.html")]) == 0
+    assert "Stage 2: all (output_error)" in (tmp_path / "again.html").read_text()

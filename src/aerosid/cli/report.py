@@ -73,7 +73,8 @@ def write_run_report(record: dict, path, *, result=None, validation=None, model=
         model = model_of(case)
     return write_report(path, result, case=case, model=model, validation=validation,
                         reference=record.get("reference"),
-                        corrected=colored_bounds_of(record))
+                        corrected=colored_bounds_of(record), stages=record.get("stages"),
+                        estimates=record.get("estimates"))
 
 
 def colored_bounds_of(record: dict):

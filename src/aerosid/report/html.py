@@ -176,13 +176,18 @@ def _parameter_rows(result, corrected, reference):
         else:
             row += ["", ""] + ([""] if corrected else []) + ["", "fixed"]
         if reference:
-            row.append(_num(reference.get(p.name), ".6g") if p.name in reference else "")
+            ref = reference.get(p.name)
+            err = None if ref is None else p.value - ref
+            row += [_num(ref, ".6g") if ref is not None else "",
+                    _num(err, ".4g") if err is not None else "",
+                    _num(100 * err / abs(ref), ".2f") if err is not None and ref else ""]
         rows.append(row)
         flag = p.free and (pct[p.name] > WARN_STD_PERCENT or p.name in result.at_bound)
         classes.append("fixed" if not p.free else ("flag" if flag else ""))
     head = ["parameter", "role", "value", "std", "std %"]
     head += ["std (coloured)"] if corrected else []
-    head += ["at bound", "fixed"] + (["reference"] if reference else [])
+    head += ["at bound", "fixed"] + (["reference", "abs error", "rel error %"] if reference
+                                     else [])
     return head, rows, classes
 
 
@@ -203,9 +208,32 @@ def _metrics_html(result, validation) -> str:
     return _table(head, rows)
 
 
+def _stages_html(stages, estimates) -> str:
+    """One section per stage (status and its free parameters) and the final table."""
+    parts = []
+    for k, st in enumerate(stages):
+        r = st["result"]
+        params = r.get("parameters", {})
+        rows = [[n, _num(params[n]["value"]), _num(params[n].get("std"), ".4g")]
+                for n in st.get("free", ()) if n in params]
+        status = (f"{'converged' if r.get('converged') else 'not converged'} after "
+                  f"{r.get('iterations')} iterations; cost {_num(r.get('cost'))}")
+        parts.append(f"<h3>Stage {k + 1}: {_e(st['name'])} ({_e(st['method'])})</h3>"
+                     f"<p>{_e(status)}</p>"
+                     + _table(["parameter", "value", "std"], rows, left=1))
+    if estimates:
+        rows = [[n, _num(e["value"]), _num(e.get("std"), ".4g"), e.get("stage", "")]
+                for n, e in estimates.items()]
+        parts.append("<h3>Final parameters</h3>"
+                     + _table(["parameter", "value", "std", "estimated in stage"], rows,
+                              left=1))
+    return "<h2>Stages</h2>" + "".join(parts)
+
+
 def render_report(result, *, case: Mapping | None = None, model=None,
                   validation: Mapping | None = None, reference: Mapping | None = None,
-                  corrected=None, title: str | None = None, dpi: int = 80) -> str:
+                  corrected=None, title: str | None = None, dpi: int = 80,
+                  stages=None, estimates: Mapping | None = None) -> str:
     """The self-contained HTML report of ``result``.
 
     Parameters
@@ -225,6 +253,10 @@ def render_report(result, *, case: Mapping | None = None, model=None,
     title : str, optional
     dpi : int
         Resolution of the embedded figures.
+    stages : sequence of mapping, optional
+        The ``stages`` records of a staged run (result.json): one section each.
+    estimates : mapping, optional
+        The final parameter table of a staged run (name -> value, std, stage).
 
     Returns
     -------
@@ -272,6 +304,8 @@ def render_report(result, *, case: Mapping | None = None, model=None,
                  + ("; std (coloured): corrected for coloured residuals (Morelli–Klein)"
                     if corrected else "") + f"; rows flagged: std &gt; {WARN_STD_PERCENT:g} % "
                  "or on a bound.</p>")
+    if stages:
+        parts.append(_stages_html(stages, estimates))
     hc = result.high_correlations(_CORR)
     parts.append("<h2>Correlations</h2>" + (
         _table(["parameter", "parameter", "ρ"], [[a, b, f"{r:+.3f}"] for a, b, r in hc], left=2)
