@@ -233,9 +233,7 @@ def _mutated(draw):
     return doc
 
 
-@settings(max_examples=_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(doc=_mutated())
-def test_fuzzed_case_documents_parse_or_raise_case_file_error(doc):
+def _check_document(doc) -> None:
     path = Path("/nonexistent/case.toml")
     try:
         case = parse_case(doc, path)
@@ -249,6 +247,12 @@ def test_fuzzed_case_documents_parse_or_raise_case_file_error(doc):
             assert case.method.options[key] > 0 and math.isfinite(case.method.options[key])
 
 
+@settings(max_examples=_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(doc=_mutated())
+def test_fuzzed_case_documents_parse_or_raise_case_file_error(doc):
+    _check_document(doc)
+
+
 @settings(max_examples=_EXAMPLES, deadline=None)
 @given(data=st.binary(max_size=200) | st.text(max_size=200).map(str.encode))
 def test_fuzzed_case_bytes_raise_only_case_file_error(tmp_path_factory, data):
@@ -258,3 +262,22 @@ def test_fuzzed_case_bytes_raise_only_case_file_error(tmp_path_factory, data):
         load_case(path)
     except CaseFileError as exc:
         assert str(exc).startswith(f"{path}")
+
+
+def test_modes_of_a_least_squares_result_is_a_typed_error(tmp_path, capsys):
+    shared_file("sidpac/totter_f1_017_data.mat")
+    case = ROOT / "examples" / "twin_otter_cn_least_squares.toml"
+    assert main(["run", str(case), "--quiet", "--no-report", "--output", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert main(["modes", str(tmp_path / "result.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs a [model] table" in err
+
+
+@pytest.mark.slow
+@settings(max_examples=20 * _EXAMPLES, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(doc=_mutated())
+def test_fuzzed_case_documents_many(doc):
+    """The fuzz above with twenty times the examples (slow run)."""
+    _check_document(doc)
