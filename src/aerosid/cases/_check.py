@@ -7,6 +7,7 @@ tables. Nothing here imports numpy, JAX or SciPy.
 from __future__ import annotations
 
 import difflib
+import importlib
 import inspect
 import math
 from collections.abc import Callable, Iterable, Mapping
@@ -16,13 +17,30 @@ from typing import Any
 
 from aerosid.errors import CaseFileError
 
-__all__ = ["Where", "check_signature_options", "did_you_mean"]
+__all__ = ["Where", "check_registration", "check_signature_options", "did_you_mean",
+           "resolve_target"]
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str:
     """``" (did you mean 'x'?)"`` for the closest of ``choices``, or ``""``."""
     close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def check_registration(kind: str, name, target) -> None:
+    """Registry entries: ``name`` an identifier, ``target`` a function or ``"module:function"``."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ValueError(f"{kind} name {name!r} must be an identifier")
+    if not callable(target) and not (isinstance(target, str) and target.count(":") == 1):
+        raise ValueError(f"{kind} {name!r}: {target!r} must be 'module:function' or a function")
+
+
+def resolve_target(target: str | Callable) -> Callable:
+    """The function ``target`` names (``"module:function"`` imported on first use)."""
+    if callable(target):
+        return target
+    module, _, name = target.partition(":")
+    return getattr(importlib.import_module(module), name)
 
 
 @dataclass(frozen=True)

@@ -33,12 +33,17 @@ A step function that has a ``constants`` keyword receives the case's
 
 from __future__ import annotations
 
-import importlib
 import inspect
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-from aerosid.cases._check import Where, check_signature_options, did_you_mean
+from aerosid.cases._check import (
+    Where,
+    check_registration,
+    check_signature_options,
+    did_you_mean,
+    resolve_target,
+)
 from aerosid.data import FlightData
 from aerosid.errors import AerosidError, CaseFileError, OptionError
 
@@ -56,10 +61,7 @@ class StepEntry:
 
     def resolve(self) -> Callable:
         """The step function (importing its module when given as a string)."""
-        if callable(self.function):
-            return self.function
-        module, _, name = self.function.partition(":")
-        return getattr(importlib.import_module(module), name)
+        return resolve_target(self.function)
 
 
 _STEPS: dict[str, StepEntry] = {}
@@ -67,10 +69,7 @@ _STEPS: dict[str, StepEntry] = {}
 
 def register_step(name: str, function: str | Callable, *, description: str = "") -> StepEntry:
     """Register (or replace) pipeline step ``name``; ``function(data, **options)``."""
-    if not isinstance(name, str) or not name.isidentifier():
-        raise ValueError(f"step name {name!r} must be an identifier")
-    if isinstance(function, str) and function.count(":") != 1:
-        raise ValueError(f"step function {function!r} must be 'module:function' or a function")
+    check_registration("step", name, function)
     entry = StepEntry(name, function, description)
     _STEPS[name] = entry
     return entry

@@ -28,11 +28,10 @@ module; a helper adding a method adds its line there (or calls
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from aerosid.cases._check import did_you_mean
+from aerosid.cases._check import check_registration, did_you_mean, resolve_target
 from aerosid.errors import CaseFileError
 
 __all__ = ["MethodEntry", "method_entry", "method_names", "method_tables", "register_method"]
@@ -64,10 +63,7 @@ class MethodEntry:
 
     def function(self) -> Callable:
         """The adapter function (importing its module when given as a string)."""
-        if callable(self.adapter):
-            return self.adapter
-        module, _, name = self.adapter.partition(":")
-        return getattr(importlib.import_module(module), name)
+        return resolve_target(self.adapter)
 
 
 _METHODS: dict[str, MethodEntry] = {}
@@ -76,10 +72,7 @@ _METHODS: dict[str, MethodEntry] = {}
 def register_method(name: str, adapter: str | Callable, *, needs_model: bool = True,
                     tables: Iterable[str] = (), description: str = "") -> MethodEntry:
     """Register (or replace) the adapter of method ``name``; returns the entry."""
-    if not isinstance(name, str) or not name.isidentifier():
-        raise ValueError(f"method name {name!r} must be an identifier")
-    if isinstance(adapter, str) and adapter.count(":") != 1:
-        raise ValueError(f"adapter {adapter!r} must be 'module:function' or a function")
+    check_registration("method", name, adapter)
     entry = MethodEntry(name, adapter, needs_model, tuple(tables), description)
     _METHODS[name] = entry
     return entry
