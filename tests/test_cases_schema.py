@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from aerosid.cases import load_case, run_case
 from aerosid.cases.schema import parse_case
 from aerosid.cli import main
-from aerosid.errors import CaseFileError
+from aerosid.errors import AerosidError, CaseFileError
 from conftest import shared_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -170,6 +170,12 @@ def test_adapter_errors_before_any_estimation(tmp_path):
         with pytest.raises(CaseFileError) as info:
             run_case(load_case(_write(tmp_path, text)), progress=False)
         assert where in str(info.value) and words in str(info.value), str(info.value)
+    # an estimator's own typed error gets the case file and method in front
+    path = _write(tmp_path, _replace('values = "measured"', "values = [106.0, 0.1]"))
+    with pytest.raises(AerosidError) as info:
+        run_case(load_case(path), progress=False)
+    assert str(info.value).startswith(f"{path}: [method] output_error: ")
+    assert "2 values, the model has 4 states" in str(info.value)
 
 
 def test_terms_empty_without_constant(tmp_path):

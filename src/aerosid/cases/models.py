@@ -24,10 +24,7 @@ loaded: name only files you trust.
 
 from __future__ import annotations
 
-import hashlib
 import importlib
-import importlib.metadata
-import importlib.util
 import json
 import re
 import sys
@@ -50,10 +47,15 @@ _MODELS: dict[tuple, Any] = {}
 
 
 def _entry_points():
+    import importlib.metadata
+
     return importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
 
 
 def _from_file(where_: str, name: str, base: Path, w: Where, allow_external: bool):
+    import hashlib
+    import importlib.util
+
     rel = Path(where_)
     if not allow_external and (rel.is_absolute() or ".." in rel.parts):
         raise w.error("source", f"model file {where_!r} must lie inside the case folder "

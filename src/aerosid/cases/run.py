@@ -409,6 +409,18 @@ def _run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]
 
 
 # ----------------------------------------------------------------------------- running
+def _naming_the_case(exc: AerosidError, prefix: str) -> AerosidError:
+    """``exc`` with the case file and method in front of its message (same type)."""
+    text = str(exc)
+    if text.startswith(prefix.split(": ")[0]):
+        return exc
+    try:
+        return type(exc)(prefix + text)
+    except TypeError:  # an error class with another signature
+        return AerosidError(prefix + text)
+
+
+
 def _validate(job: Job, result, model) -> dict:
     from aerosid.validation import predict
 
@@ -457,7 +469,10 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
         final_job = _stage_job(job, len(stages) - 1, {})
         method = case.stages[len(stages) - 1].method.name
     else:
-        result = method_entry(case.method.name).function()(job, **overrides)
+        try:
+            result = method_entry(case.method.name).function()(job, **overrides)
+        except AerosidError as exc:
+            raise _naming_the_case(exc, f"{case.path}: [method] {case.method.name}: ") from None
         final_job, method = job, case.method.name
     run = CaseRun(case=case, result=result, model=job.model, data=job.data, labels=job.labels,
                   stages=stages, failed=failed)
