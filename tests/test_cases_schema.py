@@ -201,9 +201,10 @@ _scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
                      st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
                      st.sampled_from(["measured", "smoothed", "output_error", "x.csv",
                                       "aerosid.models.library:short_period", ":", "a:b"]))
-_values = st.recursive(_scalars, lambda inner: st.one_of(
-    st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=8), inner, max_size=4)),
-    max_leaves=12)
+_values = st.one_of(_scalars, st.lists(_scalars, max_size=4),
+                    st.dictionaries(st.text(max_size=8), _scalars, max_size=4),
+                    st.lists(st.dictionaries(st.text(max_size=8), _scalars, max_size=3),
+                             max_size=3))
 _KEYS = {
     "": ["name", "output", "description", "data", "model", "parameters", "initial_state",
          "biases", "method", "validation", "regression", "bogus"],

@@ -2,10 +2,11 @@
 
 This layer owns everything about case files; the estimators below it know no
 files. :func:`load_case` parses and validates a case (:mod:`.schema`),
-:func:`run_case` reads its data, builds its model safely (:mod:`.models`), calls
-its method through the registry (:mod:`.registry`) and predicts its validation
-files (:mod:`.run`); :func:`write_outputs` writes result.json and report.html so
-they are replaced together (:mod:`.output`).
+:func:`run_case` builds its model safely (:mod:`.models`), reads its data and
+applies the data pipeline (:mod:`.data`, :mod:`.pipeline`), calls its method or
+its stages through the registry (:mod:`.registry`, adapters in :mod:`.methods`)
+and predicts its validation sets (:mod:`.run`); :func:`write_outputs` writes
+result.json and report.html so they are replaced together (:mod:`.output`).
 
 Registering a method (one line; the adapter turns a :class:`Job` into one call
 of a pure estimator and is imported only when a case uses it)::
@@ -14,6 +15,13 @@ of a pure estimator and is imported only when a case uses it)::
 
     register_method("my_method", "mypackage.adapters:run_my_method",
                     needs_model=True, tables=("my_table",))
+
+Registering a data-pipeline step (a public function ``step(data, **options)``
+returning FlightData or a list of them; see :mod:`.pipeline`)::
+
+    from aerosid.cases.pipeline import register_step
+
+    register_step("px4_segments", "mypackage.steps:select_segments")
 
 A model factory for case files is declared with :func:`aerosid.model_factory`
 (see :mod:`.models` for what ``[model] source`` may name).
