@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -72,3 +73,27 @@ def test_sigterm_during_the_write_cleans_up(tmp_path):
                           text=True, timeout=120)
     assert proc.returncode == 128 + 15, proc.stderr
     assert _leftovers(tmp_path) == [] and not (tmp_path / "result.json").exists()
+
+
+def test_output_naming_a_file_is_a_typed_error(tmp_path):
+    from aerosid.errors import OptionError
+
+    (tmp_path / "taken").write_text("x")
+    with pytest.raises(OptionError, match="taken: the output folder is an existing file"):
+        write_outputs(tmp_path / "taken", {"run": 1})
+    assert (tmp_path / "taken").read_text() == "x"
+
+
+def test_unwritable_output_is_a_typed_error(tmp_path):
+    from aerosid.errors import DataFileError
+
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if os.access(locked, os.W_OK):      # root ignores permissions
+            pytest.skip("running as a user who can write anywhere")
+        with pytest.raises(DataFileError, match="locked: cannot write the results"):
+            write_outputs(locked, {"run": 1})
+    finally:
+        locked.chmod(0o700)

@@ -21,6 +21,8 @@ import threading
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
+from aerosid.errors import DataFileError, OptionError
+
 __all__ = ["RESULT_FILE", "REPORT_FILE", "write_outputs"]
 
 RESULT_FILE = "result.json"
@@ -83,12 +85,29 @@ def write_outputs(folder, record: Mapping, *, report: Callable[[Path], object] |
     -------
     dict
         File name -> final path of every file written.
+
+    Raises
+    ------
+    OptionError
+        ``folder`` is an existing file.
+    DataFileError
+        The folder or a file cannot be written (permissions, disk full).
     """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise OptionError(f"{folder}: the output folder is an existing file")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        _remove_stale(folder)
+        return _write(folder, record, report, extra)
+    except OSError as exc:
+        raise DataFileError(f"{folder}: cannot write the results "
+                            f"({exc.strerror or exc})") from None
+
+
+def _write(folder: Path, record, report, extra) -> dict:
     from aerosid.io.results import write_json
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    _remove_stale(folder)
     with _sigterm_as_exit():
         tmp = Path(tempfile.mkdtemp(dir=folder, prefix=f"{_PREFIX}{os.getpid()}-"))
         try:
