@@ -83,6 +83,11 @@ BAD = [
      "path string or a table"),
     (GOOD.replace(f'files = ["{HFB}"]', "files = []"), "[data] files",
      "non-empty"),
+    (GOOD.replace(f'files = ["{HFB}"]', 'files = [{ path = "a.asc", lable = "x" }]'),
+     "[data] files[1].lable", "did you mean 'files[1].label'"),
+    (GOOD.replace(f'files = ["{HFB}"]', 'files = [{ path = "a.asc", segments = { s = [2.0, '
+                                         '1.0] } }]'),
+     "[data] files[1].segments.s", "not after t_start"),
     (_replace('preset = "fvsysid-hfb320"', 'prest = "fvsysid-hfb320"'), "[data] prest",
      "did you mean 'preset'"),
     (_replace('source = "aerosid.models.library:hfb320_longitudinal"', 'source = ":"'),

@@ -341,7 +341,7 @@ def _data_file(entry, base: Path, where: Where, key: str, defaults: dict) -> Dat
     elif not isinstance(entry, Mapping):
         raise where.error(key, f"must be a path string or a table {{path, ...}}, got "
                                f"{type(entry).__name__} {entry!r}")
-    where.keys(entry, _FILE_KEYS)
+    where.keys({f"{key}.{k}": v for k, v in entry.items()}, [f"{key}.{k}" for k in _FILE_KEYS])
     if "path" not in entry:
         raise where.error(key, "has no 'path'")
     opts = {**defaults, **entry}
