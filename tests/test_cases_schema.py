@@ -170,10 +170,16 @@ def test_adapter_errors_before_any_estimation(tmp_path):
          "[method] fixed", "[parameters]"),
         (_replace("tol_cost = 1e-4", "tol_cost = 1e-4\noptimizer = 5"),
          "[method] optimizer", "must be a string"),
+        (_replace('name = "output_error"', 'name = "filter_error"\nprocess_noise = 5'),
+         "[method] filter_error", "process_noise must be a mapping"),
+        (_replace("[initial_state]", '[[pipeline]]\nstep = "smooth"\nnames = ["q"]\n'
+                                     "bogus = 1\n[initial_state]"),
+         "[[pipeline]] step 1 (smooth)", "bogus"),
     ]
     for text, where, words in cases:
-        with pytest.raises(CaseFileError) as info:
+        with pytest.raises(AerosidError) as info:
             run_case(load_case(_write(tmp_path, text)), progress=False)
+        assert str(info.value).startswith(str(tmp_path))
         assert where in str(info.value) and words in str(info.value), str(info.value)
     # an estimator's own typed error gets the case file and method in front
     path = _write(tmp_path, _replace('values = "measured"', "values = [106.0, 0.1]"))

@@ -128,9 +128,10 @@ def apply_pipeline(maneuvers, steps, *, path, constants=None) -> list[tuple[str,
         for label, d in out:
             try:
                 result = function(d, **options)
-            except AerosidError as exc:
+            except (AerosidError, TypeError, ValueError) as exc:   # bad option values too
+                what = "" if isinstance(exc, AerosidError) else f"{type(exc).__name__}: "
                 raise CaseFileError(f"{path}: [[pipeline]] step {k + 1} ({step.name}) on "
-                                    f"{label}: {exc}") from None
+                                    f"{label}: {what}{exc}") from None
             if isinstance(result, list | tuple):
                 new.extend((f"{label}#{j + 1}", r) for j, r in enumerate(result))
             else:

@@ -34,7 +34,7 @@ from aerosid.cases.models import load_model
 from aerosid.cases.pipeline import apply_pipeline
 from aerosid.cases.registry import method_entry
 from aerosid.cases.schema import Case, MethodSpec, ParameterSpec
-from aerosid.errors import AerosidError
+from aerosid.errors import AerosidError, CaseFileError
 
 __all__ = ["CaseRun", "StageFailed", "StageResult", "case_model", "prepare", "run_case"]
 
@@ -395,7 +395,7 @@ def _run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]
     for k, stage in enumerate(case.stages):
         try:
             sjob = _stage_job(job, k, current)
-            result = method_entry(stage.method.name).function()(sjob, **overrides)
+            result = _call_adapter(sjob, overrides)
             assigned = _assigned(stage, result, known)
         except AerosidError as exc:
             text = str(exc).removeprefix(f"{case.path}: ")
@@ -409,6 +409,17 @@ def _run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]
 
 
 # ----------------------------------------------------------------------------- running
+def _call_adapter(job: Job, overrides):
+    """The job's adapter; a TypeError/ValueError from a bad option value becomes typed."""
+    try:
+        return method_entry(job.method.name).function()(job, **overrides)
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, AerosidError):
+            raise
+        raise CaseFileError(f"{job.at.path}: [{job.at.table}] {job.method.name}: an option "
+                            f"value is not usable ({type(exc).__name__}: {exc})") from None
+
+
 def _naming_the_case(exc: AerosidError, prefix: str) -> AerosidError:
     """``exc`` with the case file and method in front of its message (same type)."""
     text = str(exc)
@@ -470,7 +481,7 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
         method = case.stages[len(stages) - 1].method.name
     else:
         try:
-            result = method_entry(case.method.name).function()(job, **overrides)
+            result = _call_adapter(job, overrides)
         except AerosidError as exc:
             raise _naming_the_case(exc, f"{case.path}: [method] {case.method.name}: ") from None
         final_job, method = job, case.method.name
