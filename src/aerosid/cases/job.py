@@ -16,10 +16,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from aerosid.cases._check import Where, check_signature_options
+from aerosid.cases.registry import method_entry
 from aerosid.cases.schema import BiasSpec, Case, InitialStateSpec, MethodSpec, ParameterSpec
 from aerosid.data import FlightData
+from aerosid.errors import AerosidError, CaseFileError
 
-__all__ = ["Job", "call_estimator", "estimator_keywords"]
+__all__ = ["Job", "call_estimator", "estimator_keywords", "run_adapter"]
 
 # estimator keywords that come from other tables than [method]
 _FROM_TABLES = {"inputs": "[model] inputs", "outputs": "[model] outputs",
@@ -154,3 +156,15 @@ def call_estimator(job: Job, function: Callable, keywords: Mapping[str, Any],
     check_signature_options(job.at, "", function, dict(job.method.options),
                             skip=("model", "data"))
     return function(job.model, list(job.data), **{**keywords, **overrides})
+
+
+def run_adapter(job: Job, overrides):
+    """Run the job's method adapter; a TypeError/ValueError from a bad option value
+    (deep in an estimator) becomes a :class:`CaseFileError` naming the case."""
+    try:
+        return method_entry(job.method.name).function()(job, **overrides)
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, AerosidError):
+            raise
+        raise CaseFileError(f"{job.at.path}: [{job.at.table}] {job.method.name}: an option "
+                            f"value is not usable ({type(exc).__name__}: {exc})") from None

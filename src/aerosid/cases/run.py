@@ -29,12 +29,13 @@ from typing import Any
 
 from aerosid.cases._check import Where, did_you_mean
 from aerosid.cases.data import read_maneuvers
-from aerosid.cases.job import Job, estimator_keywords
+from aerosid.cases.job import Job, estimator_keywords, run_adapter
 from aerosid.cases.models import load_model
 from aerosid.cases.pipeline import apply_pipeline
 from aerosid.cases.registry import method_entry
-from aerosid.cases.schema import Case, MethodSpec, ParameterSpec
-from aerosid.errors import AerosidError, CaseFileError
+from aerosid.cases.schema import Case
+from aerosid.cases.stages import StageResult, delay_names, run_stages, stage_job
+from aerosid.errors import AerosidError
 
 __all__ = ["CaseRun", "StageFailed", "StageResult", "case_model", "prepare", "run_case"]
 
@@ -42,21 +43,6 @@ __all__ = ["CaseRun", "StageFailed", "StageResult", "case_model", "prepare", "ru
 _PROBLEM_SETTINGS = ("inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
                      "output_bias", "input_delay", "output_delay", "integrator", "stabilization")
 _IDENTIFICATION = "identification"
-
-
-@dataclass(frozen=True, eq=False)
-class StageResult:
-    """One finished stage: its name, method, free parameters and result."""
-
-    name: str
-    method: str
-    free: tuple[str, ...]
-    result: Any
-    assigned: Mapping[str, float] = field(default_factory=dict)
-
-    def to_dict(self) -> dict:
-        return {"name": self.name, "method": self.method, "free": list(self.free),
-                "assigned": dict(self.assigned), "result": self.result.to_dict()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -243,21 +229,11 @@ def _needs_model(case: Case) -> bool:
     return any(method_entry(m).needs_model for m in methods)
 
 
-def _delay_names(case: Case) -> set[str]:
-    methods = [s.method for s in case.stages] or [case.method]
-    names = set()
-    for m in methods:
-        for key in ("input_delay", "output_delay"):
-            if isinstance(m.options.get(key), Mapping):
-                names |= {f"delay_{n}" for n in m.options[key]}
-    return names
-
-
 def _check_names(case: Case, model, data) -> None:
     """Every parameter, input, output and channel name of the case exists (did-you-mean)."""
     if model is None:
         return
-    known = [*model.parameter_names, *sorted(_delay_names(case))]
+    known = [*model.parameter_names, *sorted(delay_names(case))]
     checks = [("parameters", p.name) for p in case.parameters]
     checks += [("reference", n) for n in case.reference]
     for k, st in enumerate(case.stages):
@@ -323,103 +299,7 @@ def prepare(case: Case, *, allow_external_model: bool = False) -> Job:
                outputs=dict(spec.outputs) if spec else {}, validation=validation)
 
 
-# ----------------------------------------------------------------------------- stages
-def _stage_model(job: Job, stage, where: Where):
-    """The stage's (sub-)model, input/output maps and x0 values."""
-    from aerosid.models.transform import select_outputs, substitute_states
-
-    model, inputs, outputs = job.model, dict(job.inputs), dict(job.outputs)
-    x0 = job.initial_state
-    if model is None or not (stage.pseudo_inputs or stage.outputs):
-        return model, inputs, outputs, x0
-    try:
-        if stage.pseudo_inputs:
-            model = substitute_states(model, list(stage.pseudo_inputs))
-            inputs.update(stage.pseudo_inputs)
-            if isinstance(x0.values, tuple):
-                full = job.model.states
-                x0 = replace(x0, values=tuple(v for s, v in zip(full, x0.values, strict=True)
-                                              if s in model.states))
-        if stage.outputs:
-            model = select_outputs(model, stage.outputs)
-            outputs = {o: c for o, c in outputs.items() if o in model.outputs}
-    except AerosidError as exc:
-        raise where.error("pseudo_inputs" if stage.pseudo_inputs else "outputs",
-                          str(exc)) from None
-    return model, inputs, outputs, x0
-
-
-def _stage_job(job: Job, k: int, current: Mapping[str, float]) -> Job:
-    case = job.case
-    stage = case.stages[k]
-    specs = {p.name: p for p in case.parameters}
-    names = list(dict.fromkeys([*job.model.parameter_names, *specs])) if job.model \
-        else list(specs)
-    free = set(stage.free) if stage.free is not None else {
-        n for n in names if specs.get(n, ParameterSpec(n)).free}
-    parameters = tuple(
-        ParameterSpec(n, current.get(n, specs[n].value if n in specs else None), n in free,
-                      specs[n].lower if n in specs else None,
-                      specs[n].upper if n in specs else None) for n in names)
-    options = dict(stage.method.options)
-    where = Where(case.path, f"stage {k + 1}")
-    model, inputs, outputs, x0 = _stage_model(job, stage, where)
-    if stage.weights:
-        if options.get("optimizer") != "nelder-mead":
-            raise where.error("weights", "apply to options.optimizer = \"nelder-mead\"")
-        options["weights"] = [float(stage.weights.get(o, 0.0)) for o in model.outputs]
-    tables = {"regression": stage.regression} if stage.regression is not None else {}
-    return replace(job, case=replace(case, tables=tables), model=model,
-                   method=MethodSpec(stage.method.name, options), parameters=parameters,
-                   inputs=inputs, outputs=outputs, initial_state=x0, where=where, stage=k)
-
-
-def _assigned(stage, result, known) -> dict[str, float]:
-    """Model parameter values a stage's result gives (by ``assign`` or by equal names)."""
-    values = result.values if hasattr(result, "values") else {}
-    if stage.assign:
-        missing = sorted(v for v in stage.assign.values() if v not in values)
-        if missing:
-            raise AerosidError(f"assign names {missing} that the stage's result does not have "
-                               f"(its parameters: {', '.join(values)})")
-        return {m: float(values[r]) for m, r in stage.assign.items()}
-    free = set(getattr(result, "free_names", values))
-    return {n: float(v) for n, v in values.items() if n in known and n in free}
-
-
-def _run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]:
-    case = job.case
-    current = {p.name: p.value for p in case.parameters if p.value is not None}
-    known = {*(job.model.parameter_names if job.model is not None else ()), *_delay_names(case)}
-    done: list[StageResult] = []
-    for k, stage in enumerate(case.stages):
-        try:
-            sjob = _stage_job(job, k, current)
-            result = _call_adapter(sjob, overrides)
-            assigned = _assigned(stage, result, known)
-        except AerosidError as exc:
-            text = str(exc).removeprefix(f"{case.path}: ")
-            message = f"{case.path}: [[stage]] {k + 1} ({stage.name!r}, {stage.method.name}) " \
-                      f"failed: {text}"
-            return (done[-1].result if done else None), tuple(done), message
-        current.update(assigned)
-        free = tuple(result.free_names) if hasattr(result, "free_names") else ()
-        done.append(StageResult(stage.name, stage.method.name, free, result, assigned))
-    return done[-1].result, tuple(done), ""
-
-
 # ----------------------------------------------------------------------------- running
-def _call_adapter(job: Job, overrides):
-    """The job's adapter; a TypeError/ValueError from a bad option value becomes typed."""
-    try:
-        return method_entry(job.method.name).function()(job, **overrides)
-    except (TypeError, ValueError) as exc:
-        if isinstance(exc, AerosidError):
-            raise
-        raise CaseFileError(f"{job.at.path}: [{job.at.table}] {job.method.name}: an option "
-                            f"value is not usable ({type(exc).__name__}: {exc})") from None
-
-
 def _naming_the_case(exc: AerosidError, prefix: str) -> AerosidError:
     """``exc`` with the case file and method in front of its message (same type)."""
     text = str(exc)
@@ -473,15 +353,15 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
     job = prepare(case, allow_external_model=allow_external_model)
     stages, failed = (), ""
     if case.stages:
-        result, stages, failed = _run_stages(job, overrides)
+        result, stages, failed = run_stages(job, overrides)
         if not stages:
             raise StageFailed(failed, CaseRun(case=case, result=None, model=job.model,
                                               data=job.data, labels=job.labels, failed=failed))
-        final_job = _stage_job(job, len(stages) - 1, {})
+        final_job = stage_job(job, len(stages) - 1, {})
         method = case.stages[len(stages) - 1].method.name
     else:
         try:
-            result = _call_adapter(job, overrides)
+            result = run_adapter(job, overrides)
         except AerosidError as exc:
             raise _naming_the_case(exc, f"{case.path}: [method] {case.method.name}: ") from None
         final_job, method = job, case.method.name

@@ -1,0 +1,134 @@
+"""Stages of a case: methods run in order, each on the current parameter values.
+
+Each ``[[stage]]`` estimates its ``free`` parameters (default: the ``[parameters]``
+free flags) with every other parameter fixed at its current value, on the
+model or on a sub-model (``pseudo_inputs``: measured signals in place of
+states; ``outputs``: the outputs fitted), with its own method and options.
+Its estimates — by equal names, or through ``assign`` (model parameter = name
+in the stage's result, for a regression's terms) — become the current values
+of the next stage. :func:`run_stages` returns the finished stages and, when one
+fails, the message naming it, so that what finished can still be written.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from aerosid.cases._check import Where
+from aerosid.cases.job import Job, run_adapter
+from aerosid.cases.schema import Case, MethodSpec, ParameterSpec
+from aerosid.errors import AerosidError
+
+__all__ = ["StageResult", "delay_names", "run_stages", "stage_job"]
+
+
+@dataclass(frozen=True, eq=False)
+class StageResult:
+    """One finished stage: its name, method, free parameters and result."""
+
+    name: str
+    method: str
+    free: tuple[str, ...]
+    result: Any
+    assigned: Mapping[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "method": self.method, "free": list(self.free),
+                "assigned": dict(self.assigned), "result": self.result.to_dict()}
+
+
+def delay_names(case: Case) -> set[str]:
+    """``delay_<name>`` of every input/output delay the case's methods declare."""
+    methods = [s.method for s in case.stages] or [case.method]
+    names = set()
+    for m in methods:
+        for key in ("input_delay", "output_delay"):
+            if isinstance(m.options.get(key), Mapping):
+                names |= {f"delay_{n}" for n in m.options[key]}
+    return names
+
+
+def _stage_model(job: Job, stage, where: Where):
+    """The stage's (sub-)model, input/output maps and x0 values."""
+    from aerosid.models.transform import select_outputs, substitute_states
+
+    model, inputs, outputs = job.model, dict(job.inputs), dict(job.outputs)
+    x0 = job.initial_state
+    if model is None or not (stage.pseudo_inputs or stage.outputs):
+        return model, inputs, outputs, x0
+    try:
+        if stage.pseudo_inputs:
+            model = substitute_states(model, list(stage.pseudo_inputs))
+            inputs.update(stage.pseudo_inputs)
+            if isinstance(x0.values, tuple):
+                full = job.model.states
+                x0 = replace(x0, values=tuple(v for s, v in zip(full, x0.values, strict=True)
+                                              if s in model.states))
+        if stage.outputs:
+            model = select_outputs(model, stage.outputs)
+            outputs = {o: c for o, c in outputs.items() if o in model.outputs}
+    except AerosidError as exc:
+        raise where.error("pseudo_inputs" if stage.pseudo_inputs else "outputs",
+                          str(exc)) from None
+    return model, inputs, outputs, x0
+
+
+def stage_job(job: Job, k: int, current: Mapping[str, float]) -> Job:
+    case = job.case
+    stage = case.stages[k]
+    specs = {p.name: p for p in case.parameters}
+    names = list(dict.fromkeys([*job.model.parameter_names, *specs])) if job.model \
+        else list(specs)
+    free = set(stage.free) if stage.free is not None else {
+        n for n in names if specs.get(n, ParameterSpec(n)).free}
+    parameters = tuple(
+        ParameterSpec(n, current.get(n, specs[n].value if n in specs else None), n in free,
+                      specs[n].lower if n in specs else None,
+                      specs[n].upper if n in specs else None) for n in names)
+    options = dict(stage.method.options)
+    where = Where(case.path, f"stage {k + 1}")
+    model, inputs, outputs, x0 = _stage_model(job, stage, where)
+    if stage.weights:
+        if options.get("optimizer") != "nelder-mead":
+            raise where.error("weights", "apply to options.optimizer = \"nelder-mead\"")
+        options["weights"] = [float(stage.weights.get(o, 0.0)) for o in model.outputs]
+    tables = {"regression": stage.regression} if stage.regression is not None else {}
+    return replace(job, case=replace(case, tables=tables), model=model,
+                   method=MethodSpec(stage.method.name, options), parameters=parameters,
+                   inputs=inputs, outputs=outputs, initial_state=x0, where=where, stage=k)
+
+
+def _assigned(stage, result, known) -> dict[str, float]:
+    """Model parameter values a stage's result gives (by ``assign`` or by equal names)."""
+    values = result.values if hasattr(result, "values") else {}
+    if stage.assign:
+        missing = sorted(v for v in stage.assign.values() if v not in values)
+        if missing:
+            raise AerosidError(f"assign names {missing} that the stage's result does not have "
+                               f"(its parameters: {', '.join(values)})")
+        return {m: float(values[r]) for m, r in stage.assign.items()}
+    free = set(getattr(result, "free_names", values))
+    return {n: float(v) for n, v in values.items() if n in known and n in free}
+
+
+def run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]:
+    case = job.case
+    current = {p.name: p.value for p in case.parameters if p.value is not None}
+    known = {*(job.model.parameter_names if job.model is not None else ()), *delay_names(case)}
+    done: list[StageResult] = []
+    for k, stage in enumerate(case.stages):
+        try:
+            sjob = stage_job(job, k, current)
+            result = run_adapter(sjob, overrides)
+            assigned = _assigned(stage, result, known)
+        except AerosidError as exc:
+            text = str(exc).removeprefix(f"{case.path}: ")
+            message = f"{case.path}: [[stage]] {k + 1} ({stage.name!r}, {stage.method.name}) " \
+                      f"failed: {text}"
+            return (done[-1].result if done else None), tuple(done), message
+        current.update(assigned)
+        free = tuple(result.free_names) if hasattr(result, "free_names") else ()
+        done.append(StageResult(stage.name, stage.method.name, free, result, assigned))
+    return done[-1].result, tuple(done), ""
