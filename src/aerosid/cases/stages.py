@@ -76,6 +76,7 @@ def _stage_model(job: Job, stage, where: Where):
 
 
 def stage_job(job: Job, k: int, current: Mapping[str, float]) -> Job:
+    """The :class:`Job` of stage ``k`` (0-based) at the parameter values ``current``."""
     case = job.case
     stage = case.stages[k]
     specs = {p.name: p for p in case.parameters}
@@ -114,6 +115,17 @@ def _assigned(stage, result, known) -> dict[str, float]:
 
 
 def run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]:
+    """Run the case's stages in order from its start values.
+
+    Returns
+    -------
+    result
+        The last finished stage's result (None when the first stage failed).
+    stages : tuple of StageResult
+        The finished stages.
+    failed : str
+        The message naming the stage that failed ("" when all finished).
+    """
     case = job.case
     current = {p.name: p.value for p in case.parameters if p.value is not None}
     known = {*(job.model.parameter_names if job.model is not None else ()), *delay_names(case)}
