@@ -42,17 +42,18 @@ _POOL_KEYS = ("families", "variables", "extra")
 _LS_OPTIONS = ("variant", "colored", "confidence", "exact", "error_scale")
 
 
-def _regression_table(job: Job) -> tuple[dict, Where]:
+def _regression_table(job: Job, kind: str) -> tuple[dict, Where]:
+    """The checked [regression] table for ``kind`` "least_squares" or "stepwise"."""
     method = job.method.name
     w = Where(job.case.path, "regression" if job.stage is None else
               f"stage {job.stage + 1} regression")
     table = job.case.tables.get("regression")
     if table is None:
         raise w.error(None, f"method {method!r} needs a [regression] table with output = "
-                            "\"CHANNEL\" and " + ("terms = [...]" if method == "least_squares"
+                            "\"CHANNEL\" and " + ("terms = [...]" if kind == "least_squares"
                                                   else "pool = { families = [...], variables "
                                                        "= {...}, extra = [...] }"))
-    w.keys(table, _REGRESSION_KEYS[method])
+    w.keys(table, _REGRESSION_KEYS[kind])
     if "output" not in table:
         raise w.error("output", "missing: give output = \"CHANNEL\" (the dependent variable, "
                                 "e.g. \"Cn\")")
@@ -116,7 +117,7 @@ def run_least_squares(job: Job, **overrides):
 
     if job.stage is None:
         _check_unused_tables(job)
-    table, w = _regression_table(job)
+    table, w = _regression_table(job, "least_squares")
     if "terms" not in table:
         raise w.error("terms", "missing: give terms = [\"alpha\", \"q\", ...]")
     terms = list(w.strings(table["terms"], "terms"))
@@ -147,7 +148,7 @@ def run_stepwise(job: Job, **overrides):
 
     if job.stage is None:
         _check_unused_tables(job)
-    table, w = _regression_table(job)
+    table, w = _regression_table(job, "stepwise")
     pool = _pool(table, w)
     accepted = ("default_model", "colored", *StepwiseOptions.__dataclass_fields__)
     options = _options(job, accepted, overrides)
