@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from aerosid.cases import load_case, run_case
 from aerosid.cases.schema import parse_case
 from aerosid.cli import main
-from aerosid.errors import CaseFileError
+from aerosid.errors import AerosidError, CaseFileError
 from conftest import shared_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,7 +60,7 @@ BAD = [
     (_replace("tol_cost = 1e-4", "tol_cost = nan"), "[method] tol_cost", "finite"),
     (_replace("tol_cost = 1e-4", "tol_cost = inf"), "[method] tol_cost", "finite"),
     (_replace("tol_cost = 1e-4", "tol_cost = 0.0"), "[method] tol_cost", "must be positive"),
-    (_replace("max_iter = 5", "max_iter = 0"), "[method] max_iter", "at least 1"),
+    (_replace("max_iter = 5", "max_iter = -1"), "[method] max_iter", "at least 0"),
     (_replace("max_iter = 5", "max_iter = 2.5"), "[method] max_iter", "integer"),
     (_replace("CD0 = 5.67516e-3", 'CD0 = { value = "x" }'), "[parameters] CD0.value",
      "must be a number"),
@@ -83,6 +83,11 @@ BAD = [
      "path string or a table"),
     (GOOD.replace(f'files = ["{HFB}"]', "files = []"), "[data] files",
      "non-empty"),
+    (GOOD.replace(f'files = ["{HFB}"]', 'files = [{ path = "a.asc", lable = "x" }]'),
+     "[data] files[1].lable", "did you mean 'files[1].label'"),
+    (GOOD.replace(f'files = ["{HFB}"]', 'files = [{ path = "a.asc", segments = { s = [2.0, '
+                                         '1.0] } }]'),
+     "[data] files[1].segments.s", "not after t_start"),
     (_replace('preset = "fvsysid-hfb320"', 'prest = "fvsysid-hfb320"'), "[data] prest",
      "did you mean 'preset'"),
     (_replace('source = "aerosid.models.library:hfb320_longitudinal"', 'source = ":"'),
@@ -165,11 +170,23 @@ def test_adapter_errors_before_any_estimation(tmp_path):
          "[method] fixed", "[parameters]"),
         (_replace("tol_cost = 1e-4", "tol_cost = 1e-4\noptimizer = 5"),
          "[method] optimizer", "must be a string"),
+        (_replace('name = "output_error"', 'name = "filter_error"\nprocess_noise = 5'),
+         "[method] filter_error", "process_noise must be a mapping"),
+        (_replace("[initial_state]", '[[pipeline]]\nstep = "smooth"\nnames = ["q"]\n'
+                                     "bogus = 1\n[initial_state]"),
+         "[[pipeline]] step 1 (smooth)", "bogus"),
     ]
     for text, where, words in cases:
-        with pytest.raises(CaseFileError) as info:
+        with pytest.raises(AerosidError) as info:
             run_case(load_case(_write(tmp_path, text)), progress=False)
+        assert str(info.value).startswith(str(tmp_path))
         assert where in str(info.value) and words in str(info.value), str(info.value)
+    # an estimator's own typed error gets the case file and method in front
+    path = _write(tmp_path, _replace('values = "measured"', "values = [106.0, 0.1]"))
+    with pytest.raises(AerosidError) as info:
+        run_case(load_case(path), progress=False)
+    assert str(info.value).startswith(f"{path}: [method] output_error: ")
+    assert "2 values, the model has 4 states" in str(info.value)
 
 
 def test_terms_empty_without_constant(tmp_path):
@@ -195,9 +212,10 @@ _scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
                      st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
                      st.sampled_from(["measured", "smoothed", "output_error", "x.csv",
                                       "aerosid.models.library:short_period", ":", "a:b"]))
-_values = st.recursive(_scalars, lambda inner: st.one_of(
-    st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=8), inner, max_size=4)),
-    max_leaves=12)
+_values = st.one_of(_scalars, st.lists(_scalars, max_size=4),
+                    st.dictionaries(st.text(max_size=8), _scalars, max_size=4),
+                    st.lists(st.dictionaries(st.text(max_size=8), _scalars, max_size=3),
+                             max_size=3))
 _KEYS = {
     "": ["name", "output", "description", "data", "model", "parameters", "initial_state",
          "biases", "method", "validation", "regression", "bogus"],
@@ -233,9 +251,7 @@ def _mutated(draw):
     return doc
 
 
-@settings(max_examples=_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(doc=_mutated())
-def test_fuzzed_case_documents_parse_or_raise_case_file_error(doc):
+def _check_document(doc) -> None:
     path = Path("/nonexistent/case.toml")
     try:
         case = parse_case(doc, path)
@@ -249,6 +265,12 @@ def test_fuzzed_case_documents_parse_or_raise_case_file_error(doc):
             assert case.method.options[key] > 0 and math.isfinite(case.method.options[key])
 
 
+@settings(max_examples=_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(doc=_mutated())
+def test_fuzzed_case_documents_parse_or_raise_case_file_error(doc):
+    _check_document(doc)
+
+
 @settings(max_examples=_EXAMPLES, deadline=None)
 @given(data=st.binary(max_size=200) | st.text(max_size=200).map(str.encode))
 def test_fuzzed_case_bytes_raise_only_case_file_error(tmp_path_factory, data):
@@ -258,3 +280,22 @@ def test_fuzzed_case_bytes_raise_only_case_file_error(tmp_path_factory, data):
         load_case(path)
     except CaseFileError as exc:
         assert str(exc).startswith(f"{path}")
+
+
+def test_modes_of_a_least_squares_result_is_a_typed_error(tmp_path, capsys):
+    shared_file("sidpac/totter_f1_017_data.mat")
+    case = ROOT / "examples" / "twin_otter_cn_least_squares.toml"
+    assert main(["run", str(case), "--quiet", "--no-report", "--output", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert main(["modes", str(tmp_path / "result.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs a [model] table" in err
+
+
+@pytest.mark.slow
+@settings(max_examples=20 * _EXAMPLES, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(doc=_mutated())
+def test_fuzzed_case_documents_many(doc):
+    """The fuzz above with twenty times the examples (slow run)."""
+    _check_document(doc)
