@@ -289,7 +289,7 @@ def test_modes_of_a_least_squares_result_is_a_typed_error(tmp_path, capsys):
     capsys.readouterr()
     assert main(["modes", str(tmp_path / "result.json")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "needs a [model] table" in err
+    assert err.count("\n") == 1 and "no state-space model (no [model] table)" in err
 
 
 @pytest.mark.slow
