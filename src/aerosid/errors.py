@@ -14,6 +14,7 @@ __all__ = [
     "CaseFileError",
     "ChannelError",
     "DataFileError",
+    "DependencyError",
     "EstimationError",
     "ModelError",
     "OptionError",
@@ -65,3 +66,7 @@ class CaseFileError(AerosidError):
 
 class OptionError(AerosidError, ValueError):
     """A keyword option has an invalid value or does not apply to this call."""
+
+
+class DependencyError(AerosidError, ImportError):
+    """An optional dependency this call needs is not installed (the message names the extra)."""

@@ -5,7 +5,11 @@ preset) and returns one :class:`~aerosid.data.FlightData` in SI units and
 radians, each channel keeping its source unit and name. The individual readers
 are :func:`read_ascii` (column ASCII, headerless or with the FVSysID header),
 :func:`read_mat` (MATLAB: one matrix, SIDPAC ``fdata``, or named arrays) and
-:func:`read_csv`. Known layouts are named presets (:data:`PRESETS`):
+:func:`read_csv`. Flight-controller logs (PX4 ULog ``.ulg``, ArduPilot DataFlash
+``.bin``) are read by :func:`read_ulog` and :func:`read_dataflash` into a
+:class:`FlightLog` of asynchronous topics (standard channels, raw ``topic.field``
+access; :func:`aerosid.preprocess.align` puts them on one time base). Known
+layouts are named presets (:data:`PRESETS`):
 ``'fvsysid-hfb320'``, ``'fvsysid-attas'``, ``'sidpac-standard'``.
 
 Examples
@@ -25,20 +29,28 @@ from aerosid.data import FlightData
 from aerosid.errors import DataFileError, OptionError, PresetError
 from aerosid.io._common import ChannelMap, check_path
 from aerosid.io.ascii import read_ascii
+from aerosid.io.dataflash import read_dataflash
 from aerosid.io.delimited import read_csv
+from aerosid.io.flightlog import FlightLog, Series, Topic
 from aerosid.io.matlab import read_mat
 from aerosid.io.presets import PRESETS, Column, Derived, Preset, get_preset
+from aerosid.io.ulog import read_ulog
 
 __all__ = [
     "PRESETS",
     "Column",
     "Derived",
+    "FlightLog",
     "Preset",
+    "Series",
+    "Topic",
     "get_preset",
     "read",
     "read_ascii",
     "read_csv",
+    "read_dataflash",
     "read_mat",
+    "read_ulog",
 ]
 
 # file extension -> reader format
@@ -46,7 +58,10 @@ _EXTENSIONS: Mapping[str, str] = {
     ".asc": "ascii", ".txt": "ascii", ".dat": "ascii", ".out": "ascii",
     ".csv": "csv", ".tsv": "tsv",
     ".mat": "mat",
+    ".ulg": "ulog",
+    ".bin": "dataflash",
 }
+_LOG_READERS = {"ulog": read_ulog, "dataflash": read_dataflash}
 
 
 def _format_of(path: Path) -> str:
@@ -54,8 +69,11 @@ def _format_of(path: Path) -> str:
     if fmt is not None:
         return fmt
     with open(path, "rb") as fh:
-        if fh.read(6) == b"MATLAB":
-            return "mat"
+        head = fh.read(7)
+    if head[:6] == b"MATLAB":
+        return "mat"
+    if head == b"ULog\x01\x12\x35":
+        return "ulog"
     raise DataFileError(
         f"{path}: unknown file type {path.suffix!r}; known extensions: "
         f"{', '.join(sorted(_EXTENSIONS))}"
@@ -70,13 +88,19 @@ def read(
     units: Mapping[str, str] | None = None,
     allow_nonfinite: bool = False,
     variable: str | None = None,
-) -> FlightData:
+) -> FlightData | FlightLog:
     """Read one flight-data file into a :class:`~aerosid.data.FlightData`.
+
+    A flight-controller log (``.ulg`` PX4 ULog via pyulog, ``.bin`` ArduPilot
+    DataFlash via pymavlink, the extra ``[mavlink]``) is returned as a
+    :class:`FlightLog` instead: topics on their own time stamps, never
+    resampled; put them on one time base with :func:`aerosid.preprocess.align`.
 
     Parameters
     ----------
     path : str or Path
-        ``.asc``/``.txt``/``.dat`` (column ASCII), ``.csv``/``.tsv``, ``.mat``.
+        ``.asc``/``.txt``/``.dat`` (column ASCII), ``.csv``/``.tsv``, ``.mat``,
+        ``.ulg``, ``.bin``.
     preset : str or Preset, optional
         Named layout: ``'fvsysid-hfb320'``, ``'fvsysid-attas'``, ``'sidpac-standard'``.
     channel_map : mapping, optional
@@ -91,7 +115,7 @@ def read(
 
     Returns
     -------
-    FlightData
+    FlightData or FlightLog
         SI units and radians; ``metadata['source']`` is the file.
 
     Raises
@@ -102,6 +126,13 @@ def read(
     path = check_path(path)
     preset_obj = None if preset is None else get_preset(preset)
     fmt = _format_of(path)
+    if fmt in _LOG_READERS:
+        given = [k for k, v in (("preset", preset), ("channel_map", channel_map),
+                                ("units", units), ("variable", variable)) if v is not None]
+        if given:
+            raise OptionError(f"{path}: {', '.join(given)} do not apply to flight-controller "
+                              "logs (their topic maps give names and units)")
+        return _LOG_READERS[fmt](path)
     if variable is not None and fmt != "mat":
         raise OptionError(f"{path}: variable={variable!r} applies to .mat files only")
     if preset_obj is not None and preset_obj.kind == "sidpac" and fmt != "mat":
