@@ -5,6 +5,8 @@ its unit, minimum, maximum and NaN count (a ``rich`` table), or with ``--json``
 one JSON object ``{"file", "n_samples", "dt", "duration", "t_start", "t_end",
 "channels": {name: {"unit", "source_unit", "min", "max", "nan"}}}``. ``--plot``
 writes a PNG of all channels. NaN/inf values are kept (and counted), not refused.
+Flight-controller logs (``.ulg``, ``.bin``) list their topics, standard channels
+and proposed segments instead (:mod:`aerosid.cli._flightlog`).
 """
 
 from __future__ import annotations
@@ -70,8 +72,10 @@ def _print_table(summary: dict) -> None:
 
 def run(args) -> int:
     """Execute ``aerosid inspect`` for parsed ``args``; returns the exit status."""
-    from aerosid.io import read
+    from aerosid.io import is_flight_log, read
 
+    if is_flight_log(args.file):
+        return _run_log(args, read(args.file))
     data = read(args.file, preset=args.preset, allow_nonfinite=True)
     summary = summarise(data)
     if args.plot:
@@ -87,13 +91,31 @@ def run(args) -> int:
     return 0
 
 
+def _run_log(args, log) -> int:
+    from aerosid.cli._flightlog import log_summary, print_log_summary
+
+    summary, data, segments = log_summary(log)
+    if args.plot:
+        from aerosid.report.flightlog import plot_log
+
+        plot_log(data, segments, args.plot)
+    if args.json:
+        print(json.dumps(summary, allow_nan=False))
+    else:
+        print_log_summary(summary)
+        if args.plot:
+            print(f"plot written to {args.plot}")
+    return 0
+
+
 def register(subparsers) -> None:
     """Add the ``inspect`` sub-command to ``subparsers``."""
     p = subparsers.add_parser(
         "inspect", help="summarise a flight-data file",
         description="Samples, sample interval, duration and per-channel unit, min, max, NaN.",
     )
-    p.add_argument("file", help="data file (.asc, .txt, .dat, .csv, .mat)")
+    p.add_argument("file", help="data file (.asc, .txt, .dat, .csv, .mat) or flight log "
+                   "(.ulg PX4, .bin ArduPilot)")
     p.add_argument("--preset", help="named layout: fvsysid-hfb320, fvsysid-attas, "
                    "sidpac-standard")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -45,6 +45,7 @@ __all__ = [
     "Series",
     "Topic",
     "get_preset",
+    "is_flight_log",
     "read",
     "read_ascii",
     "read_csv",
@@ -78,6 +79,11 @@ def _format_of(path: Path) -> str:
         f"{path}: unknown file type {path.suffix!r}; known extensions: "
         f"{', '.join(sorted(_EXTENSIONS))}"
     )
+
+
+def is_flight_log(path) -> bool:
+    """True when :func:`read` returns a :class:`FlightLog` for ``path`` (.ulg, .bin)."""
+    return _format_of(check_path(path)) in _LOG_READERS
 
 
 def read(
