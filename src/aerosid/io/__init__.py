@@ -94,6 +94,7 @@ def read(
     units: Mapping[str, str] | None = None,
     allow_nonfinite: bool = False,
     variable: str | None = None,
+    topics=None,
 ) -> FlightData | FlightLog:
     """Read one flight-data file into a :class:`~aerosid.data.FlightData`.
 
@@ -118,6 +119,9 @@ def read(
         Keep NaN/inf channel values (for later gap handling) instead of raising.
     variable : str, optional
         MATLAB variable holding the matrix (``.mat`` only).
+    topics : sequence of str or 'standard', optional
+        PX4 ULog only: parse just these topics (``'standard'``: those of the
+        standard-channel map), faster on large logs.
 
     Returns
     -------
@@ -138,7 +142,13 @@ def read(
         if given:
             raise OptionError(f"{path}: {', '.join(given)} do not apply to flight-controller "
                               "logs (their topic maps give names and units)")
+        if topics is not None:
+            if fmt != "ulog":
+                raise OptionError(f"{path}: topics= applies to PX4 ULog files only")
+            return read_ulog(path, topics=topics)
         return _LOG_READERS[fmt](path)
+    if topics is not None:
+        raise OptionError(f"{path}: topics= applies to PX4 ULog files only")
     if variable is not None and fmt != "mat":
         raise OptionError(f"{path}: variable={variable!r} applies to .mat files only")
     if preset_obj is not None and preset_obj.kind == "sidpac" and fmt != "mat":

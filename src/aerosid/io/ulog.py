@@ -10,10 +10,12 @@ the topic map (:mod:`aerosid.io.topics`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
-from aerosid.errors import DataFileError
+from aerosid.errors import DataFileError, OptionError
 from aerosid.io.flightlog import FlightLog, Topic
+from aerosid.io.topics import PX4_CHANNELS
 
 __all__ = ["px4_version", "read_ulog"]
 
@@ -26,12 +28,16 @@ def px4_version(info) -> tuple[int, int, int] | None:
     return (rel >> 24) & 0xFF, (rel >> 16) & 0xFF, (rel >> 8) & 0xFF
 
 
-def read_ulog(path) -> FlightLog:
+def read_ulog(path, *, topics: Sequence[str] | str | None = None) -> FlightLog:
     """Read a PX4 ULog file.
 
     Parameters
     ----------
     path : str or Path
+    topics : sequence of str or 'standard', optional
+        Parse only these topics (pyulog's message filter: faster on large logs);
+        ``'standard'`` = the topics of the standard-channel map
+        (:data:`~aerosid.io.topics.PX4_CHANNELS`). Default: all.
 
     Returns
     -------
@@ -49,8 +55,13 @@ def read_ulog(path) -> FlightLog:
     from pyulog import ULog
 
     path = Path(path)
+    if topics == "standard":
+        topics = sorted({src.topic for c in PX4_CHANNELS for src in c.sources})
+    elif isinstance(topics, str):
+        raise OptionError(f"{path}: topics must be a list of topic names or 'standard', "
+                          f"got {topics!r}")
     try:
-        ulog = ULog(str(path))
+        ulog = ULog(str(path), None if topics is None else list(topics))
     except Exception as exc:  # pyulog raises bare exceptions on corrupt files
         raise DataFileError(f"{path}: not a readable PX4 ULog file ({exc})") from None
     t0 = int(ulog.start_timestamp)
