@@ -66,15 +66,16 @@ _LOG_READERS = {"ulog": read_ulog, "dataflash": read_dataflash}
 
 
 def _format_of(path: Path) -> str:
-    fmt = _EXTENSIONS.get(path.suffix.lower())
-    if fmt is not None:
-        return fmt
+    """Reader format: the file's magic bytes (MATLAB, ULog) first, then its extension."""
     with open(path, "rb") as fh:
         head = fh.read(7)
     if head[:6] == b"MATLAB":
         return "mat"
     if head == b"ULog\x01\x12\x35":
         return "ulog"
+    fmt = _EXTENSIONS.get(path.suffix.lower())
+    if fmt is not None:
+        return fmt
     raise DataFileError(
         f"{path}: unknown file type {path.suffix!r}; known extensions: "
         f"{', '.join(sorted(_EXTENSIONS))}"

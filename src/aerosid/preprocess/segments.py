@@ -100,11 +100,12 @@ def detect_excitation(
     inputs: Sequence[str] = ("da", "de", "dr"),
     *,
     window: float = 0.5,
-    trim_window: float = 4.0,
+    trim_window: float = 10.0,
     background: float = 20.0,
     threshold: float = 4.0,
     min_duration: float = 1.0,
     pad: float = 0.5,
+    merge_gap: float = 2.0,
     floor: float = 0.01,
 ) -> list[Segment]:
     """Propose excitation manoeuvres: input energy above its surrounding level.
@@ -115,8 +116,8 @@ def detect_excitation(
     ``floor`` times the largest energy of that input (so that sensor noise on an
     otherwise constant input is not proposed). Samples
     with E > ``threshold`` · L form candidate intervals, which are padded by
-    ``pad``, merged when they overlap (over all inputs) and kept when at least
-    ``min_duration`` long.
+    ``pad``, merged when they overlap or are less than ``merge_gap`` apart (over
+    all inputs) and kept when at least ``min_duration`` long.
 
     Parameters
     ----------
@@ -125,7 +126,7 @@ def detect_excitation(
     inputs : sequence of str
         Input channels searched; those absent from ``data`` are skipped (at least
         one must be present).
-    window, trim_window, background, min_duration, pad : float
+    window, trim_window, background, min_duration, pad, merge_gap : float
         [s].
     threshold : float
         Energy ratio.
@@ -167,6 +168,9 @@ def detect_excitation(
     grow = int(round(pad / dt))
     if grow:
         active = uniform_filter1d(active.astype(float), 2 * grow + 1, mode="constant") > 0
+    for i, j in _runs(~active):
+        if 0 < i and j < t.size - 1 and t[j] - t[i] < merge_gap:
+            active[i:j + 1] = True
     out = []
     for i, j in _runs(active):
         if t[j] - t[i] < min_duration:
