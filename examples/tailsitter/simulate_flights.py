@@ -21,6 +21,7 @@ Run ``python examples/tailsitter/simulate_flights.py [OUT_DIR]`` to write
 
 from __future__ import annotations
 
+import functools
 import sys
 from pathlib import Path
 
@@ -68,8 +69,15 @@ def trim_point(V: float = V0):
     return {**x, "da": u["da"], "de": u["de"], "dt": u_m / k["V_bat"], "Omega": u["Omega"]}
 
 
+@functools.cache
+def _flyer():
+    """(trim point, jitted flight function), built once per process."""
+    plant, tr = tailsitter(), trim_point()
+    return tr, jax.jit(functools.partial(_fly, plant, tr))
+
+
 def _fly(plant, tr: dict, t, excitation, V_bat):
-    """Integrate the plant under a sampled pilot (one compiled ``lax.scan``).
+    """Integrate the plant under a sampled pilot (one ``lax.scan``).
 
     The pilot (roll, pitch and airspeed hold) computes the command of sample
     k + 1 from the state at sample k (a one-sample computation delay), so the
@@ -97,7 +105,7 @@ def _fly(plant, tr: dict, t, excitation, V_bat):
     x0 = jnp.array([tr.get(s, 0.0) for s in plant.states])
     c0 = jnp.array([tr["da"], tr["de"], 0.0, tr["dt"], V_bat[0]])
     _, (_, c, y) = jax.lax.scan(step, (x0, c0), jnp.arange(t.size - 1))
-    return np.asarray(c), np.asarray(y)
+    return c, y
 
 
 def simulate_flight(seed: int, *, duration: float = 24.0, pitch_start: float = 2.0,
@@ -105,15 +113,15 @@ def simulate_flight(seed: int, *, duration: float = 24.0, pitch_start: float = 2
                     step_time: float = 0.5) -> FlightData:
     """One seeded flight (see the module docstring); time step 11 ms (τ_a = 3 steps)."""
     rng = np.random.default_rng(seed)
-    tr = trim_point()
-    plant = tailsitter()
+    tr, fly = _flyer()
     t = np.arange(0.0, duration + 5 * DT, DT)
     excitation = np.column_stack([
         three_two_one_one(step_time, amplitude=amplitude, t_start=roll_start)(t),
         three_two_one_one(step_time, amplitude=amplitude, t_start=pitch_start)(t)])
     V_bat = TABLE2["V_bat"] - 0.002 * t                      # slowly discharging
-    c, y = _fly(plant, tr, jnp.asarray(t), jnp.asarray(excitation), jnp.asarray(V_bat))
-    out = dict(zip(plant.outputs, y.T, strict=True))
+    c, y = (np.asarray(a) for a in fly(jnp.asarray(t), jnp.asarray(excitation),
+                                        jnp.asarray(V_bat)))
+    out = dict(zip(tailsitter().outputs, y.T, strict=True))
     n = int(round(duration / DT)) + 1                        # samples kept
     tk = t[:n]
     chans = {}

@@ -56,6 +56,7 @@ _LAZY = {
     "propose_sample_rate": "aerosid.preprocess",
     "decimate": "aerosid.preprocess",
     "resample": "aerosid.preprocess",
+    "align": "aerosid.preprocess",
     # design and analysis
     "doublet": "aerosid.design",
     "three_two_one_one": "aerosid.design",

@@ -8,8 +8,14 @@ resampling (:mod:`~aerosid.preprocess.spectra`, :mod:`~aerosid.preprocess.resamp
 Every function takes plain arrays ``time`` (uniform, [s]) and ``values`` of shape
 (n,) or (n, m); the ``*_channels`` conveniences take a :class:`~aerosid.FlightData`
 and return a new one. Nothing here shifts a signal in time.
+
+Flight logs: :func:`align` puts a :class:`~aerosid.io.FlightLog`'s topics on one
+time base (:mod:`~aerosid.preprocess.align`); :mod:`~aerosid.preprocess.kinematics`
+converts attitude representations, frames and air data; :mod:`~aerosid.preprocess.segments`
+cuts records into time windows, mode runs and proposed excitation manoeuvres.
 """
 
+from aerosid.preprocess.align import align
 from aerosid.preprocess.differentiation import (
     METHODS,
     CentralDifference,
@@ -29,7 +35,14 @@ from aerosid.preprocess.filters import (
     moving_average,
     zero_phase_filter,
 )
+from aerosid.preprocess.kinematics import add_kinematics
 from aerosid.preprocess.resampling import ANTI_ALIAS, decimate, resample
+from aerosid.preprocess.segments import (
+    Segment,
+    detect_excitation,
+    segments_by_value,
+    time_window,
+)
 from aerosid.preprocess.smoothing import (
     NOISE_FLOORS,
     FourierSmoother,
@@ -62,8 +75,12 @@ __all__ = [
     "PowerSpectrum",
     "RateProposal",
     "SavitzkyGolay",
+    "Segment",
     "SymmetricFIR",
+    "add_kinematics",
+    "align",
     "decimate",
+    "detect_excitation",
     "differentiate",
     "differentiate_channels",
     "filter_channels",
@@ -73,7 +90,9 @@ __all__ = [
     "propose_sample_rate",
     "psd",
     "resample",
+    "segments_by_value",
     "significant_frequency",
     "smooth_channels",
+    "time_window",
     "zero_phase_filter",
 ]

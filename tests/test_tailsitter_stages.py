@@ -1,0 +1,82 @@
+"""The UAV study's staged output error on simulated tail-sitter flights (examples/tailsitter):
+seeded, every estimate within 3 Cramér–Rao bounds of the truth; the full 7 stages and a
+Monte-Carlo check of the bounds are slow."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aerosid.models.tailsitter import COEFFICIENTS
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "tailsitter"
+sys.path.insert(0, str(EXAMPLE))
+
+import simulate_flights as sf  # noqa: E402
+import stages as st  # noqa: E402
+
+START = {n: 1.1 * v for n, v in COEFFICIENTS.items()}      # 10 % off the truth
+
+
+@pytest.fixture(scope="module")
+def flight():
+    return st.prepare(sf.simulate_flight(1))
+
+
+@pytest.fixture(scope="module")
+def models():
+    return {}
+
+
+def _model(models, stage):
+    if stage.number not in models:
+        models[stage.number] = st.stage_model(stage)
+    return models[stage.number]
+
+
+def test_simulated_flight_is_the_studys_setup(flight):
+    assert flight.dt == pytest.approx(0.011)
+    # the logged commands lead the servo inputs by tau_a = 33 ms (3 samples)
+    np.testing.assert_array_equal(flight["de_cmd"][3:], flight["de"][:-3])
+    assert 14.5 < flight["V"].mean() < 15.5 and np.ptp(flight["q"]) > 0.3
+
+
+@pytest.mark.parametrize("number", [1, 4])
+def test_longitudinal_stage_within_three_bounds(flight, models, number):
+    """Stage 1 (CL from the α dynamics, output a_z) and stage 4 (Cm from the q dynamics)."""
+    stage = st.STAGES[number - 1]
+    values = dict(COEFFICIENTS, **{n: START[n] for n in stage.free})
+    r = st.run_stage(stage, flight, values, model=_model(models, stage))
+    assert r.status.name == "CONVERGED"
+    for n in stage.free:
+        assert abs(r.values[n] - COEFFICIENTS[n]) < 3 * r.std[n], n
+
+
+@pytest.mark.slow
+def test_seven_stages_within_three_bounds(flight, models):
+    for s in st.STAGES:
+        _model(models, s)
+    staged = st.run_stages(flight, start=START, passes=2, models=models)
+    std = staged.std()
+    z = {n: (staged.values[n] - COEFFICIENTS[n]) / std[n] for n in std}
+    assert all(abs(v) < 3 for v in z.values()), z
+    fits = st.stage_fits(staged, flight, models=models)
+    assert all(f > 20 for f in fits.values()), fits
+
+
+@pytest.mark.slow
+def test_monte_carlo_bounds_of_stage_4(models):
+    """The spread of stage-4 estimates over seeds matches the Cramér–Rao bounds."""
+    stage = st.STAGES[3]
+    model = _model(models, stage)
+    est, bounds = [], []
+    for seed in range(10, 20):
+        data = st.prepare(sf.simulate_flight(seed))
+        r = st.run_stage(stage, data, dict(COEFFICIENTS), model=model)
+        est.append([r.values[n] for n in stage.free])
+        bounds.append([r.std[n] for n in stage.free])
+    ratio = np.std(est, axis=0, ddof=1) / np.mean(bounds, axis=0)
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), dict(zip(stage.free, ratio, strict=True))
