@@ -114,7 +114,7 @@ def simulate_flight(seed: int, *, duration: float = 24.0, pitch_start: float = 2
     """One seeded flight (see the module docstring); time step 11 ms (τ_a = 3 steps)."""
     rng = np.random.default_rng(seed)
     tr, fly = _flyer()
-    t = np.arange(0.0, duration + 5 * DT, DT)
+    t = np.arange(0.0, duration + TABLE2["tau_a"] + 3 * DT, DT)
     excitation = np.column_stack([
         three_two_one_one(step_time, amplitude=amplitude, t_start=roll_start)(t),
         three_two_one_one(step_time, amplitude=amplitude, t_start=pitch_start)(t)])
@@ -123,10 +123,11 @@ def simulate_flight(seed: int, *, duration: float = 24.0, pitch_start: float = 2
                                         jnp.asarray(V_bat)))
     out = dict(zip(tailsitter().outputs, y.T, strict=True))
     n = int(round(duration / DT)) + 1                        # samples kept
+    lead = int(round(TABLE2["tau_a"] / DT))                  # tau_a in whole samples
     tk = t[:n]
     chans = {}
-    for i, name in enumerate(("da", "de", "dr")):   # logged tau_a = 3 DT before the servo
-        chans[name] = c[3:n + 3, i]
+    for i, name in enumerate(("da", "de", "dr")):   # logged tau_a before the servo sees them
+        chans[name] = c[lead:n + lead, i]
     chans["dt"] = c[:n, 3]
     chans["V_bat"] = V_bat[:n] + NOISE["V_bat"] * rng.standard_normal(n)
     for name in LOGGED:
