@@ -75,7 +75,7 @@ def run(args) -> int:
     from aerosid.io import is_flight_log, read
 
     if is_flight_log(args.file):
-        return _run_log(args, read(args.file))
+        return _run_log(args, read(args.file, preset=args.preset))
     data = read(args.file, preset=args.preset, allow_nonfinite=True)
     summary = summarise(data)
     if args.plot:

@@ -141,8 +141,9 @@ def read(
         given = [k for k, v in (("preset", preset), ("channel_map", channel_map),
                                 ("units", units), ("variable", variable)) if v is not None]
         if given:
-            raise OptionError(f"{path}: {', '.join(given)} do not apply to flight-controller "
-                              "logs (their topic maps give names and units)")
+            raise OptionError(f"{path}: {', '.join(given)} {'does' if len(given) == 1 else 'do'} "
+                              "not apply to flight-controller logs (their topic maps give "
+                              "names and units)")
         if topics is not None:
             if fmt != "ulog":
                 raise OptionError(f"{path}: topics= applies to PX4 ULog files only")
