@@ -12,9 +12,9 @@ below ``min_r_squared``) is not kinematically consistent (wind, turbulence,
 cross-coupling, bad sensors) and should not be used for estimation (airship
 study, appendix C.2.3; Jategaonkar 2015, ch. 10; Klein & Morelli 2006, ch. 10).
 
-:func:`compatibility_check` is the front door, :func:`corrected_data` returns the
-cleaned data set (instrument errors removed, optionally moved to the CG) and
-:func:`run_compatibility` runs a case file with ``[method] name = "compatibility"``.
+:func:`compatibility_check` is the front door and :func:`corrected_data` returns the
+cleaned data set (instrument errors removed, optionally moved to the CG); case files
+with ``[method] name = "compatibility"`` run through :mod:`aerosid.cases.methods.compatibility`.
 
 Integrators
 -----------
@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from aerosid.data import FlightData
-from aerosid.errors import CaseFileError, ChannelError, EstimationError
+from aerosid.errors import ChannelError, EstimationError
 from aerosid.estimation.output_error import output_error
 from aerosid.estimation.results import EstimationResult
 from aerosid.models.kinematics import (
@@ -55,14 +55,15 @@ __all__ = [
     "compatibility_check",
     "corrected_data",
     "initial_kinematic_state",
-    "run_compatibility",
 ]
 
-#: instrument errors estimated by default (SIDPAC ``dcmp_psel`` for the longitudinal case)
+#: instrument errors estimated by default per model variant (SIDPAC ``dcmp_psel`` for the
+#: longitudinal case); True/False: longitudinal/full, as the ``longitudinal`` flag
 DEFAULT_ESTIMATES = {
     True: ("ax_bias", "az_bias", "q_bias", "alpha_scale", "theta_scale"),
     False: ("ax_bias", "ay_bias", "az_bias", "p_bias", "q_bias", "r_bias",
             "alpha_scale", "beta_scale"),
+    "lateral": ("ay_bias", "p_bias", "q_bias", "r_bias", "beta_scale"),
 }
 
 #: standard names the check looks up in the data (through ``channels``)
@@ -71,11 +72,11 @@ SIGNALS = ("ax", "ay", "az", "p", "q", "r", "pdot", "qdot", "rdot",
 
 
 @functools.lru_cache(maxsize=32)
-def _model(longitudinal, lateral_inputs, altitude, wind, positions, g):
+def _model(longitudinal, lateral, lateral_inputs, altitude, wind, positions, g):
     """One model object per structure, so its compiled simulation is reused across checks."""
     return flight_path_reconstruction(
-        longitudinal=longitudinal, lateral_inputs=lateral_inputs, altitude=altitude, wind=wind,
-        positions=dict(positions), g=g)
+        longitudinal=longitudinal, lateral=lateral, lateral_inputs=lateral_inputs,
+        altitude=altitude, wind=wind, positions=dict(positions), g=g)
 
 
 # ----------------------------------------------------------------------------- data
@@ -113,6 +114,13 @@ def _prepare(data: FlightData, model, channels, derivative_method, k) -> FlightD
             V = _require(data, channels, "V", "airspeed (for v = V sin beta)", k)
             beta = _require(data, channels, "beta", "sideslip (or v)", k)
             cols["v"] = V * np.sin(beta)
+        elif name in ("u", "w"):  # measured pseudo-inputs of the lateral variant
+            V = _require(data, channels, "V", f"airspeed (for {name} from V, alpha)", k)
+            alpha = _require(data, channels, "alpha", f"angle of attack (or {name})", k)
+            beta_ch = _resolve(data, channels, "beta")
+            beta = np.asarray(data[beta_ch], dtype=float) if beta_ch else np.zeros_like(V)
+            u, _, w = _body_velocity(V, alpha, beta)
+            cols[name] = u if name == "u" else w
         elif name in ("pdot", "qdot", "rdot"):
             from aerosid.preprocess import differentiate
 
@@ -261,6 +269,7 @@ def compatibility_check(
     data,
     *,
     longitudinal: bool = True,
+    lateral: bool = False,
     estimate: Sequence[str] | None = None,
     channels: Mapping[str, str] | None = None,
     model=None,
@@ -296,15 +305,23 @@ def compatibility_check(
         longitudinal model takes v from a channel ``v`` or as V sin β.
     longitudinal : bool, default True
         States u, w, θ and outputs V, α, θ; False: the full six-state model.
+    lateral : bool, default False
+        The lateral-only variant (states v, φ, ψ, outputs β, φ, ψ; u, w from the
+        measured V, α, β and θ measured, so air-data errors enter through them:
+        fit with the full model when β is large); overrides ``longitudinal``.
     estimate : sequence of str, optional
         Free instrument errors (model parameter names: ``ax_bias``, ``q_bias``,
-        ``alpha_scale``, ``V_bias``, ``wind_N`` …); default :data:`DEFAULT_ESTIMATES`.
+        ``alpha_scale``, ``V_bias``, ``wind_N`` …); default :data:`DEFAULT_ESTIMATES`
+        for the library model (required with a user's model).
     channels : mapping, optional
         Standard name (ax, …, pdot, qdot, rdot, v, h) -> data channel.
     model : Model, optional
         A prebuilt :func:`~aerosid.models.kinematics.flight_path_reconstruction`
-        model; otherwise one is built from ``longitudinal``, ``lateral_inputs``,
-        ``altitude``, ``wind``, ``positions``, ``g``.
+        model, or a user's kinematic model whose inputs and outputs carry the
+        standard names below (its states: u, v, w, φ, θ, ψ, h or channels of the
+        same names for the initial state); otherwise one is built from
+        ``longitudinal``, ``lateral``, ``lateral_inputs``, ``altitude``, ``wind``,
+        ``positions``, ``g``.
     lateral_inputs, altitude, wind, positions, g
         See :func:`~aerosid.models.kinematics.flight_path_reconstruction`. With an
         accelerometer position the rate derivatives come from channels
@@ -364,13 +381,21 @@ def compatibility_check(
         from aerosid.atmosphere import G0
 
         pos = tuple(sorted((k, tuple(float(c) for c in v)) for k, v in (positions or {}).items()))
-        model = _model(bool(longitudinal), bool(lateral_inputs), bool(altitude), bool(wind), pos,
-                       float(G0 if g is None else g))
+        model = _model(bool(longitudinal) and not lateral, bool(lateral), bool(lateral_inputs),
+                       bool(altitude), bool(wind), pos, float(G0 if g is None else g))
     elif model.metadata.get("kind") != "flight_path_reconstruction":
-        raise EstimationError("compatibility_check: model must come from "
-                              "aerosid.models.kinematics.flight_path_reconstruction")
-    longitudinal = bool(model.metadata["longitudinal"])
-    estimate = tuple(DEFAULT_ESTIMATES[longitudinal] if estimate is None else estimate)
+        foreign = sorted((set(model.inputs) | set(model.outputs)) - set(SIGNALS) - {"u", "w"})
+        if foreign:
+            raise EstimationError(
+                f"compatibility_check: model {model.name} has inputs/outputs {foreign} that "
+                f"are not standard signal names ({', '.join(SIGNALS)}, u, w); rename them")
+        if estimate is None:
+            raise EstimationError(f"compatibility_check: name the instrument errors of model "
+                                  f"{model.name} to estimate (estimate=[...])")
+    if estimate is None:
+        md = model.metadata
+        estimate = DEFAULT_ESTIMATES["lateral" if md.get("lateral") else bool(md["longitudinal"])]
+    estimate = tuple(estimate)
     names = set(model.parameter_names)
     bad = sorted((set(estimate) | set(parameters or {})) - names)
     if bad:
@@ -530,57 +555,4 @@ def corrected_data(data: FlightData, result, *, channels: Mapping[str, str] | No
                                f"compatibility corrections ({errs})"
                                + (", moved to the CG" if to_cg else ""))
     return FlightData(out.time, out.values, out.channels, md_out, out.allow_nonfinite)
-
-
-# ----------------------------------------------------------------------------- case files
-_CASE_KEYS = {"estimate", "channels", "x0", "x0_cutoff_hz", "scale_reference",
-              "derivative_method", "input_delay", "output_delay", "integrator", "optimizer",
-              "max_iter", "tol_cost", "tol_param", "min_r_squared"}
-
-
-def case_check(case, **overrides) -> tuple[CompatibilityResult, list[FlightData], dict]:
-    """Run a case file's compatibility check; returns (result, data, channel map)."""
-    from aerosid.io.case import load_model, read_case_data
-
-    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
-    if model.metadata.get("kind") != "flight_path_reconstruction":
-        raise CaseFileError(f"{case.path}: [method] compatibility needs [model] source = "
-                            "\"aerosid.models.kinematics:flight_path_reconstruction\"")
-    options = dict(case.method_options)
-    unknown = sorted(set(options) - _CASE_KEYS)
-    if unknown:
-        raise CaseFileError(f"{case.path}: [method] compatibility does not accept {unknown}; "
-                            f"accepted options: {sorted(_CASE_KEYS)}")
-    channels = {**dict(case.inputs), **dict(case.outputs), **dict(options.pop("channels", {}))}
-    values, fixed_x0 = {}, {}
-    for name, spec in case.parameters.items():
-        if isinstance(spec, Mapping):
-            values[name] = float(spec.get("value", 0.0))
-        else:
-            values[name] = float(spec)
-    table = dict(case.initial_state)
-    unknown = sorted(set(table) - {"values", "free"})
-    if unknown:
-        raise CaseFileError(f"{case.path}: [initial_state] has unknown keys {unknown}")
-    if "values" in table:
-        vals = table["values"]
-        fixed_x0 = vals if isinstance(vals, str | Mapping) else dict(
-            zip(model.states, [float(v) for v in vals], strict=True))
-    data = read_case_data(case.data)
-    kw = dict(options)
-    kw.update(overrides)
-    result = compatibility_check(
-        data, model=model, channels=channels, parameters=values,
-        x0=fixed_x0 or kw.pop("x0", "smoothed"), x0_free=table.get("free", True), **kw)
-    return result, data, channels
-
-
-def run_compatibility(case, **overrides) -> EstimationResult:
-    """Run a case whose method is ``compatibility`` (for ``aerosid run``).
-
-    Returns the estimation result; R², fit and the plausibility verdict are in
-    its ``extras``. ``aerosid compat`` also writes the cleaned data set.
-    """
-    result, _, _ = case_check(case, **overrides)
-    return result.estimation
 

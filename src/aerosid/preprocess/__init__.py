@@ -2,7 +2,8 @@
 
 Zero-phase filters (:mod:`~aerosid.preprocess.filters`), global Fourier smoothing
 with a Wiener filter (:mod:`~aerosid.preprocess.smoothing`), smoothed numerical
-differentiation (:mod:`~aerosid.preprocess.differentiation`), spectra and
+differentiation (:mod:`~aerosid.preprocess.differentiation`), finite Fourier
+transforms for frequency-domain estimation (:mod:`~aerosid.preprocess.fourier`), spectra and
 resampling (:mod:`~aerosid.preprocess.spectra`, :mod:`~aerosid.preprocess.resampling`).
 
 Every function takes plain arrays ``time`` (uniform, [s]) and ``values`` of shape
@@ -35,6 +36,7 @@ from aerosid.preprocess.filters import (
     moving_average,
     zero_phase_filter,
 )
+from aerosid.preprocess.fourier import RecursiveFourier, endpoint_detrend, fourier_transform
 from aerosid.preprocess.kinematics import add_kinematics
 from aerosid.preprocess.resampling import ANTI_ALIAS, decimate, resample
 from aerosid.preprocess.segments import (
@@ -73,6 +75,7 @@ __all__ = [
     "FourierSmoothResult",
     "FourierSmoother",
     "PowerSpectrum",
+    "RecursiveFourier",
     "RateProposal",
     "SavitzkyGolay",
     "Segment",
@@ -83,9 +86,11 @@ __all__ = [
     "detect_excitation",
     "differentiate",
     "differentiate_channels",
+    "endpoint_detrend",
     "filter_channels",
     "fourier_coefficients",
     "fourier_smooth",
+    "fourier_transform",
     "moving_average",
     "propose_sample_rate",
     "psd",
