@@ -85,3 +85,16 @@ def test_monte_carlo_bounds_of_stage_4(models):
         bounds.append([r.std[n] for n in stage.free])
     ratio = np.std(est, axis=0, ddof=1) / np.mean(bounds, axis=0)
     assert np.all((ratio > 0.5) & (ratio < 2.0)), dict(zip(stage.free, ratio, strict=True))
+
+
+@pytest.mark.slow
+def test_nelder_mead_stage_agrees_with_gauss_newton(flight, models):
+    """The study's optimiser (Nelder–Mead on the weighted squared errors) finds the
+    Gauss–Newton maximum-likelihood point of a one-output stage."""
+    stage = st.STAGES[0]
+    values = dict(COEFFICIENTS, **{n: START[n] for n in stage.free})
+    gn = st.run_stage(stage, flight, values, model=_model(models, stage))
+    nm = st.run_stage(stage, flight, values, model=_model(models, stage),
+                      optimizer="nelder-mead", max_iter=2000)
+    for n in stage.free:
+        assert abs(nm.values[n] - gn.values[n]) < 0.1 * gn.std[n], n
