@@ -39,6 +39,7 @@ from aerosid.errors import (  # noqa: E402
     CaseFileError,
     ChannelError,
     DataFileError,
+    DependencyError,
     EstimationError,
     ModelError,
     OptionError,
@@ -75,6 +76,7 @@ _LAZY = {
     "propose_sample_rate": "aerosid.preprocess",
     "decimate": "aerosid.preprocess",
     "resample": "aerosid.preprocess",
+    "align": "aerosid.preprocess",
     # design and analysis
     "doublet": "aerosid.design",
     "three_two_one_one": "aerosid.design",
@@ -136,6 +138,7 @@ __all__ = [
     "Channel",
     "ChannelError",
     "DataFileError",
+    "DependencyError",
     "EstimationError",
     "FlightData",
     "ModelError",

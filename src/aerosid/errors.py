@@ -15,6 +15,7 @@ __all__ = [
     "CaseFileError",
     "ChannelError",
     "DataFileError",
+    "DependencyError",
     "EstimationError",
     "ModelError",
     "OptionError",
@@ -70,3 +71,7 @@ class OptionError(AerosidError, ValueError):
 
 class BatchError(AerosidError):
     """A batch run cannot start: no items, no Dask, or an unreachable scheduler."""
+
+
+class DependencyError(AerosidError, ImportError):
+    """An optional dependency this call needs is not installed (the message names the extra)."""
