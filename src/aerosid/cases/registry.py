@@ -113,3 +113,8 @@ register_method("least_squares", f"{_M}.equation_error:run_least_squares", needs
                 tables=("regression",), description="equation-error least squares")
 register_method("stepwise", f"{_M}.equation_error:run_stepwise", needs_model=False,
                 tables=("regression",), description="automatic stepwise regression")
+register_method("fd_equation_error", f"{_M}.frequency:run_fd_equation_error", needs_model=False,
+                tables=("regression",),
+                description="frequency-domain equation error (complex least squares)")
+register_method("fd_output_error", f"{_M}.frequency:run_fd_output_error",
+                description="frequency-domain output error")

@@ -143,14 +143,20 @@ class CaseRun:
         if self.case.reference:
             record["reference"] = dict(self.case.reference)
             record["reference_comparison"] = self.reference_table()
-        b = self.colored_bounds
-        if b is not None:
-            record["colored_bounds"] = {"names": list(b.names), "std": b.std.tolist(),
-                                        "std_corrected": b.std_corrected.tolist(),
-                                        "covariance": b.covariance.tolist()}
+        if self.colored_bounds is not None:   # with the whiteness verdict per output
+            record["colored_bounds"] = self.colored_bounds.to_dict()
         if self.failed:
             record["failed"] = self.failed
-        return record
+        from aerosid.estimation.results import jsonable
+
+        return jsonable(record)           # strict JSON: non-finite values as null
+
+    def _result_summary(self) -> str:
+        """The result's table, with the coloured-residual std next to the Cramér–Rao std
+        (and the whiteness verdict) when the bounds were computed."""
+        if self.colored_bounds is not None:
+            return self.result.summary(corrected=self.colored_bounds)
+        return self.result.summary()
 
     def summary(self) -> str:
         """The case name, each stage's table, the fit table and the reference comparison."""
@@ -158,7 +164,7 @@ class CaseRun:
         for k, st in enumerate(self.stages):
             lines += ["", f"stage {k + 1}: {st.name} ({st.method})", st.result.summary()]
         if not self.stages and self.result is not None:
-            lines.append(self.result.summary())
+            lines.append(self._result_summary())
         if self.stages:
             lines += ["", "final parameters (stage that estimated each):"]
             lines += [f"  {n:<16} {e['value']:>14.6g}  {_std(e['std'])}  {e['stage']}"

@@ -30,6 +30,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from aerosid.errors import ModelError
+from aerosid.models.factory import model_factory
 from aerosid.models.linear import LinearModel
 
 __all__ = ["LATERAL_PARAMETERS", "lateral_nondimensional", "mean_condition"]
@@ -52,6 +53,7 @@ LATERAL_PARAMETERS = ("CY_beta", "CY_r", "CY_dr", "Cl_beta", "Cl_p", "Cl_r", "Cl
                       "Cn_beta", "Cn_p", "Cn_r", "Cn_da", "Cn_dr")
 
 
+@model_factory
 def lateral_nondimensional(*, V0: float, qbar: float, S: float, b: float, mass: float,
                            Ixx: float, Izz: float, Ixz: float, alpha0: float = 0.0,
                            theta0: float = 0.0, g: float = 9.80665,

@@ -34,7 +34,7 @@ from typing import Any
 from aerosid.cases._check import Where
 from aerosid.cases.job import Job
 
-__all__ = ["regression_data", "run_least_squares", "run_stepwise"]
+__all__ = ["regression_data", "regression_table", "run_least_squares", "run_stepwise"]
 
 _REGRESSION_KEYS = {"least_squares": ("output", "terms", "constant", "channels"),
                     "stepwise": ("output", "pool", "channels")}
@@ -42,7 +42,7 @@ _POOL_KEYS = ("families", "variables", "extra")
 _LS_OPTIONS = ("variant", "colored", "confidence", "exact", "error_scale")
 
 
-def _regression_table(job: Job, kind: str) -> tuple[dict, Where]:
+def regression_table(job: Job, kind: str) -> tuple[dict, Where]:
     """The checked [regression] table for ``kind`` "least_squares" or "stepwise"."""
     method = job.method.name
     w = Where(job.case.path, "regression" if job.stage is None else
@@ -117,7 +117,7 @@ def run_least_squares(job: Job, **overrides):
 
     if job.stage is None:
         _check_unused_tables(job)
-    table, w = _regression_table(job, "least_squares")
+    table, w = regression_table(job, "least_squares")
     if "terms" not in table:
         raise w.error("terms", "missing: give terms = [\"alpha\", \"q\", ...]")
     terms = list(w.strings(table["terms"], "terms"))
@@ -148,7 +148,7 @@ def run_stepwise(job: Job, **overrides):
 
     if job.stage is None:
         _check_unused_tables(job)
-    table, w = _regression_table(job, "stepwise")
+    table, w = regression_table(job, "stepwise")
     pool = _pool(table, w)
     accepted = ("default_model", "colored", *StepwiseOptions.__dataclass_fields__)
     options = _options(job, accepted, overrides)
