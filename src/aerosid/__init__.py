@@ -42,7 +42,7 @@ _LAZY = {
     # models
     "Model": "aerosid.models",
     "LinearModel": "aerosid.models",
-    "simulate": "aerosid.models",
+    "simulate": "aerosid.models.simulate",
     "Parameter": "aerosid.models.parameters",
     "flight_path_reconstruction": "aerosid.models.kinematics",
     # preprocess

@@ -15,8 +15,8 @@ import numpy as np
 
 from aerosid.data import FlightData
 from aerosid.design.signals import doublet, three_two_one_one
-from aerosid.models import simulate
 from aerosid.models.library import lateral_directional, short_period
+from aerosid.models.simulate import simulate
 
 __all__ = ["SyntheticProblem", "lateral_directional_problem", "short_period_problem"]
 

@@ -34,14 +34,13 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import least_squares
 
 import aerosid.models  # noqa: F401  (enables float64 JAX)
 from aerosid.analysis.modes import ModalAnalysis, modal_analysis, state_role
 from aerosid.errors import ModelError
+from aerosid.models._jax import jax, jnp
 
 __all__ = ["Linearisation", "TrimResult", "linearise", "split_subsystems", "trim"]
 

@@ -37,12 +37,12 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import minimize
 
 from aerosid.design.signals import InputSignal, Multisine, Multistep, SignalError, schroeder_phases
 from aerosid.errors import ModelError
+from aerosid.models._jax import jnp
 from aerosid.models.simulate import Layout, get_simulator
 
 __all__ = [

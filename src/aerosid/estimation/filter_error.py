@@ -78,8 +78,6 @@ import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 from scipy import stats
 
@@ -90,6 +88,7 @@ from aerosid.estimation.output_error import residual_covariance
 from aerosid.estimation.problem import FreeParameters, Problem, build_problem
 from aerosid.estimation.progress import iteration_progress
 from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
+from aerosid.models._jax import jax, jnp
 from aerosid.models.parameters import Parameter
 from aerosid.models.simulate import Layout, rk4_step
 

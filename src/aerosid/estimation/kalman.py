@@ -55,10 +55,7 @@ Byers, R., Solving the algebraic Riccati equation with the matrix sign function,
 
 from __future__ import annotations
 
-import jax
-import jax.numpy as jnp
-
-from aerosid.models import simulate as _simulate  # noqa: F401  (enables float64)
+from aerosid.models._jax import jax, jnp
 
 __all__ = ["FORMS", "discrete_noise", "riccati", "steady_state_gain"]
 

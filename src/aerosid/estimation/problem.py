@@ -14,13 +14,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aerosid.data import FlightData
 from aerosid.errors import ChannelError, EstimationError
 from aerosid.models.parameters import Parameter
-from aerosid.models.simulate import Layout, get_simulator
+
+if TYPE_CHECKING:
+    from aerosid.models.simulate import Layout
 
 __all__ = ["FreeParameters", "ManeuverSetup", "Problem", "build_problem", "initial_state_values"]
 
@@ -235,6 +238,8 @@ def build_problem(
 
     See :func:`aerosid.output_error` for the meaning of each argument.
     """
+    from aerosid.models.simulate import Layout, get_simulator  # JAX: only once a problem is built
+
     items = _as_list(data)
     n_m = len(items)
     names = model.parameter_names

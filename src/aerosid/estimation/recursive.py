@@ -54,14 +54,13 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.data import frozen_array
 from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.problem import build_problem
 from aerosid.estimation.results import jsonable
+from aerosid.models._jax import jax, jnp
 from aerosid.models.simulate import rk4_step
 
 __all__ = ["MerweScaledSigmaPoints", "RecursiveResult", "ekf", "rls", "ukf"]

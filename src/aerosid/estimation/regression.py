@@ -75,7 +75,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import linalg, signal, stats
+from scipy import linalg, special
 
 from aerosid.data import frozen_array
 from aerosid.errors import EstimationError, OptionError
@@ -84,6 +84,7 @@ from aerosid.estimation.results import jsonable
 __all__ = [
     "RegressionResult",
     "colored_residual_covariance",
+    "convolve_columns",
     "least_squares",
     "least_squares_data",
     "ols_kernel",
@@ -161,6 +162,17 @@ def _tls(X, z, exact: np.ndarray) -> _Fit:
     return _Fit(theta, info_inv, z - X @ theta, sigma2 * (1.0 + float(theta_n @ theta_n)))
 
 
+def convolve_columns(c: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Full linear convolution of the vector ``c`` (k,) with each column of ``X`` (n, p).
+
+    Returns shape (k + n − 1, p); computed with one real FFT of a power-of-two length.
+    """
+    m = c.size + X.shape[0] - 1
+    size = 1 << (m - 1).bit_length()
+    spectrum = np.fft.rfft(c, size)[:, None] * np.fft.rfft(X, size, axis=0)
+    return np.fft.irfft(spectrum, size, axis=0)[:m]
+
+
 def colored_residual_covariance(
     X: np.ndarray, residuals: np.ndarray, xtx_inv: np.ndarray, segments: Sequence[int] | None = None
 ) -> np.ndarray:
@@ -194,7 +206,7 @@ def colored_residual_covariance(
         fv = np.fft.rfft(v, nfft)
         rvv = np.fft.irfft(fv * np.conj(fv), nfft)[:m] / m         # R(0..m-1)
         kernel = np.concatenate([rvv[:0:-1], rvv])                  # R(-(m-1)..m-1)
-        tx = signal.fftconvolve(X[a:b], kernel[:, None], mode="full", axes=0)[m - 1:2 * m - 1]
+        tx = convolve_columns(kernel, X[a:b])[m - 1:2 * m - 1]
         middle += X[a:b].T @ tx
     return xtx_inv @ middle @ xtx_inv
 
@@ -539,7 +551,7 @@ def _assemble(X, z, names, fit: _Fit, *, method, colored, segments, confidence, 
         f_total = np.nan
     pse = sse / n + (sst / n) * p / n
     basis = std_c if colored else std
-    half = stats.t.ppf(0.5 + confidence / 2.0, dof) * basis
+    half = special.stdtrit(dof, 0.5 + confidence / 2.0) * basis  # Student-t quantile
     return RegressionResult(
         names=names, estimates=fit.theta, std=std, std_colored=std_c, covariance=cov,
         covariance_colored=cov_c, correlation=corr, r2=r2, r2_adjusted=r2_adj,

@@ -1,16 +1,21 @@
 """Models layer: model definitions, the vehicle library, simulation and sensitivities.
 
-JAX runs in float64 throughout aerosid; importing this package enables it.
+JAX runs in float64 throughout aerosid (:mod:`aerosid.models._jax` switches it
+on). The names below are imported on first use, so that the pure-Python parts
+(:mod:`aerosid.models.parameters`) do not pull in JAX. The simulation function
+is ``aerosid.simulate`` (here ``aerosid.models.simulate`` is its module).
 """
 
 from __future__ import annotations
 
-import jax
+from aerosid._lazy import lazy_exports
 
-jax.config.update("jax_enable_x64", True)
+_LAZY = {
+    "LinearModel": "aerosid.models.linear",
+    "Model": "aerosid.models.model",
+    "Simulator": "aerosid.models.simulate",
+}
 
-from aerosid.models.linear import LinearModel  # noqa: E402
-from aerosid.models.model import Model  # noqa: E402
-from aerosid.models.simulate import Simulator, simulate  # noqa: E402
+__all__ = ["LinearModel", "Model", "Simulator"]
 
-__all__ = ["LinearModel", "Model", "Simulator", "simulate"]
+__getattr__, __dir__ = lazy_exports(globals(), _LAZY)

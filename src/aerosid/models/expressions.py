@@ -13,9 +13,8 @@ import ast
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-import jax.numpy as jnp
-
 from aerosid.errors import ModelError
+from aerosid.models._jax import jnp
 
 __all__ = ["Expression", "parse_expression"]
 

@@ -72,11 +72,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.atmosphere import G0
 from aerosid.errors import ModelError
+from aerosid.models._jax import jnp
 from aerosid.models.model import Model
 
 __all__ = [

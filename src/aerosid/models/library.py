@@ -17,9 +17,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
-import jax.numpy as jnp
-
 from aerosid.atmosphere import G0
+from aerosid.models._jax import jnp
 from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
 

@@ -18,9 +18,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import jax.numpy as jnp
-
 from aerosid.errors import ModelError
+from aerosid.models._jax import jnp
 from aerosid.models.expressions import parse_expression
 from aerosid.models.model import Model, check_names
 

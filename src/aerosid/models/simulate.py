@@ -37,13 +37,10 @@ from __future__ import annotations
 import weakref
 from dataclasses import dataclass
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.errors import ModelError
-
-jax.config.update("jax_enable_x64", True)
+from aerosid.models._jax import jax, jnp
 
 __all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate"]
 
@@ -219,9 +216,9 @@ class Simulator:
         self.stabilization = K
         self.outputs = jax.jit(self._outputs)
         self.states = jax.jit(self._states)
+        # the one compiled sensitivity pass: the estimator's normal equations, the
+        # Cramér–Rao bounds and the coloured-residual correction all contract its J
         self._jac = jax.jit(self._jacobian, static_argnames=("positions",))
-        self._info = jax.jit(self._information, static_argnames=("positions",))
-        self._moments = jax.jit(self._output_moments, static_argnames=("positions",))
 
     # ---------------------------------------------------------------- pure kernels
     def _trajectory(self, full, t, u, z):
@@ -261,21 +258,11 @@ class Simulator:
         idx = jnp.array(positions, dtype=jnp.int32)
 
         def y_of(s):
-            return self._outputs(full.at[idx].set(s), t, u, z)
+            y = self._outputs(full.at[idx].set(s), t, u, z)
+            return y, y
 
-        return y_of(sub), jax.jacfwd(y_of)(sub)
-
-    def _information(self, sub, full, t, u, z, weight, positions):
-        y, J = self._jacobian(sub, full, t, u, z, positions)
-        e = z - y
-        WJ = jnp.einsum("ij,nja->nia", weight, J)
-        M = jnp.einsum("nia,nib->ab", J, WJ)
-        g = jnp.einsum("nia,ni->a", WJ, e)
-        return y, M, g
-
-    def _output_moments(self, sub, full, t, u, z, positions):
-        y, J = self._jacobian(sub, full, t, u, z, positions)
-        return y, jnp.einsum("nia,nib->iab", J, J), jnp.einsum("nia,ni->ia", J, z - y)
+        J, y = jax.jacfwd(y_of, has_aux=True)(sub)  # the outputs come with the tangents
+        return y, J
 
     # ---------------------------------------------------------------- public API
     def jacobian(self, sub, full, t, u, z, positions, *, method: str = "exact", step=1e-6):
@@ -307,12 +294,20 @@ class Simulator:
 
         With a diagonal weight W these give the Gauss–Newton normal equations
         for any W after one pass: ``M = Σ_i W_ii (JᵀJ)_i``, ``g = Σ_i W_ii (Jᵀe)_i``.
+        Host-side numpy arrays.
         """
-        return self._moments(sub, full, t, u, z, positions=tuple(positions))
+        y, J = self.jacobian(sub, full, t, u, z, positions)
+        y, Ji = np.asarray(y), np.asarray(J).transpose(1, 0, 2)  # (ny, N, n)
+        e = (np.asarray(z) - y).T[:, None, :]  # (ny, 1, N)
+        return y, Ji.transpose(0, 2, 1) @ Ji, (e @ Ji)[:, 0, :]
 
     def information(self, sub, full, t, u, z, weight, positions):
-        """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)``."""
-        return self._info(sub, full, t, u, z, weight, positions=tuple(positions))
+        """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)`` (numpy)."""
+        y, J = self.jacobian(sub, full, t, u, z, positions)
+        y, J = np.asarray(y), np.asarray(J)
+        N, ny, n = J.shape
+        WJ = np.einsum("ij,nja->nia", np.asarray(weight), J).reshape(N * ny, n)
+        return y, J.reshape(N * ny, n).T @ WJ, WJ.T @ (np.asarray(z) - y).reshape(N * ny)
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -89,8 +89,7 @@ def eigenvalues(model, result):
     if hasattr(model, "matrices"):
         A = np.asarray(model.matrices(values)[0])
         return np.linalg.eigvals(A), "eigenvalues of A of the identified linear model"
-    import jax
-    import jax.numpy as jnp
+    from aerosid.models._jax import jax, jnp
 
     p = {k: jnp.asarray(v) for k, v in {**dict(model.parameters), **values}.items()}
     x0 = np.array([result.values.get(f"x0_{s}", result.values.get(f"x0_{s}@m1", 0.0))

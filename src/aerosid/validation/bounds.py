@@ -55,6 +55,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerosid.errors import EstimationError
+from aerosid.estimation.regression import convolve_columns
 
 __all__ = [
     "CorrectedBounds",
@@ -133,17 +134,9 @@ def _double_sum(G: np.ndarray, r: np.ndarray, max_lag: int, symmetry: str) -> np
             c[n - 1 - L: n - 1] = neg[::-1]
             if not np.any(c):
                 continue
-            Tg = _convolve(c, G[:, b, :])[n - 1: 2 * n - 1]
+            Tg = convolve_columns(c, G[:, b, :])[n - 1: 2 * n - 1]
             out += G[:, a, :].T @ Tg
     return out
-
-
-def _convolve(c: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Full linear convolution of the vector ``c`` with each column of ``X`` (real FFT)."""
-    m = c.size + X.shape[0] - 1
-    size = 1 << (m - 1).bit_length()
-    spectrum = np.fft.rfft(c, size)[:, None] * np.fft.rfft(X, size, axis=0)
-    return np.fft.irfft(spectrum, size, axis=0)[:m]
 
 
 def colored_residual_covariance(sensitivities: Sequence, residuals: Sequence, R, *,

@@ -92,8 +92,8 @@ def _fixed_prediction(result, model, items, system, x0, inputs, outputs, integra
     """Simulate every maneuver with all parameters fixed; an EstimationResult of 0 free params."""
     from aerosid.estimation.problem import _channel_map, _columns, initial_state_values
     from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
-    from aerosid.models import simulate
     from aerosid.models.parameters import Parameter
+    from aerosid.models.simulate import simulate
 
     in_ch = _channel_map(model.inputs, inputs, "inputs")
     out_ch = _channel_map(model.outputs, outputs, "outputs")
