@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullLocator
 
 from aerosid.data import FlightData
 
@@ -82,6 +83,18 @@ def _label_lowest_panels(axes, label: str) -> None:
         if visible:
             visible[-1].xaxis.set_tick_params(labelbottom=True)
             visible[-1].set_xlabel(label, fontsize=8)
+
+
+def _title(ax, text: str, fontsize: float) -> None:
+    """Axes title at the top edge (a fixed ``y`` skips matplotlib's overlap search,
+    which measures every tick label of the panel; the title lands where it would anyway)."""
+    ax.set_title(text, fontsize=fontsize, y=1.0)
+
+
+def _log_y(ax) -> None:
+    """A logarithmic y axis with decade ticks only (no minor ticks: they cost more to draw
+    than the rest of the panel)."""
+    ax.yaxis.set_minor_locator(NullLocator())
 
 
 def plot_channels(data: FlightData, path, *, max_rows: int = 10, dpi: int = 100) -> Path:
@@ -209,7 +222,7 @@ def plot_time_histories(result, *, units=None, max_maneuvers: int = 3, title: st
             s, _ = display_unit(u, units)
             axes[len(result.outputs) + j, c].plot(m.time, s * m.inputs[:, j], lw=0.9,
                                                   color="tab:blue")
-        axes[0, c].set_title(Path(m.source).name or f"maneuver {c + 1}", fontsize=9)
+        _title(axes[0, c], Path(m.source).name or f"maneuver {c + 1}", fontsize=9)
         axes[-1, c].set_xlabel("time [s]", fontsize=8)
     for r, n in enumerate(names):
         axes[r, 0].set_ylabel(_label(n, units), fontsize=8)
@@ -245,7 +258,7 @@ def plot_residuals(result, *, units=None, max_lag: int | None = None) -> Figure:
         ax.vlines(np.arange(rho.size), 0, rho, lw=1.0)
         ax.axhspan(-band, band, color="tab:green", alpha=0.15, lw=0)
         lb = ljung_box(E[0][:, i], min(20, lag))
-        ax.set_title(f"Ljung–Box p = {lb.pvalue:.2g}", fontsize=7)
+        _title(ax, f"Ljung–Box p = {lb.pvalue:.2g}", fontsize=7)
         ax.set_ylim(-1.05, 1.05)
     axes[-1, 0].set_xlabel("time [s]", fontsize=8)
     axes[-1, 1].set_xlabel("lag [samples] (maneuver 1)", fontsize=8)
@@ -277,7 +290,7 @@ def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
     for i, j in big:
         ax.add_patch(_rect((j - 0.5, i - 0.5)))
         ax.text(j, i, f"{c[i, j]:.2f}", ha="center", va="center", fontsize=6, color="w")
-    ax.set_title(f"parameter correlations (boxed: |ρ| > {threshold:g}, {len(big) // 2} pairs)",
+    _title(ax, f"parameter correlations (boxed: |ρ| > {threshold:g}, {len(big) // 2} pairs)",
                  fontsize=9)
     return fig
 
@@ -318,7 +331,7 @@ def plot_estimates(result, *, reference=None) -> Figure:
     ax.tick_params(labelsize=7)
     ax.grid(True, lw=0.3, axis="x")
     ax.legend(fontsize=7, loc="best")
-    ax.set_title("parameter estimates with ±2σ Cramér–Rao bounds", fontsize=9)
+    _title(ax, "parameter estimates with ±2σ Cramér–Rao bounds", fontsize=9)
     return fig
 
 
@@ -331,20 +344,22 @@ def plot_convergence(result) -> Figure:
     pos = cost > 0
     if pos.all() and cost.size:
         a1.semilogy(it, cost, "o-", ms=3)
+        _log_y(a1)
     else:
         a1.plot(it, cost, "o-", ms=3)
     a1.set_xlabel("iteration", fontsize=8)
     a1.set_ylabel("cost", fontsize=8)
-    a1.set_title(f"cost ({result.status.value})", fontsize=9)
+    _title(a1, f"cost ({result.status.value})", fontsize=9)
     H = np.asarray(result.parameter_history, dtype=float)
     if H.shape[0] > 1 and H.shape[1] > 0:
         d = np.max(np.abs(np.diff(H, axis=0)) / np.maximum(np.abs(H[1:]), 1e-12), axis=1)
         a2.semilogy(np.arange(1, H.shape[0]), np.maximum(d, 1e-17), "o-", ms=3)
+        _log_y(a2)
     else:
         a2.text(0.5, 0.5, "no iterations", ha="center", va="center", transform=a2.transAxes)
     a2.set_xlabel("iteration", fontsize=8)
     a2.set_ylabel("max |Δθ/θ|", fontsize=8)
-    a2.set_title("relative parameter change", fontsize=9)
+    _title(a2, "relative parameter change", fontsize=9)
     for ax in (a1, a2):
         ax.tick_params(labelsize=7)
         ax.grid(True, lw=0.3)
@@ -373,7 +388,7 @@ def plot_eigenvalues(eigenvalues, *, title: str = "eigenvalues of the identified
     ax.set_ylabel("imaginary [rad/s]", fontsize=8)
     ax.tick_params(labelsize=7)
     ax.grid(True, lw=0.3)
-    ax.set_title(title, fontsize=9)
+    _title(ax, title, fontsize=9)
     return fig
 
 
@@ -407,7 +422,8 @@ def plot_spectra(result, *, units=None) -> Figure:
                         label="model")
         ax.set_ylabel(f"{name} [{u}²/Hz]" if u else f"{name} [1/Hz]", fontsize=7)
         ax.tick_params(labelsize=7)
-        ax.grid(True, lw=0.3, which="both")
+        _log_y(ax)
+        ax.grid(True, lw=0.3)
         ax.legend(fontsize=6, loc="upper right")
     _label_lowest_panels(axes, "frequency [Hz]")
     fig.suptitle("power spectral densities (Welch), maneuver 1", fontsize=10)
@@ -449,5 +465,5 @@ def plot_input_energy_spectra(spectra, *, bands=None, title: str | None = None) 
     ax.tick_params(labelsize=7)
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=7, loc="upper right")
-    ax.set_title(title or "normalised input energy spectra", fontsize=9)
+    _title(ax, title or "normalised input energy spectra", fontsize=9)
     return fig

@@ -96,7 +96,8 @@ def eigenvalues(model, result):
                    for s in model.states])
     m = result.maneuvers[0]
     u0 = jnp.asarray(m.inputs[0]) if m.inputs.size else jnp.zeros(0)
-    A = np.asarray(jax.jacfwd(lambda x: model.f(m.time[0], x, u0, p))(jnp.asarray(x0)))
+    # compiled once as a whole: cheaper than running the Jacobian's operations one by one
+    A = np.asarray(jax.jit(jax.jacfwd(lambda x: model.f(m.time[0], x, u0, p)))(jnp.asarray(x0)))
     if not np.all(np.isfinite(A)):
         return None, "linearisation not finite: eigenvalues not shown"
     return np.linalg.eigvals(A), ("eigenvalues of ∂f/∂x of the nonlinear model, linearised at "
