@@ -61,7 +61,7 @@ _LAZY = {
     # models
     "Model": "aerosid.models",
     "LinearModel": "aerosid.models",
-    "simulate": "aerosid.models",
+    "simulate": "aerosid.models.simulate",
     "Parameter": "aerosid.models.parameters",
     "model_factory": "aerosid.models.factory",
     "flight_path_reconstruction": "aerosid.models.kinematics",

@@ -28,9 +28,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
-import jax.numpy as jnp
-
 from aerosid.errors import ModelError
+from aerosid.models._jax import jnp
 from aerosid.models.model import Model, check_names
 
 __all__ = ["Block", "compose", "esc", "hammerstein_motor", "propeller", "servo"]

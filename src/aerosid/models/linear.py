@@ -18,10 +18,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import jax.numpy as jnp
-
 from aerosid.errors import ModelError
 from aerosid.expressions import parse_expression
+from aerosid.models._jax import jnp
 from aerosid.models.model import Model, check_names
 
 __all__ = ["LinearModel"]

@@ -55,11 +55,11 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.atmosphere import G0, isa
 from aerosid.errors import ModelError
+from aerosid.models._jax import jnp
 from aerosid.models.blocks import compose, esc, hammerstein_motor, propeller, servo
 from aerosid.models.model import Model
 

@@ -14,9 +14,8 @@ from __future__ import annotations
 import functools
 from collections.abc import Sequence
 
-import jax.numpy as jnp
-
 from aerosid.errors import ModelError
+from aerosid.models._jax import jnp
 from aerosid.models.model import Model
 
 __all__ = ["select_outputs", "substitute_states"]

@@ -90,15 +90,15 @@ def eigenvalues(model, result):
     if hasattr(model, "matrices"):
         A = np.asarray(model.matrices(values)[0])
         return np.linalg.eigvals(A), "eigenvalues of A of the identified linear model"
-    import jax
-    import jax.numpy as jnp
+    from aerosid.models._jax import jax, jnp
 
     p = {k: jnp.asarray(v) for k, v in {**dict(model.parameters), **values}.items()}
     x0 = np.array([result.values.get(f"x0_{s}", result.values.get(f"x0_{s}@m1", 0.0))
                    for s in model.states])
     m = result.maneuvers[0]
     u0 = jnp.asarray(m.inputs[0]) if m.inputs.size else jnp.zeros(0)
-    A = np.asarray(jax.jacfwd(lambda x: model.f(m.time[0], x, u0, p))(jnp.asarray(x0)))
+    # compiled once as a whole: cheaper than running the Jacobian's operations one by one
+    A = np.asarray(jax.jit(jax.jacfwd(lambda x: model.f(m.time[0], x, u0, p)))(jnp.asarray(x0)))
     if not np.all(np.isfinite(A)):
         return None, "linearisation not finite: eigenvalues not shown"
     return np.linalg.eigvals(A), ("eigenvalues of ∂f/∂x of the nonlinear model, linearised at "

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.errors import EstimationError, OptionError
+from aerosid.models._jax import jnp
 from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
 

@@ -31,8 +31,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.errors import ChannelError, EstimationError
@@ -48,6 +46,7 @@ from aerosid.estimation.frequency._statespace import (
     start_values,
 )
 from aerosid.estimation.regression import RegressionResult, least_squares
+from aerosid.models._jax import jax, jnp
 
 __all__ = ["fd_equation_error", "fd_regression"]
 

@@ -38,8 +38,6 @@ from __future__ import annotations
 import weakref
 from collections.abc import Mapping, Sequence
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.errors import EstimationError, OptionError
@@ -56,6 +54,7 @@ from aerosid.estimation.frequency._statespace import (
 )
 from aerosid.estimation.frequency.results import FrequencyDomainResult
 from aerosid.estimation.results import Status
+from aerosid.models._jax import jax, jnp
 
 __all__ = ["fd_output_error", "transfer_response"]
 
