@@ -260,7 +260,7 @@ def test_hfb320_three_stage_example(tmp_path, capsys):
 
 # ----------------------------------------------------------------------------- pseudo-inputs
 def test_substitute_states_feeds_the_measured_state():
-    from aerosid.models import simulate
+    from aerosid import simulate
     from aerosid.models.transform import select_outputs, substitute_states
 
     model, d = SP.model, SP.data[0]
