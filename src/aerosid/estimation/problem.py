@@ -97,21 +97,46 @@ class Problem(FreeParameters):
         return [np.asarray(sim.outputs(self.full_vector(m, theta), m.time, m.inputs, m.measured))
                 for m in self.maneuvers]
 
+    def _equal_length_groups(self) -> list[list[int]]:
+        """Indices of the maneuvers that one vectorised pass can simulate together
+        (same length and the same free entries), in first-seen order."""
+        groups: dict[tuple, list[int]] = {}
+        for k, m in enumerate(self.maneuvers):
+            groups.setdefault((m.time.size, m.positions), []).append(k)
+        return list(groups.values())
+
     def output_moments(self, theta):
-        """Outputs and the per-output moments ``(JᵀJ)_i``, ``(Jᵀe)_i`` over all maneuvers."""
+        """Outputs and the per-output moments ``(JᵀJ)_i``, ``(Jᵀe)_i`` over all maneuvers.
+
+        Maneuvers of equal length (with the same free entries) are simulated
+        together in one vectorised pass (:meth:`Simulator.output_moments_batch`).
+        """
         n, ny = len(self.free), len(self.model.outputs)
-        JtJ, Jte, ys = np.zeros((ny, n, n)), np.zeros((ny, n)), []
+        JtJ, Jte = np.zeros((ny, n, n)), np.zeros((ny, n))
+        ys: list = [None] * len(self.maneuvers)
         theta = np.asarray(theta)
-        for m in self.maneuvers:
-            if not m.positions:
-                ys.append(np.asarray(self.simulator.outputs(m.full, m.time, m.inputs, m.measured)))
+        sim = self.simulator
+        for group in self._equal_length_groups():
+            ms = [self.maneuvers[k] for k in group]
+            if not ms[0].positions:
+                for k, m in zip(group, ms, strict=True):
+                    ys[k] = np.asarray(sim.outputs(m.full, m.time, m.inputs, m.measured))
                 continue
-            y, A, b = self.simulator.output_moments(theta[m.theta_index], m.full, m.time,
-                                                    m.inputs, m.measured, m.positions)
-            ix = m.theta_index
-            np.add.at(JtJ, (slice(None), ix[:, None], ix[None, :]), np.asarray(A))
-            np.add.at(Jte, (slice(None), ix), np.asarray(b))
-            ys.append(np.asarray(y))
+            if len(ms) == 1:
+                m = ms[0]
+                y, A, b = sim.output_moments(theta[m.theta_index], m.full, m.time, m.inputs,
+                                             m.measured, m.positions)
+                y, A, b = y[None], np.asarray(A)[None], np.asarray(b)[None]
+            else:
+                y, A, b = sim.output_moments_batch(
+                    np.stack([theta[m.theta_index] for m in ms]), np.stack([m.full for m in ms]),
+                    np.stack([m.time for m in ms]), np.stack([m.inputs for m in ms]),
+                    np.stack([m.measured for m in ms]), ms[0].positions)
+            for j, (k, m) in enumerate(zip(group, ms, strict=True)):
+                ix = m.theta_index
+                np.add.at(JtJ, (slice(None), ix[:, None], ix[None, :]), A[j])
+                np.add.at(Jte, (slice(None), ix), b[j])
+                ys[k] = np.asarray(y[j])
         return ys, JtJ, Jte
 
     def information(self, theta, weight, *, sensitivities: str = "exact"):

@@ -282,6 +282,8 @@ class Simulator:
         # the one compiled sensitivity pass: the estimator's normal equations, the
         # Cramér–Rao bounds and the coloured-residual correction all contract its J
         self._jac = jax.jit(self._jacobian, static_argnames=("positions",))
+        # the same pass over maneuvers of equal length at once (leading axis: maneuver)
+        self._jac_batch = jax.jit(self._jacobian_batch, static_argnames=("positions",))
 
     # ---------------------------------------------------------------- pure kernels
     def _trajectory(self, full, t, u, z):
@@ -333,6 +335,9 @@ class Simulator:
         J, y = jax.jacfwd(y_of, has_aux=True)(sub)  # the outputs come with the tangents
         return y, J
 
+    def _jacobian_batch(self, sub, full, t, u, z, positions):
+        return jax.vmap(lambda *a: self._jacobian(*a, positions))(sub, full, t, u, z)
+
     # ---------------------------------------------------------------- public API
     def jacobian(self, sub, full, t, u, z, positions, *, method: str = "exact", step=1e-6):
         """Outputs ``y`` (N, ny) and sensitivities ``dy/dsub`` (N, ny, n_sub).
@@ -369,6 +374,21 @@ class Simulator:
         y, Ji = np.asarray(y), np.asarray(J).transpose(1, 0, 2)  # (ny, N, n)
         e = (np.asarray(z) - y).T[:, None, :]  # (ny, 1, N)
         return y, Ji.transpose(0, 2, 1) @ Ji, (e @ Ji)[:, 0, :]
+
+    def output_moments_batch(self, sub, full, t, u, z, positions):
+        """:meth:`output_moments` of M maneuvers of equal length in one vectorised pass.
+
+        Every argument has a leading maneuver axis (``sub`` (M, n), ``full``
+        (M, n_full), ``t`` (M, N), ``u`` (M, N, nu), ``z`` (M, N, ny)); returns
+        ``y`` (M, N, ny), ``(JᵀJ)_i`` (M, ny, n, n) and ``(Jᵀe)_i`` (M, ny, n).
+        """
+        positions = tuple(int(i) for i in positions)
+        y, J = self._jac_batch(jnp.asarray(sub, dtype=jnp.float64),
+                               jnp.asarray(full, dtype=jnp.float64), t, u, z,
+                               positions=positions)
+        y, Ji = np.asarray(y), np.asarray(J).transpose(0, 2, 1, 3)  # (M, ny, N, n)
+        e = (np.asarray(z) - y).transpose(0, 2, 1)[:, :, None, :]  # (M, ny, 1, N)
+        return y, Ji.transpose(0, 1, 3, 2) @ Ji, (e @ Ji)[:, :, 0, :]
 
     def information(self, sub, full, t, u, z, weight, positions):
         """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)`` (numpy)."""

@@ -1,0 +1,78 @@
+"""Benchmark: one estimate over 10 equal-length maneuvers, vectorised vs one by one.
+
+Run from the project root::
+
+    python benchmarks/bench_maneuvers.py [--maneuvers 10]
+
+Ten short-period maneuvers of 601 samples (``aerosid.testing``), per-maneuver
+biases. Side by side in this one run, warm (compiled first): the Gauss–Newton
+moments of all maneuvers from one vectorised pass (``Simulator.output_moments_batch``,
+what ``output_error`` now does for maneuvers of equal length) against one pass per
+maneuver in a Python loop (what it did before), and the whole ``output_error``
+estimate. Prints milliseconds (median of 20) and the ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+
+import numpy as np
+
+
+def _median_ms(fn, repeat: int = 20) -> float:
+    fn()
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--maneuvers", type=int, default=10)
+    args = ap.parse_args()
+    from aerosid.estimation.output_error import output_error
+    from aerosid.estimation.problem import build_problem
+    from aerosid.testing import short_period_problem
+
+    n = args.maneuvers
+    sp = short_period_problem(0, n_maneuvers=n, dt=0.02,
+                              biases=[(0.001 * k, -0.002 * k) for k in range(n)])
+    data = list(sp.data)
+    problem = build_problem(sp.model, data, parameters=sp.start, x0=[[0.0, 0.0]] * n,
+                            per_maneuver=["Z0", "M0"])
+    theta, sim, ms = problem.theta0, problem.simulator, problem.maneuvers
+
+    def one_by_one():
+        for m in ms:
+            sim.output_moments(theta[m.theta_index], m.full, m.time, m.inputs, m.measured,
+                               m.positions)
+
+    def vectorised():
+        problem.output_moments(theta)
+
+    loop = _median_ms(one_by_one)
+    batch = _median_ms(vectorised)
+    t0 = time.perf_counter()
+    res = output_error(sp.model, data, parameters=sp.start, x0=[[0.0, 0.0]] * n,
+                       per_maneuver=["Z0", "M0"], progress=False)
+    first = time.perf_counter() - t0
+    est = _median_ms(lambda: output_error(sp.model, data, parameters=sp.start,
+                                          x0=[[0.0, 0.0]] * n, per_maneuver=["Z0", "M0"],
+                                          progress=False), repeat=5)
+    print(f"{n} maneuvers x {data[0].n_samples} samples, {len(problem.free)} free parameters")
+    print(f"Gauss-Newton moments, one pass per maneuver: {loop:8.2f} ms")
+    print(f"Gauss-Newton moments, one vectorised pass : {batch:8.2f} ms  "
+          f"(speed-up {loop / batch:.1f}x; target >= 4x)")
+    print(f"output_error estimate: {res.iterations} iterations, warm {est:.1f} ms "
+          f"(first call incl. compilation {first:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
