@@ -1,0 +1,249 @@
+"""Trim and linear models of the nonlinear airship over speed, heaviness and CG height.
+
+:func:`trim_sweep` trims :func:`aerosid.models.airship.airship` in steady, level,
+rectilinear flight (airship study sect. 3.2.1: :math:`p = q = r = v = \\phi = 0`,
+eq. 3.2-3.3) at many conditions at once: for each forward speed :math:`u_0` it solves
+
+.. math:: \\dot u = \\dot w = \\dot q = 0, \\qquad \\dot z = -u_0\\sin\\theta + w\\cos\\theta = 0
+
+for :math:`w_0, \\theta_0`, the elevator :math:`\\eta_0` and the thrust :math:`T_0` by
+Newton's method with the exact JAX Jacobian, vectorised over the conditions (one
+compiled function per model). The model is then linearised at every trim point
+(exact forward-mode Jacobians) and split into the study's longitudinal
+:math:`(\\delta u, \\delta w, \\delta q, \\delta\\theta)` model with inputs
+:math:`(\\eta, T)` (eqs. 3.7-3.11) and the lateral-directional
+:math:`(\\delta v, \\delta p, \\delta r, \\delta\\phi)` model with inputs
+:math:`(\\zeta, \\xi)` (eqs. 3.12-3.16), both with the observation matrices of the
+model's sensor outputs (eqs. 3.17-3.27, here exact rather than with small terms
+dropped). Root loci over the swept quantity (figs. 3.4, 3.7, 3.8) and the named
+airship modes (surge, heave/pitch subsidence, longitudinal pendulum; sideslip and
+yaw subsidence, roll pendulum) follow from the linear models.
+
+References
+----------
+Airship study (seed 000), sect. 3.2-3.3.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import aerosid.models  # noqa: F401  (enables float64 JAX)
+from aerosid.analysis.modes import ModalAnalysis, RootLocus, modal_analysis, root_locus
+from aerosid.analysis.trim import Linearisation
+from aerosid.errors import ModelError
+
+__all__ = ["LATERAL", "LONGITUDINAL", "AirshipSweep", "trim_sweep"]
+
+LONGITUDINAL = {"states": ("u", "w", "q", "theta"), "inputs": ("de", "thrust"),
+                "outputs": ("u_A", "w_A", "q", "theta", "ax", "az")}
+"""The study's longitudinal model: states, inputs and observations (eqs. 3.9, 3.17)."""
+LATERAL = {"states": ("v", "p", "r", "phi"), "inputs": ("dr", "da"),
+           "outputs": ("v_A", "p", "r", "phi", "ay")}
+"""The study's lateral-directional model: states, inputs and observations (eqs. 3.14, 3.24)."""
+
+_BODY = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x", "y", "z")
+_FREE = ("w", "theta", "de", "thrust")
+_KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+@dataclass(frozen=True, eq=False)
+class AirshipSweep:
+    """Trim points and exact linear models of an airship over a set of conditions.
+
+    Attributes
+    ----------
+    conditions : mapping of str to ndarray, each shape (k,)
+        ``u0`` [m/s], ``altitude`` [m] and every parameter that was swept.
+    x, u : ndarray, shapes (k, n_x), (k, n_u)
+        Trimmed states and inputs (model order).
+    residual : ndarray, shape (k,)
+        Norm of the trim residuals (accelerations [m/s², rad/s²] and climb rate [m/s]).
+    success : ndarray of bool, shape (k,)
+        Residual below ``tol``.
+    A, B, C, D : ndarray, shapes (k, n_x, n_x), (k, n_x, n_u), (k, n_y, n_x), (k, n_y, n_u)
+        Jacobians at each trim point.
+    states, inputs, outputs : tuple of str
+    """
+
+    conditions: Mapping[str, np.ndarray]
+    x: np.ndarray
+    u: np.ndarray
+    residual: np.ndarray
+    success: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return self.x.shape[0]
+
+    def linearisation(self, i: int) -> Linearisation:
+        """The full linear model at condition ``i``."""
+        if not -len(self) <= i < len(self):
+            raise ModelError(f"AirshipSweep: condition index {i} out of range (0..{len(self) - 1})")
+        y0 = np.full(len(self.outputs), np.nan)
+        return Linearisation(self.A[i], self.B[i], self.C[i], self.D[i], self.states,
+                             self.inputs, self.outputs, self.x[i], self.u[i], y0)
+
+    def subsystem(self, i: int, which: str = "longitudinal") -> Linearisation:
+        """The study's longitudinal or lateral-directional model at condition ``i``."""
+        spec = _spec(which)
+        return self.linearisation(i).subsystem(spec["states"], spec["inputs"], spec["outputs"])
+
+    def eigenvalues(self, which: str = "longitudinal") -> np.ndarray:
+        """Eigenvalues of the subsystem at every condition, shape (k, 4), tracked by branch."""
+        return self.root_locus(which).eigenvalues
+
+    def root_locus(self, which: str = "longitudinal") -> RootLocus:
+        """Root locus over the conditions (in sweep order; ``values`` = condition index)."""
+        idx = [self.states.index(s) for s in _spec(which)["states"]]
+        A = self.A[:, idx][:, :, idx]
+        return root_locus(lambda k: A[int(k)], np.arange(len(self), dtype=np.float64))
+
+    def modes(self, i: int, which: str = "longitudinal") -> ModalAnalysis:
+        """Named airship modes (sect. 3.3) of the subsystem at condition ``i``."""
+        sub = self.subsystem(i, which)
+        return modal_analysis(sub.A, sub.B, states=sub.states, inputs=sub.inputs,
+                              vehicle="airship")
+
+    def summary(self) -> str:
+        keys = list(self.conditions)
+        head = "  ".join(f"{k:>10}" for k in keys)
+        lines = [f"airship trim sweep: {len(self)} conditions, "
+                 f"{int(self.success.sum())} trimmed",
+                 f"{head}  {'w0':>8} {'theta0':>8} {'de0':>8} {'thrust0':>8}  longitudinal eigenvalues"]
+        lam = self.eigenvalues("longitudinal")
+        iw, it = self.states.index("w"), self.states.index("theta")
+        ie, iT = self.inputs.index("de"), self.inputs.index("thrust")
+        for i in range(len(self)):
+            vals = "  ".join(f"{self.conditions[k][i]:10.4g}" for k in keys)
+            ev = ", ".join(f"{z.real:.3f}{z.imag:+.3f}j" for z in lam[i] if z.imag >= 0)
+            lines.append(f"{vals}  {self.x[i, iw]:8.4f} {np.degrees(self.x[i, it]):8.3f} "
+                         f"{np.degrees(self.u[i, ie]):8.3f} {self.u[i, iT]:8.3f}  {ev}"
+                         f"{'' if self.success[i] else '  (not trimmed)'}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        return {"conditions": {k: v.tolist() for k, v in self.conditions.items()},
+                "x": self.x.tolist(), "u": self.u.tolist(), "residual": self.residual.tolist(),
+                "success": self.success.tolist(), "A": self.A.tolist(), "B": self.B.tolist(),
+                "C": self.C.tolist(), "D": self.D.tolist(), "states": list(self.states),
+                "inputs": list(self.inputs), "outputs": list(self.outputs)}
+
+
+def _spec(which: str) -> dict:
+    if which == "longitudinal":
+        return LONGITUDINAL
+    if which == "lateral":
+        return LATERAL
+    raise ModelError(f"subsystem must be 'longitudinal' or 'lateral', got {which!r}")
+
+
+def _kernel(model, iterations: int):
+    fn = _KERNELS.get(model, {}).get(iterations)
+    if fn is not None:
+        return fn
+    nx, nu = model.n_states, model.n_inputs
+    ix = [model.states.index(n) for n in ("w", "theta")]
+    iu = [model.inputs.index(n) for n in ("de", "thrust")]
+    isteady = jnp.array([model.states.index(n) for n in ("u", "w", "q")])
+    iu0, iz, ith = model.states.index("u"), model.states.index("z"), model.states.index("theta")
+
+    def assemble(zv, u0, altitude):
+        x = jnp.zeros(nx).at[iu0].set(u0).at[iz].set(-altitude).at[jnp.array(ix)].set(zv[:2])
+        u = jnp.zeros(nu).at[jnp.array(iu)].set(zv[2:])
+        return x, u
+
+    def residual(zv, u0, altitude, p):
+        x, u = assemble(zv, u0, altitude)
+        xdot = model.f(0.0, x, u, p)
+        climb = -x[iu0] * jnp.sin(x[ith]) + x[ix[0]] * jnp.cos(x[ith])
+        return jnp.concatenate([xdot[isteady], climb[None]])
+
+    def one(u0, altitude, p):
+        def step(_, zv):
+            J = jax.jacfwd(residual)(zv, u0, altitude, p)
+            return zv - jnp.linalg.solve(J, residual(zv, u0, altitude, p))
+
+        zv = jax.lax.fori_loop(0, iterations, step, jnp.zeros(4))
+        x, u = assemble(zv, u0, altitude)
+        res = jnp.linalg.norm(residual(zv, u0, altitude, p))
+        A, B = jax.jacfwd(lambda xx, uu: model.f(0.0, xx, uu, p), argnums=(0, 1))(x, u)
+        C, D = jax.jacfwd(lambda xx, uu: model.h(0.0, xx, uu, p), argnums=(0, 1))(x, u)
+        return x, u, res, A, B, C, D
+
+    fn = jax.jit(jax.vmap(one))
+    _KERNELS.setdefault(model, {})[iterations] = fn
+    return fn
+
+
+def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
+               altitude=None, iterations: int = 25, tol: float = 1e-8) -> AirshipSweep:
+    """Trim and linearise an airship at many level-flight conditions at once.
+
+    Parameters
+    ----------
+    model : Model
+        An airship model from :func:`aerosid.models.airship.airship` without actuators
+        (states ``u ... z``, inputs ``de, da, dr, thrust, ...``).
+    u0 : float or array_like, shape (k,)
+        Forward trim speeds [m/s] (the study sweeps 4-12 m/s, fig. 3.4).
+    parameters : mapping, optional
+        Model parameters, each a number or an array of shape (k,) to sweep, e.g.
+        ``{"heaviness": np.linspace(0.85, 1.0, 16)}`` (fig. 3.7) or
+        ``{"z_cg": d * np.linspace(0.2, 0.5, 16)}`` (fig. 3.8).
+    altitude : float or array_like, optional
+        Altitude [m] (default: the model's reference altitude).
+    iterations : int
+        Newton iterations (fixed, so that the sweep compiles once).
+    tol : float
+        Residual norm below which a condition counts as trimmed.
+
+    Returns
+    -------
+    AirshipSweep
+    """
+    if tuple(model.states) != _BODY or not {"de", "thrust"} <= set(model.inputs):
+        raise ModelError(f"{model.name}: trim_sweep needs an airship model without actuator "
+                         "states (aerosid.models.airship.airship(actuators=False))")
+    pp = dict(model.parameters)
+    unknown = set(parameters or {}) - set(pp)
+    if unknown:
+        raise ModelError(f"{model.name}: unknown parameter(s) {sorted(unknown)}")
+    if altitude is None:
+        altitude = model.metadata.get("altitude", 0.0)
+    swept = {"u0": u0, "altitude": altitude, **(parameters or {})}
+    arrays = {}
+    for k, v in swept.items():
+        a = np.asarray(v, dtype=np.float64)
+        if a.ndim > 1 or not np.all(np.isfinite(a)):
+            raise ModelError(f"trim_sweep: {k} must be a finite number or 1-D array, got {v!r}")
+        arrays[k] = a
+    sizes = {a.size for a in arrays.values() if a.ndim == 1}
+    if len(sizes) > 1:
+        raise ModelError(f"trim_sweep: swept arrays differ in length {sorted(sizes)}")
+    k = sizes.pop() if sizes else 1
+    full = {n: np.broadcast_to(a, (k,)).copy() for n, a in arrays.items()}
+    if np.any(full["u0"] <= 0):
+        raise ModelError("trim_sweep: u0 must be positive [m/s]")
+    p = {n: jnp.asarray(full.get(n, np.full(k, v))) for n, v in pp.items()}
+    fn = _kernel(model, int(iterations))
+    x, u, res, A, B, C, D = (np.asarray(a) for a in fn(jnp.asarray(full["u0"]),
+                                                       jnp.asarray(full["altitude"]), p))
+    shown = {n: full[n] for n in ("u0", "altitude")}
+    shown.update({n: full[n] for n in (parameters or {})})
+    ok = np.isfinite(res) & (res <= tol)
+    return AirshipSweep(MappingProxyType(shown), x, u, res, ok, A, B, C, D,
+                        tuple(model.states), tuple(model.inputs), tuple(model.outputs))
