@@ -244,6 +244,9 @@ def airship(*, geometry: Mapping[str, float] | None = None,
         w_wind`` [m/s] (body axes); outputs ``u_A, v_A, w_A`` [m/s] (nose boom), ``p, q, r``
         [rad/s], ``phi, theta, psi`` [rad], ``ax, ay, az`` [m/s²] (IMU specific force),
         ``vn, ve, vd`` [m/s] (GPS), ``H`` [m], and with actuators ``de, da, dr``.
+        ``metadata['generalised_mass']`` is the function ``(H, p) -> (M, m, r_CG, I, rho)``
+        giving the 6x6 generalised mass matrix (rigid body + apparent masses), the mass
+        [kg], CG [m], inertia about CR [kg·m²] and air density [kg/m³] at altitude H [m].
     """
     geo = dict(LOTTE)
     unknown = set(geometry or {}) - set(geo)
@@ -363,19 +366,24 @@ def airship(*, geometry: Mapping[str, float] | None = None,
         F_f = normal[:, None] * fin_n + axial[:, None] * jnp.array([1.0, 0.0, 0.0])
         return F + jnp.sum(F_f, axis=0), Q + jnp.sum(jnp.cross(fin_r, F_f), axis=0)
 
-    def accelerations(x, u, p):
-        """ν̇ (eq. 2.29), plus the pieces the observation equations need."""
-        V, Om = x[0:3], x[3:6]
-        phi, theta, psi = x[6], x[7], x[8]
-        H = -x[11]
-        defl = x[12:15] if actuators else u[0:3]
-        thrust, wind = u[3], u[4:7]
+    def generalised_mass(H, p):
+        """Generalised mass matrix (eq. 2.29, B.16 + 2.28), mass, CG, inertia and density."""
         rho, m, r_cg, I = mass_properties(H, p)
         vol_r = rho * vol
         Mrb = jnp.block([[m * jnp.eye(3), -m * _skew(r_cg)], [m * _skew(r_cg), I]])
         MA = jnp.diag(jnp.stack([p["k1"] * vol_r, p["k2"] * vol_r, p["k2"] * vol_r,
                                  0.0 * vol_r, p["k_prime"] * rho * I_vol,
                                  p["k_prime"] * rho * I_vol]))
+        return Mrb + MA, m, r_cg, I, rho
+
+    def accelerations(x, u, p):
+        """ν̇ (eq. 2.29), plus the pieces the observation equations need."""
+        V, Om = x[0:3], x[3:6]
+        phi, theta, psi = x[6], x[7], x[8]
+        defl = x[12:15] if actuators else u[0:3]
+        thrust, wind = u[3], u[4:7]
+        M_gen, m, r_cg, I, rho = generalised_mass(-x[11], p)
+        vol_r = rho * vol
         Tfg = _t_fg(phi, theta, psi)
         g_b = Tfg[:, 2]
         r_cb = jnp.stack([p["x_cb"], 0.0 * p["x_cb"], p["z_cb"]])
@@ -388,7 +396,7 @@ def airship(*, geometry: Mapping[str, float] | None = None,
         rhs = jnp.concatenate([
             dyn_F + F_G + F_B + F_T + F_A,
             dyn_Q + jnp.cross(r_cg, F_G) + jnp.cross(r_cb, F_B) + jnp.cross(r_T, F_T) + Q_A])
-        nudot = jnp.linalg.solve(Mrb + MA, rhs)
+        nudot = jnp.linalg.solve(M_gen, rhs)
         return nudot, Tfg, defl, wind
 
     def f(t, x, u, p):
@@ -430,7 +438,8 @@ def airship(*, geometry: Mapping[str, float] | None = None,
                   "ballonet_fraction": float(ballonet_fraction),
                   "overpressure": float(overpressure), "apparent_volume_inertia": I_vol,
                   "r_CI": tuple(map(float, r_CI)), "r_CS": tuple(map(float, r_CS)),
-                  "r_GPS": tuple(map(float, r_GPS)), "actuators": actuators})
+                  "r_GPS": tuple(map(float, r_GPS)), "actuators": actuators,
+                  "generalised_mass": generalised_mass})
 
 
 def lotte(**options) -> Model:
