@@ -1,0 +1,137 @@
+"""Multi-start check for the global optimum (airship study sect. 6.5.3).
+
+A Gauss–Newton estimate is a local optimum. :func:`multistart` repeats an
+estimate from start values scattered about the nominal ones (relative normal
+perturbations of size ``spread``, seeded) and reports whether every converged run
+reached the same optimum: the same cost to ``rtol_cost`` and every free parameter
+within ``tol_std`` Cramér–Rao standard deviations of the best run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerosid.errors import EstimationError
+
+__all__ = ["MultistartResult", "multistart"]
+
+
+@dataclass(frozen=True, eq=False)
+class MultistartResult:
+    """Outcome of :func:`multistart`.
+
+    Attributes
+    ----------
+    best : EstimationResult
+        The run with the lowest cost.
+    results : tuple of EstimationResult
+        All runs, the nominal start first.
+    starts : tuple of dict
+        The start values of each run.
+    same_optimum : bool
+        All converged runs agree with ``best`` (cost and parameters).
+    max_deviation_std : float
+        Largest |θ_run − θ_best| / σ_best over runs and parameters.
+    """
+
+    best: object
+    results: tuple
+    starts: tuple
+    same_optimum: bool
+    max_deviation_std: float
+    rtol_cost: float
+    tol_std: float
+
+    @property
+    def costs(self) -> np.ndarray:
+        return np.array([r.cost for r in self.results])
+
+    def summary(self) -> str:
+        lines = [f"multi-start: {len(self.results)} runs, "
+                 f"{sum(r.converged for r in self.results)} converged, "
+                 f"{'same optimum' if self.same_optimum else 'DIFFERENT optima'} "
+                 f"(max deviation {self.max_deviation_std:.3g} std, tolerance {self.tol_std:g})",
+                 f"{'run':>4} {'converged':>10} {'iterations':>10} {'cost':>14}"]
+        for i, r in enumerate(self.results):
+            lines.append(f"{i:>4} {str(r.converged):>10} {r.iterations:>10} {r.cost:>14.6e}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        return {"same_optimum": self.same_optimum, "max_deviation_std": self.max_deviation_std,
+                "rtol_cost": self.rtol_cost, "tol_std": self.tol_std,
+                "costs": self.costs.tolist(), "starts": [dict(s) for s in self.starts],
+                "converged": [r.converged for r in self.results],
+                "best": self.best.to_dict()}
+
+
+def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 0.3,
+               seed=0, parameters: Mapping[str, float] | None = None,
+               perturb: Sequence[str] | None = None, rtol_cost: float = 1e-6,
+               tol_std: float = 0.1, **options) -> MultistartResult:
+    """Repeat ``estimator(model, data, parameters=start, **options)`` from varied starts.
+
+    Parameters
+    ----------
+    estimator : callable
+        :func:`aerosid.output_error`, :func:`aerosid.estimation.filter_error.filter_error`
+        or any estimator with that signature returning an ``EstimationResult``.
+    model, data
+        As for the estimator.
+    n : int
+        Number of perturbed starts (the nominal start is run in addition).
+    spread : float
+        Relative standard deviation of the start perturbation: θ₀(1 + spread·N(0, 1))
+        (absolute ``spread`` for a zero nominal value).
+    seed : int or numpy.random.Generator
+    parameters : mapping, optional
+        Nominal start values (default: the model's).
+    perturb : sequence of str, optional
+        Parameters to perturb (default: every model parameter not in ``options['fixed']``).
+    rtol_cost, tol_std : float
+        Agreement criteria (relative cost difference; parameter difference in std).
+    **options
+        Passed to the estimator unchanged.
+    """
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise EstimationError(f"multistart: n must be a positive integer, got {n!r}")
+    if not (np.isfinite(spread) and spread > 0):
+        raise EstimationError(f"multistart: spread must be positive, got {spread!r}")
+    if "parameters" in options:
+        raise EstimationError("multistart: pass the nominal start values as parameters=")
+    nominal = dict(model.parameters)
+    unknown = set(parameters or {}) - set(nominal)
+    if unknown:
+        raise EstimationError(f"multistart: unknown parameter(s) {sorted(unknown)}")
+    nominal.update({k: float(v) for k, v in (parameters or {}).items()})
+    fixed = set(options.get("fixed", ()))
+    names = [p for p in (perturb if perturb is not None else nominal) if p not in fixed]
+    bad = [p for p in names if p not in nominal]
+    if bad:
+        raise EstimationError(f"multistart: perturb names unknown parameter(s) {bad}")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    starts = [dict(nominal)]
+    for _ in range(n):
+        s = dict(nominal)
+        for p in names:
+            v = nominal[p]
+            s[p] = v * (1.0 + spread * rng.standard_normal()) if v != 0 else (
+                spread * rng.standard_normal())
+        starts.append(s)
+    results = tuple(estimator(model, data, parameters=s, **options) for s in starts)
+    best = min(results, key=lambda r: r.cost if np.isfinite(r.cost) else np.inf)
+    std, vb = best.std, best.values
+    ok, worst = True, 0.0
+    for r in results:
+        if not r.converged:
+            continue
+        if abs(r.cost - best.cost) > rtol_cost * abs(best.cost):
+            ok = False
+        for p in best.free_names:
+            if std[p] > 0:
+                worst = max(worst, abs(r.values[p] - vb[p]) / std[p])
+    ok = ok and worst <= tol_std and any(r.converged for r in results)
+    return MultistartResult(best, results, tuple(starts), bool(ok), float(worst),
+                            float(rtol_cost), float(tol_std))
