@@ -55,7 +55,7 @@ def derivatives(sweep, which="longitudinal") -> dict:
     ctrl = ("de",) if which == "longitudinal" else ("dr", "da")
     d = {n: float(sub.A[i, j]) for i, row in enumerate(names) for j, n in enumerate(row)}
     axis = "XZM" if which == "longitudinal" else "YLN"
-    for j, c in enumerate(ctrl):
+    for c in ctrl:
         k = sub.inputs.index(c)
         for i, a in enumerate(axis):
             d[f"{a}_{c}"] = float(sub.B[i, k])
@@ -65,7 +65,7 @@ def derivatives(sweep, which="longitudinal") -> dict:
 
 
 def simulate_flight(seed=0, *, kind="longitudinal", u0=9.5, heaviness=0.98, duration=60.0,
-                    amplitude=np.radians(4.0), sigma_w=0.0, step_time=None,
+                    amplitude=0.07, sigma_w=0.0, step_time=None,
                     shape="3211", design_mode=None) -> Flight:
     """Fly one identification maneuver with the nonlinear model.
 
@@ -73,6 +73,8 @@ def simulate_flight(seed=0, *, kind="longitudinal", u0=9.5, heaviness=0.98, dura
     ----------
     seed : int
         Seeds the turbulence and the sensor noise.
+    amplitude : float
+        Flap command amplitude [rad] (default 0.07 rad, 4°).
     kind : {'longitudinal', 'lateral'}
         Elevator 3-2-1-1 (lon.), or rudder then aileron 3-2-1-1 (lat.).
     sigma_w : float

@@ -123,7 +123,8 @@ class AirshipSweep:
         head = "  ".join(f"{k:>10}" for k in keys)
         lines = [f"airship trim sweep: {len(self)} conditions, "
                  f"{int(self.success.sum())} trimmed",
-                 f"{head}  {'w0':>8} {'theta0':>8} {'de0':>8} {'thrust0':>8}  longitudinal eigenvalues"]
+                 f"{head}  {'w0':>8} {'theta0':>8} {'de0':>8} {'thrust0':>8}  "
+                 "longitudinal eigenvalues"]
         lam = self.eigenvalues("longitudinal")
         iw, it = self.states.index("w"), self.states.index("theta")
         ie, iT = self.inputs.index("de"), self.inputs.index("thrust")

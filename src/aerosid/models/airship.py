@@ -333,7 +333,7 @@ def airship(*, geometry: Mapping[str, float] | None = None,
     def aerodynamics(Va, Om, defl, rho, p):
         """Hull (potential + viscous) and fin forces and moments about CR (app. B.4)."""
         ua, va, wa = Va[0], Va[1], Va[2]
-        pp, qq, rr = Om[0], Om[1], Om[2]
+        qq, rr = Om[1], Om[2]
         ks = p["k2"] - p["k1"]
         # potential flow, slender-body segments from the fins' leading edge to the nose
         vl, wl = va + rr * xq, wa - qq * xq
