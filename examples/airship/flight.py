@@ -174,8 +174,13 @@ def longitudinal_model(start: dict, *, u0: float, r_CS=(8.13, 0.0, -0.2),
         C[("az", "theta")] = theta_row
     names = {e for e in (*np.ravel(np.array(A, dtype=object)), *B.values())
              if isinstance(e, str)}
+    # the measured sin θ carries the attitude sensor's offset: state biases absorb its
+    # constant forcing (the bias column of eq. 6.5)
+    bias = {"w": "bx_w", "q": "bx_q"} if sin_theta else None
+    names |= set(bias.values()) if bias else set()
     return aerosid.LinearModel(states=states, inputs=inputs, outputs=outputs, A=A, B=B, C=C,
-                               D=D, parameters={n: start.get(n, 0.0) for n in sorted(names)},
+                               D=D, state_bias=bias,
+                               parameters={n: start.get(n, 0.0) for n in sorted(names)},
                                name="Lotte longitudinal" + (" (reduced)" if reduced else ""))
 
 
