@@ -7,6 +7,8 @@ Ready-made models used by the examples, the tests and ``aerosid demo``:
 * :func:`lateral_directional` — linear lateral-directional model, β as input or as a state.
 * :func:`rigid_body_6dof` — generic nonlinear rigid-body 6-DoF model with a user-supplied
   aerodynamic coefficient function.
+* :func:`lotte` — nonlinear flight mechanics of the research airship Lotte
+  (:mod:`aerosid.models.airship`).
 
 Case files refer to these as ``"aerosid.models.library:NAME"``; a library
 function takes only keyword arguments with defaults, so it can be called with
@@ -20,10 +22,12 @@ from collections.abc import Callable, Mapping
 import jax.numpy as jnp
 
 from aerosid.atmosphere import G0
+from aerosid.models.airship import lotte
 from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
 
-__all__ = ["hfb320_longitudinal", "lateral_directional", "rigid_body_6dof", "short_period"]
+__all__ = ["hfb320_longitudinal", "lateral_directional", "lotte", "rigid_body_6dof",
+           "short_period"]
 
 HFB320_START = {
     "CD0": 5.67516e-3, "CD_V": 7.72612e-3, "CD_alpha": 0.674256,
