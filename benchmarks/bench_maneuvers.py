@@ -19,8 +19,6 @@ import statistics
 import sys
 import time
 
-import numpy as np
-
 
 def _median_ms(fn, repeat: int = 20) -> float:
     fn()
