@@ -22,7 +22,7 @@ from scipy.optimize import minimize
 from aerosid.cli import main
 from aerosid.data import FlightData
 from aerosid.design.signals import three_two_one_one
-from aerosid.errors import EstimationError, OptionError
+from aerosid.errors import EstimationError, OptionError, SamplingError
 from aerosid.estimation.filter_error import (
     build_filter_problem,
     compensate_F,
@@ -200,7 +200,7 @@ def test_front_door_errors(model):
     t = d.time.copy()
     t[5:] += 0.05
     bad = FlightData.from_arrays(t, {n: d[n] for n in d.names})
-    with pytest.raises(EstimationError, match="uniform"):
+    with pytest.raises(SamplingError, match="not uniform.* at t = 0.4 s .*50 %"):
         filter_error(model, bad, process_noise={"w": 0.1})
 
 

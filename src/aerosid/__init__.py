@@ -24,6 +24,7 @@ from aerosid.errors import (
     ModelError,
     OptionError,
     PresetError,
+    SamplingError,
     TimeVectorError,
     UnitError,
 )
@@ -111,6 +112,7 @@ __all__ = [
     "ModelError",
     "OptionError",
     "PresetError",
+    "SamplingError",
     "TimeVectorError",
     "UnitError",
     "__version__",

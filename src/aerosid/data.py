@@ -9,6 +9,7 @@ data set is simply a list of FlightData.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -16,9 +17,26 @@ from typing import Any
 
 import numpy as np
 
-from aerosid.errors import ChannelError, OptionError, TimeVectorError
+from aerosid.errors import ChannelError, OptionError, SamplingError, TimeVectorError
 
-__all__ = ["Channel", "FlightData", "frozen_array", "time_defect"]
+__all__ = [
+    "GAP_FACTOR",
+    "JITTER_TOL",
+    "Channel",
+    "FlightData",
+    "StepDefect",
+    "check_uniform_time",
+    "frozen_array",
+    "step_defect",
+    "time_defect",
+]
+
+#: A sample interval longer than ``GAP_FACTOR`` times the median interval is a gap.
+GAP_FACTOR = 1.5
+#: Largest deviation of a sample interval from the median interval, relative to the
+#: median, that still counts as a uniform step (0.1 %: the HFB-320 reference data,
+#: stored with 7 significant digits, deviate by 1e-4).
+JITTER_TOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -49,19 +67,126 @@ class Channel:
 def time_defect(t: np.ndarray) -> tuple[str, int] | None:
     """First defect of a 1-D time vector, or None when finite and strictly increasing.
 
-    Returns ``('not finite', i)``, or ``('duplicate' | 'decreasing', i)`` where sample
-    ``i`` is not later than sample ``i − 1``. Callers word the message (readers name
-    file lines, FlightData names samples).
+    Returns ``('not finite', i)``, ``('duplicate' | 'decreasing', i)`` where sample
+    ``i`` is not later than sample ``i − 1``, or ``('span not finite', n − 1)`` when
+    ``t[-1] − t[0]`` overflows (so that no step or ``dt`` can be inf). Callers word
+    the message (readers name file lines, FlightData names samples).
     """
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
         return "not finite", int(bad[0])
-    dt = np.diff(t)
+    with np.errstate(over="ignore"):  # an overflowing span is reported, not warned about
+        dt = np.diff(t)
+        span = t[-1] - t[0] if t.size else 0.0
     bad = np.flatnonzero(dt <= 0.0)
     if bad.size:
         k = int(bad[0])
         return ("duplicate" if dt[k] == 0.0 else "decreasing"), k + 1
+    if not np.isfinite(span):
+        return "span not finite", t.size - 1
     return None
+
+
+@dataclass(frozen=True)
+class StepDefect:
+    """The first sample interval that breaks a uniform step (see :func:`step_defect`).
+
+    Attributes
+    ----------
+    kind : {'gap', 'jitter'}
+    index : int
+        The interval from sample ``index`` to sample ``index + 1``.
+    step : float
+        Its length [s].
+    median : float
+        The median sample interval [s].
+    count : int
+        How many intervals are defective in the same way.
+    """
+
+    kind: str
+    index: int
+    step: float
+    median: float
+    count: int
+
+    def describe(self, t: np.ndarray, gap_factor: float, jitter_tol: float) -> str:
+        """A message naming the time, the size and the remedy."""
+        k, a, b = self.index, float(t[self.index]), float(t[self.index + 1])
+        if self.kind == "gap":
+            return (f"gap in the time vector: {self.step:g} s from t = {a:g} s to "
+                    f"t = {b:g} s (samples {k} and {k + 1}), {self.step / self.median:.4g} "
+                    f"times the median step {self.median:g} s ({self.count} gap(s) longer than "
+                    f"{gap_factor:g} times the median step); split the record into maneuvers "
+                    "with FlightData.split_at_gaps()")
+        dev = abs(self.step - self.median) / self.median
+        return (f"time step not uniform: the step {self.step:.9g} s at t = {a:g} s (sample "
+                f"{k}) deviates {100 * dev:.3g} % from the median step {self.median:g} s "
+                f"({self.count} step(s) beyond the tolerance {100 * jitter_tol:g} %); regrid "
+                "onto a uniform step with FlightData.regrid()")
+
+
+def _sampling_options(gap_factor, jitter_tol) -> tuple[float, float]:
+    g, j = float(gap_factor), float(jitter_tol)
+    if not (math.isfinite(g) and g > 1.0):
+        raise OptionError(f"gap_factor must be a finite number above 1, got {gap_factor!r}")
+    if not (math.isfinite(j) and 0.0 < j < g - 1.0):
+        raise OptionError(f"jitter_tol must be positive and below gap_factor − 1, "
+                          f"got {jitter_tol!r}")
+    return g, j
+
+
+def step_defect(t, *, gap_factor: float = GAP_FACTOR,
+                jitter_tol: float = JITTER_TOL) -> StepDefect | None:
+    """First gap, else the largest jitter, of a finite increasing time vector; None if uniform.
+
+    A *gap* is an interval longer than ``gap_factor`` times the median interval;
+    *jitter* is an interval deviating from the median by more than ``jitter_tol``
+    times the median.
+    """
+    gap_factor, jitter_tol = _sampling_options(gap_factor, jitter_tol)
+    dt = np.diff(np.asarray(t, dtype=np.float64))
+    if dt.size == 0:
+        return None
+    med = float(np.median(dt))
+    gaps = np.flatnonzero(dt > gap_factor * med)
+    if gaps.size:
+        k = int(gaps[0])
+        return StepDefect("gap", k, float(dt[k]), med, int(gaps.size))
+    dev = np.abs(dt - med) / med
+    k = int(np.argmax(dev))
+    if dev[k] > jitter_tol:
+        return StepDefect("jitter", k, float(dt[k]), med, int(np.sum(dev > jitter_tol)))
+    return None
+
+
+def check_uniform_time(t, where: str = "time vector", *, gap_factor: float = GAP_FACTOR,
+                       jitter_tol: float = JITTER_TOL) -> float:
+    """Raise :class:`SamplingError` unless ``t`` has a uniform step; return that step [s].
+
+    The check every integrating method (output error, filter error, data
+    compatibility, :func:`aerosid.models.simulate.simulate`) makes before it
+    integrates on the sample grid: no gap (an interval over ``gap_factor`` = 1.5
+    times the median) and no jitter beyond ``jitter_tol`` = 0.1 % of the median.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Time [s]; not finite or not strictly increasing raises
+        :class:`~aerosid.errors.TimeVectorError`.
+    where : str
+        What to name in the message (the file).
+
+    Returns
+    -------
+    float
+        The median sample interval [s].
+    """
+    t = _check_time(t, where)
+    defect = step_defect(t, gap_factor=gap_factor, jitter_tol=jitter_tol)
+    if defect is not None:
+        raise SamplingError(f"{where}: {defect.describe(t, gap_factor, jitter_tol)}")
+    return float(np.median(np.diff(t)))
 
 
 def _check_time(time, where: str) -> np.ndarray:
@@ -74,6 +199,9 @@ def _check_time(time, where: str) -> np.ndarray:
     kind, i = defect
     if kind == "not finite":
         raise TimeVectorError(f"{where}: time is not finite at sample {i} (row {i + 1})")
+    if kind == "span not finite":
+        raise TimeVectorError(f"{where}: the time span {float(t[0])!r} … {float(t[i])!r} s "
+                              "overflows (not finite)")
     raise TimeVectorError(
         f"{where}: time is not strictly increasing ({kind} time stamp {float(t[i])!r} "
         f"at sample {i}, row {i + 1}, after {float(t[i - 1])!r})"
@@ -256,14 +384,101 @@ class FlightData:
 
     @property
     def is_uniform(self) -> bool:
-        """True when every sample interval equals the mean :attr:`dt` to 0.1 % of dt.
+        """True when every sample interval equals the median interval to :data:`JITTER_TOL`.
 
-        The tolerance admits clock jitter of logged time stamps (the HFB-320 reference
-        data, stored with about 7 significant digits, jitters by 1e-4 dt) while any
-        dropped or repeated sample (a 100 % deviation) makes the record non-uniform.
+        The tolerance (0.1 %) admits the rounding of stored time stamps (the HFB-320
+        reference data, stored with about 7 significant digits, deviate by 1e-4) while
+        any dropped sample (a 100 % deviation) or gap makes the record non-uniform.
         """
-        d = np.diff(self.time)
-        return bool(np.all(np.abs(d - self.dt) <= 1e-3 * self.dt))
+        return step_defect(self.time) is None
+
+    def check_uniform(self, *, gap_factor: float = GAP_FACTOR,
+                      jitter_tol: float = JITTER_TOL) -> float:
+        """Raise :class:`~aerosid.errors.SamplingError` unless the step is uniform.
+
+        Parameters
+        ----------
+        gap_factor : float, default 1.5
+            An interval longer than this multiple of the median interval is a gap.
+        jitter_tol : float, default 1e-3
+            Largest deviation of an interval from the median, relative to the median.
+
+        Returns
+        -------
+        float
+            The median sample interval [s].
+
+        Raises
+        ------
+        SamplingError
+            Naming the source file, the time of the first gap (or the worst jitter),
+            its size and the remedy (:meth:`split_at_gaps`, :meth:`regrid`).
+        """
+        return check_uniform_time(self.time, str(self.metadata.get("source", "FlightData")),
+                                  gap_factor=gap_factor, jitter_tol=jitter_tol)
+
+    def split_at_gaps(self, *, gap_factor: float = GAP_FACTOR) -> list[FlightData]:
+        """The record cut at every gap into maneuvers (pieces of at least 2 samples).
+
+        Each piece records ``metadata['segment']`` = ``{'index', 'of', 'gap_factor'}``
+        (1-based index among the kept pieces); a piece of a single sample between two
+        gaps is dropped and counted in ``metadata['segment']['dropped_samples']``.
+
+        Examples
+        --------
+        >>> d = FlightData.from_arrays([0.0, 0.1, 0.2, 5.0, 5.1], {"q": [0, 1, 2, 3, 4]})
+        >>> [p.n_samples for p in d.split_at_gaps()]
+        [3, 2]
+        """
+        gap_factor, _ = _sampling_options(gap_factor, JITTER_TOL)
+        dt = np.diff(self.time)
+        cuts = np.flatnonzero(dt > gap_factor * np.median(dt)) + 1
+        bounds = np.r_[0, cuts, self.n_samples]
+        pieces = [(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b - a >= 2]
+        dropped = self.n_samples - sum(b - a for a, b in pieces)
+        return [self._replace(self.time[a:b], self.values[a:b], self.channels,
+                              segment={"index": k + 1, "of": len(pieces),
+                                       "gap_factor": gap_factor,
+                                       "dropped_samples": int(dropped)})
+                for k, (a, b) in enumerate(pieces)]
+
+    def regrid(self, dt: float | None = None, *, method: str = "linear",
+               across_gaps: bool = False, gap_factor: float = GAP_FACTOR) -> FlightData:
+        """Interpolate onto a uniform step (for jittered time stamps), recorded in metadata.
+
+        Parameters
+        ----------
+        dt : float, optional
+            The new step [s] (default: the median sample interval).
+        method : {'linear', 'cubic'}
+            As :meth:`resample`.
+        across_gaps : bool, default False
+            Interpolate across gaps too (invents samples inside them); by default a
+            gap raises :class:`~aerosid.errors.SamplingError` (split first).
+        gap_factor : float, default 1.5
+
+        Returns
+        -------
+        FlightData
+            ``metadata['regrid']`` holds the step, the method and the median step and
+            largest relative step deviation before regridding.
+        """
+        steps = np.diff(self.time)
+        med = float(np.median(steps))
+        if not across_gaps:
+            defect = step_defect(self.time, gap_factor=gap_factor)
+            if defect is not None and defect.kind == "gap":
+                raise SamplingError(f"{self.metadata.get('source', 'FlightData')}: regrid: "
+                                    f"{defect.describe(self.time, gap_factor, JITTER_TOL)} "
+                                    "(or pass across_gaps=True)")
+        step = med if dt is None else dt
+        out = self.resample(step, method=method)
+        return out._replace(out.time, out.values, out.channels,
+                            regrid={"dt": float(step), "method": method,
+                                    "median_step_before": med,
+                                    "max_step_deviation_before":
+                                        float(np.max(np.abs(steps - med)) / med),
+                                    "samples_before": self.n_samples})
 
     def __contains__(self, name: str) -> bool:
         return name in self._index

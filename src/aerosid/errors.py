@@ -18,6 +18,7 @@ __all__ = [
     "ModelError",
     "OptionError",
     "PresetError",
+    "SamplingError",
     "TimeVectorError",
     "UnitError",
 ]
@@ -41,6 +42,10 @@ class ChannelError(AerosidError):
 
 class TimeVectorError(AerosidError):
     """A time vector is not float64, finite and strictly increasing."""
+
+
+class SamplingError(TimeVectorError):
+    """A maneuver to be integrated has a gap or a jittering time step (not uniform)."""
 
 
 class UnitError(AerosidError):

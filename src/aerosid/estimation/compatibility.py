@@ -350,6 +350,8 @@ def compatibility_check(
     items = [data] if isinstance(data, FlightData) else list(data)
     if not items or not all(isinstance(d, FlightData) for d in items):
         raise EstimationError("compatibility_check: data must be a FlightData or a list of them")
+    for d in items:  # differentiation and integration need a uniform step
+        d.check_uniform()
     channels = dict(channels or {})
     unknown = sorted(set(channels) - set(SIGNALS))
     if unknown:

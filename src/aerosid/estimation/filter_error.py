@@ -198,12 +198,10 @@ def build_filter_problem(model, data, *, process_noise=None, noise_fixed=(), noi
     if keywords.get("integrator", "rk4") != "rk4":
         raise OptionError("filter error predicts with the RK4 step: integrator must be 'rk4'")
     base = build_problem(model, data, **keywords)
-    for k, m in enumerate(base.maneuvers):
-        dt = np.diff(m.time)
-        mean_dt = (m.time[-1] - m.time[0]) / (m.time.size - 1)
-        if m.time.size < 3 or np.any(np.abs(dt - mean_dt) > 1e-3 * mean_dt):
+    for k, m in enumerate(base.maneuvers):  # build_problem checked the uniform step
+        if m.time.size < 3:
             raise EstimationError(f"{m.source or f'maneuver {k + 1}'}: filter error needs "
-                                  "uniform sampling (resample the data first)")
+                                  "at least 3 samples")
     nb = {str(k): (float(lo) if lo is not None else -math.inf,
                    float(hi) if hi is not None else math.inf)
           for k, (lo, hi) in dict(noise_bounds or {}).items()}

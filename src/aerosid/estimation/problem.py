@@ -233,9 +233,14 @@ def build_problem(
 ) -> Problem:
     """Validate the estimation settings and assemble a :class:`Problem`.
 
-    See :func:`aerosid.output_error` for the meaning of each argument.
+    See :func:`aerosid.output_error` for the meaning of each argument. Every
+    maneuver must have a uniform step (:meth:`~aerosid.data.FlightData.check_uniform`:
+    no gap over 1.5 median steps, no jitter over 0.1 %), else
+    :class:`~aerosid.errors.SamplingError` names the file, the time and the size.
     """
     items = _as_list(data)
+    for d in items:  # every integrator steps on the sample grid: never over a gap or jitter
+        d.check_uniform()
     n_m = len(items)
     names = model.parameter_names
     start = dict(model.parameters)
@@ -321,11 +326,6 @@ def build_problem(
             measured=_columns(d, out_ch, "outputs", k), full=full, positions=tuple(positions),
             theta_index=np.array(tidx, dtype=np.int64),
             source=str(d.metadata.get("source", f"maneuver {k + 1}"))))
-    if integrator == "exact":
-        for k, d in enumerate(items):
-            if not d.is_uniform:
-                raise EstimationError(
-                    f"maneuver {k + 1}: integrator 'exact' needs uniform sampling")
     sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization)
     if not any(p.free for p in params):
         raise EstimationError("no free parameters: everything is fixed")

@@ -162,6 +162,9 @@ def _check_time(t: np.ndarray, source: str, row_label: Callable[[int], str]) -> 
         kind, i = defect
         if kind == "not finite":
             raise TimeVectorError(f"{source}: time is not finite ({t[i]!r}) at {row_label(i)}")
+        if kind == "span not finite":
+            raise TimeVectorError(f"{source}: the time span {t[0]:g} … {t[i]:g} s (to "
+                                  f"{row_label(i)}) overflows (not finite)")
         raise TimeVectorError(
             f"{source}: time is not strictly increasing: {kind} time stamp {t[i]:g} s at "
             f"{row_label(i)} (previous {t[i - 1]:g} s at {row_label(i - 1)})"

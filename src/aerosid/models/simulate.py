@@ -41,6 +41,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from aerosid.data import check_uniform_time
 from aerosid.errors import ModelError
 
 jax.config.update("jax_enable_x64", True)
@@ -338,7 +339,8 @@ def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str =
     ----------
     model : Model
     time : array_like, shape (N,)
-        Sample times [s], strictly increasing.
+        Sample times [s], strictly increasing with a uniform step (no gap, jitter at
+        most 0.1 %: :func:`aerosid.data.check_uniform_time`).
     inputs : array_like, shape (N, n_inputs)
         Input samples in the model's input order (SI units).
     parameters : mapping, optional
@@ -362,6 +364,7 @@ def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str =
     (100, 2)
     """
     t = np.asarray(time, dtype=np.float64)
+    check_uniform_time(t, f"{model.name}: simulate")
     u = np.asarray(inputs, dtype=np.float64).reshape(t.size, -1)
     if u.shape[1] != model.n_inputs:
         raise ModelError(
