@@ -307,3 +307,68 @@ def test_csv_channel_map_unknown_header_name(tmp_path):
     path = write(tmp_path, "m.csv", "time,a\n0,1\n1,2\n")
     with raises(ChannelError, path, "names column 'zz', which is not in the header"):
         read(path, channel_map={"q": "zz"})
+
+
+# ------------------------------------------------------------------ formerly untyped failures
+def test_csv_not_utf8_and_malformed(tmp_path):
+    path = tmp_path / "latin.csv"
+    path.write_bytes(b"time,a\n0,1\n1,\xff\n")
+    with raises(DataFileError, path, "not UTF-8 text (byte 0xff at offset 13)"):
+        read(path)
+    path = write(tmp_path, "long.csv", "time,a\n0,\"" + "1" * 200_000 + "\n")
+    with raises(DataFileError, path, "malformed line 2: field larger than field limit"):
+        read(path)
+    path = tmp_path / "nul.csv"
+    path.write_bytes(b"time,a\n0,1\x00\n")
+    with raises(DataFileError, path, "not a text file (NUL byte at offset 10)"):
+        read(path)
+    with pytest.raises(OptionError, match="delimiter must be one character"):
+        read_csv(write(tmp_path, "ok.csv", "time,a\n0,1\n1,2\n"), delimiter=";;")
+
+
+def test_fvsysid_header_with_a_huge_count(tmp_path):
+    path = write(tmp_path, "huge.asc", "title\n" + "9" * 5000 + " Variables plus time, with 2 "
+                 "values each\nt a\ns m\n" + "0 1\n0.1 2\n")
+    with raises(DataFileError, path, "header line 2 announces an impossible count"):
+        read(path)
+
+
+def test_named_arrays_one_sample_short_of_t(tmp_path):
+    path = tmp_path / "short.mat"
+    savemat(path, {"t": np.arange(10) * 0.1, "q": np.zeros(9), "u": np.zeros((9, 2))})
+    with raises(DataFileError, path, "no numeric array has as many rows as time 't' (10 "
+                "samples)", "q (9,), u (9, 2)"):
+        read(path)
+
+
+def test_time_span_that_overflows(tmp_path):
+    path = write(tmp_path, "span.asc", "-1e308 1\n1e308 2\n")
+    with raises(TimeVectorError, path, "time span", "overflows"):
+        read(path)
+
+
+def test_mat_structural_check_and_guarded_reader_agree_with_scipy(tmp_path):
+    from scipy.io import loadmat
+
+    from aerosid.io.mat5_check import check_mat5
+    from aerosid.io.matlab import load_mat_guarded, load_mat_variables
+
+    path = tmp_path / "mixed.mat"
+    savemat(path, {"t": np.arange(4) * 0.5, "c": np.array([1 + 2j, 3 - 1j]), "s": "text",
+                   "st": {"a": 1.0, "b": np.eye(2)}, "cell": np.array([1.0, "x"], dtype=object)},
+            do_compression=True)
+    assert check_mat5(path, path.read_bytes())
+    ours, guarded = load_mat_variables(path), load_mat_guarded(path)
+    ref = loadmat(path, squeeze_me=True, struct_as_record=False)
+    for got in (ours, guarded):
+        np.testing.assert_array_equal(got["c"], ref["c"])
+        np.testing.assert_array_equal(got["st"].b, np.eye(2))
+        assert got["s"] == "text"
+    # a complex flag on a real array (no imaginary part) is refused before scipy reads it
+    savemat(tmp_path / "real.mat", {"x": np.arange(3.0)})
+    b = bytearray((tmp_path / "real.mat").read_bytes())
+    b[128 + 16 + 1] |= 0x08
+    (tmp_path / "real.mat").write_bytes(b)
+    with raises(DataFileError, tmp_path / "real.mat", "array flagged complex has no imaginary "
+                "part at byte 208"):
+        read(tmp_path / "real.mat")

@@ -31,6 +31,7 @@ __all__ = ["read_ascii"]
 _FVSYSID_COUNTS = re.compile(
     r"(\d+)\s+variables\s+plus\s+time\s*,\s*with\s+(\d+)\s+values", re.IGNORECASE
 )
+_MAX_DIGITS = 12  # an announced count longer than this cannot match any file
 
 
 def _is_number(token: str) -> bool:
@@ -108,6 +109,9 @@ def _parse_header(path: Path, header: list[tuple[int, str]], width: int, n_rows:
         m = _FVSYSID_COUNTS.search(text)
         if m is None:
             continue
+        if max(len(m.group(1)), len(m.group(2))) > _MAX_DIGITS:
+            raise DataFileError(f"{path}: header line {number} announces an impossible count "
+                                f"({m.group(0)[:40]}…)")
         n_cols, n_vals = int(m.group(1)) + 1, int(m.group(2))
         if n_cols != width:
             raise DataFileError(

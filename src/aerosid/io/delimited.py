@@ -10,13 +10,14 @@ cells read as NaN (reported unless ``allow_nonfinite=True``).
 from __future__ import annotations
 
 import csv
+import io
 import re
 from collections.abc import Mapping
 
 import numpy as np
 
 from aerosid.data import FlightData
-from aerosid.errors import ChannelError, DataFileError
+from aerosid.errors import ChannelError, DataFileError, OptionError
 from aerosid.io._common import ChannelMap, assemble, check_path, resolve_columns, table_columns
 from aerosid.io.presets import Preset, get_preset
 
@@ -43,6 +44,23 @@ def _is_numeric_row(cells) -> bool:
     except ValueError:
         return False
     return True
+
+
+def _rows(path, delimiter: str) -> list[tuple[int, list[str]]]:
+    """Non-blank rows of a UTF-8 delimited file with their 1-based line numbers."""
+    raw = path.read_bytes()
+    if b"\0" in raw:
+        raise DataFileError(f"{path}: not a text file (NUL byte at offset {raw.index(0)})")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataFileError(f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+                            f"{exc.start}); save the file as UTF-8") from None
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)
+    try:
+        return [(reader.line_num, r) for r in reader if any(c.strip() for c in r)]
+    except csv.Error as exc:
+        raise DataFileError(f"{path}: malformed line {reader.line_num}: {exc}") from None
 
 
 def read_csv(
@@ -84,10 +102,11 @@ def read_csv(
         Duplicate names, bad channel map, bad values or time stamps, unknown unit.
     """
     path = check_path(path)
+    if not (isinstance(delimiter, str) and len(delimiter) == 1 and delimiter not in "\r\n\"'"):
+        raise OptionError(f"{path}: delimiter must be one character (not a quote or newline), "
+                          f"got {delimiter!r}")
     preset = None if preset is None else get_preset(preset)
-    with open(path, newline="", encoding="utf-8-sig") as fh:
-        rows = [(k, r) for k, r in enumerate(csv.reader(fh, delimiter=delimiter), start=1)
-                if any(c.strip() for c in r)]
+    rows = _rows(path, delimiter)
     if not rows:
         raise DataFileError(f"{path}: file has no header row")
     head_line, head = rows[0]

@@ -20,6 +20,7 @@ MATLAB v7.3 (HDF5) files are not supported (save with ``-v7``).
 
 from __future__ import annotations
 
+import io
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -35,25 +36,78 @@ from aerosid.io._common import (
     resolve_columns,
     table_columns,
 )
+from aerosid.io.mat5_check import check_mat5
 from aerosid.io.presets import Preset, get_preset
 from aerosid.units import lookup
 
-__all__ = ["load_mat_variables", "read_mat"]
+__all__ = ["load_mat_guarded", "load_mat_variables", "read_mat"]
+
+
+_LOAD_OPTIONS = {"squeeze_me": True, "struct_as_record": False}
+_CHILD = (
+    "import pickle, sys\n"
+    "from scipy.io import loadmat\n"
+    "d = loadmat(sys.argv[1], squeeze_me=True, struct_as_record=False)\n"
+    "sys.stdout.buffer.write(pickle.dumps({k: v for k, v in d.items() if k[:2] != '__'}))\n"
+)
+
+
+def load_mat_guarded(path, *, timeout: float = 300.0) -> dict:
+    """Variables of a MATLAB file read by scipy in a separate Python process.
+
+    For files whose structure :func:`~aerosid.io.mat5_check.check_mat5` cannot
+    vouch for (function handles, opaque objects): a crash of scipy's compiled
+    reader then ends the child, not the caller. Costs a Python start and a scipy
+    import (about 0.5 s) plus a pickle round trip.
+
+    Raises
+    ------
+    DataFileError
+        The child failed or was killed by a signal (named).
+    """
+    import pickle
+    import signal
+    import subprocess
+    import sys
+
+    try:
+        proc = subprocess.run([sys.executable, "-c", _CHILD, str(path)], capture_output=True,
+                              timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        raise DataFileError(f"{path}: reading the MATLAB file took over {timeout:g} s") from None
+    if proc.returncode < 0:
+        name = signal.Signals(-proc.returncode).name
+        raise DataFileError(f"{path}: not a readable MATLAB file: scipy's reader crashed "
+                            f"({name}) on it (corrupt file?)")
+    if proc.returncode:
+        lines = proc.stderr.decode("utf-8", "replace").strip().splitlines()
+        raise DataFileError(f"{path}: not a readable MATLAB file (truncated or corrupt?): "
+                            f"{lines[-1] if lines else f'exit status {proc.returncode}'}")
+    return pickle.loads(proc.stdout)  # written by our own child process above
 
 
 def load_mat_variables(path) -> dict:
     """Variables of a MATLAB file (``squeeze_me``, structs as attribute objects).
 
+    A MAT v5 file is first checked element by element
+    (:func:`~aerosid.io.mat5_check.check_mat5`), so that a corrupt header cannot
+    crash scipy's compiled reader and with it the process; a file holding
+    elements that check does not cover is read in a separate process
+    (:func:`load_mat_guarded`).
+
     Raises
     ------
     DataFileError
-        If the file is missing, empty, truncated, not a MAT file or v7.3 (HDF5).
+        If the file is missing, empty, truncated, corrupt, not a MAT file or v7.3 (HDF5).
     """
     path = check_path(path)
     from scipy.io import loadmat
 
+    buf = path.read_bytes()
+    if not check_mat5(path, buf):
+        return load_mat_guarded(path)
     try:
-        data = loadmat(path, squeeze_me=True, struct_as_record=False)
+        data = loadmat(io.BytesIO(buf), **_LOAD_OPTIONS)
     except NotImplementedError as exc:
         raise DataFileError(
             f"{path}: MATLAB v7.3 (HDF5) files are not supported; save with -v7 ({exc})"
@@ -198,6 +252,12 @@ def _read_named(path, variables, units, allow_nonfinite):
                 label = str(labels[j]).strip() if len(labels) == v.shape[1] else ""
                 raw.append(RawColumn(f"{key}_{j + 1}", v[:, j], "", f"{key}(:,{j + 1})",
                                      f"{label} (unconverted)" if label else "unconverted"))
+    if not raw:
+        sizes = ", ".join(f"{k} {v.shape}" for k, v in variables.items()
+                          if k != "t" and _is_numeric(v) and v.ndim in (1, 2)) or "none"
+        raise DataFileError(
+            f"{path}: wrong matrix shape: no numeric array has as many rows as time 't' "
+            f"({t.size} samples); arrays: {sizes}")
     return assemble(
         str(path), t, "s", raw, units=units, allow_nonfinite=allow_nonfinite,
         row_label=lambda i: f"row {i + 1}",
