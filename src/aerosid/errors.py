@@ -18,6 +18,7 @@ __all__ = [
     "ModelError",
     "OptionError",
     "PresetError",
+    "ProcessNoiseWarning",
     "SamplingError",
     "TimeVectorError",
     "UnitError",
@@ -30,6 +31,10 @@ class AerosidError(Exception):
 
 class AerosidWarning(UserWarning):
     """Base class of aerosid's warnings (turned into errors in the test suite)."""
+
+
+class ProcessNoiseWarning(AerosidWarning):
+    """Filter error: an estimated process-noise entry is not significant or on its bound."""
 
 
 class DataFileError(AerosidError):

@@ -57,8 +57,15 @@ Relaxation (MMLE3, airship study sec. 4.5; FVSysID ``ml_fem``)
        \\frac{\\sum_k C_{ki}^2 \\sqrt{r_{kk}^{new}/r_{kk}^{old}} / r_{kk}^{old}}
             {\\sum_k C_{ki}^2 / r_{kk}^{old}},
 
-   halved back (twice, then undone) if it raises det R. Iteration stops when
-   the relative change of det R falls below ``tol_cost``.
+   halved back (twice, then undone) if it raises det R. The result is
+   CONVERGED when the relative change of det R falls below ``tol_cost`` *and*
+   the (constrained) Gauss–Newton step that remains is below ``tol_step`` = 0.1
+   Cramér–Rao standard deviations in every system parameter (not F: near the
+   KC constraint and near F = 0 the Gauss–Newton model of the F entries is poor
+   and their steps can stall); a fit worse than a
+   constant model is never CONVERGED (POOR_FIT). Process-noise entries on a
+   bound or within 2 std of zero are listed in ``extras['insignificant_noise']``
+   with a :class:`~aerosid.errors.ProcessNoiseWarning`.
 
 With F = 0 the gain vanishes and the method *is* output error (R is then
 revised every iteration, as in :func:`aerosid.estimation.output_error.output_error`).
@@ -74,6 +81,7 @@ Airship study (Lotte), ch. 4.3–4.5.
 from __future__ import annotations
 
 import math
+import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -83,13 +91,13 @@ import jax.numpy as jnp
 import numpy as np
 from scipy import stats
 
-from aerosid.errors import EstimationError, OptionError
+from aerosid.errors import EstimationError, OptionError, ProcessNoiseWarning
 from aerosid.estimation.kalman import FORMS, discrete_noise, steady_state_gain
-from aerosid.estimation.optimizers import solve_step
+from aerosid.estimation.optimizers import TOL_STEP, check_tolerances, solve_step, step_in_std
 from aerosid.estimation.output_error import residual_covariance
 from aerosid.estimation.problem import FreeParameters, Problem, build_problem
 from aerosid.estimation.progress import iteration_progress
-from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
+from aerosid.estimation.results import EstimationResult, ManeuverFit, Status, poor_fit_verdict
 from aerosid.models.parameters import Parameter
 from aerosid.models.simulate import Layout, rk4_step
 
@@ -468,8 +476,16 @@ def _covariance(M):
     return np.linalg.pinv(M), False
 
 
-def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, update_from, kc_max, full_R, R0,
-                progress):
+def insignificant_noise(fp: FilterProblem, theta, cov, at_bound) -> list[str]:
+    """Free process-noise entries on a bound or within 2 Cramér–Rao std of zero."""
+    names = [p.name for p in fp.free[fp.n_base:]]
+    std = np.sqrt(np.clip(np.diag(cov)[fp.n_base:], 0.0, None))
+    return [n for n, f, s in zip(names, np.asarray(theta)[fp.n_base:], std, strict=True)
+            if n in at_bound or not abs(f) > 2.0 * s]
+
+
+def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, tol_step, update_from, kc_max, full_R,
+                R0, progress):
     theta = fp.theta0
     lo, hi = fp.lower, fp.upper
     n_free_noise = int(fp.noise_free.sum())
@@ -488,7 +504,7 @@ def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, update_from, kc_max, f
     if not math.isfinite(cost):
         raise EstimationError("the filter with the start values is not finite: check the start "
                               "values of the parameters and of F")
-    costs, thetas = [cost], [theta.copy()]
+    costs, thetas, steps = [cost], [theta.copy()], []
     status, message, it = Status.MAX_ITERATIONS, f"stopped after max_iter = {max_iter}", 0
     n_active = 0
     with iteration_progress("filter error", progress) as report:
@@ -525,14 +541,22 @@ def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, update_from, kc_max, f
             costs.append(cost)
             thetas.append(theta.copy())
             report(it, cost)
-            if it >= update_from and rel < tol_cost:
-                status = Status.CONVERGED
-                message = f"relative change of det R {rel:.2e} < {tol_cost:g}"
-                break
+            met = rel if it >= update_from and rel < tol_cost else None
             if it >= update_from:
+                if met is not None:  # converged unless the step that remains is large
+                    M, g, kc, G = _information(fp, theta, R)
+                    active = ((theta <= lo) & (g < 0)) | ((theta >= hi) & (g > 0))
+                    rest, _ = constrained_step(M, g, solve_step(M, g, active), G, kc_max - kc)
+                    steps.append(step_in_std(M, rest, active, among=~fp.noise_free))
+                    if steps[-1] < tol_step:
+                        status = Status.CONVERGED
+                        message = (f"relative change of det R {met:.2e} < {tol_cost:g} and "
+                                   f"remaining Gauss-Newton step {steps[-1]:.2e} std < "
+                                   f"{tol_step:g}")
+                        break
                 theta, R, out, R_new, cost = _revise(fp, theta, R, R_new, out, cost, full_R)
                 costs[-1], thetas[-1] = cost, theta.copy()
-    return theta, R, out, R_new, cost, costs, thetas, it, status, message, n_active
+    return theta, R, out, R_new, cost, costs, thetas, it, status, message, n_active, steps
 
 
 def _revise(fp, theta, R, R_new, out, cost, full_R):
@@ -582,6 +606,7 @@ def filter_error(
     R0=None,
     max_iter: int = 50,
     tol_cost: float = 1e-4,
+    tol_step: float = TOL_STEP,
     update_from: int = 3,
     kc_max: float = 1.0,
     integrator: str = "rk4",
@@ -615,7 +640,11 @@ def filter_error(
         Starting R (default: from the output-error residuals at the start values).
     max_iter : int
     tol_cost : float
-        Convergence on the relative change of det R.
+        Convergence on the relative change of det R (after ``update_from``) ...
+    tol_step : float, default 0.1
+        ... together with the remaining (constrained) Gauss–Newton step below this
+        many Cramér–Rao standard deviations in every free system parameter. Both
+        tolerances must be finite and positive.
     update_from : int
         First iteration after which R is revised and F compensated (FVSysID: 3).
     kc_max : float
@@ -629,7 +658,15 @@ def filter_error(
         ``method='filter_error'``; ``maneuvers[k].simulated`` holds the filter's
         predicted outputs; ``extras``: ``F``, ``K`` and ``P`` (first maneuver),
         ``KC_diagonal``, ``R_weighting`` (the R of the last revision),
-        ``active_constraints`` and ``whiteness`` (innovation statistics).
+        ``active_constraints``, ``whiteness`` (innovation statistics),
+        ``step_in_std`` (the remaining Gauss–Newton step of the system parameters
+        in std, at each iteration that met the cost criterion) and
+        ``insignificant_noise`` (F entries on a bound or within 2 std of zero).
+
+    Warns
+    -----
+    ProcessNoiseWarning
+        When ``insignificant_noise`` is not empty.
 
     Raises
     ------
@@ -656,8 +693,7 @@ def filter_error(
         raise OptionError(f"max_iter must be a non-negative integer, got {max_iter!r}")
     if not (isinstance(update_from, int) and update_from >= 1):
         raise OptionError(f"update_from must be an integer >= 1, got {update_from!r}")
-    if not (tol_cost > 0 and kc_max > 0):
-        raise OptionError("tol_cost and kc_max must be positive")
+    check_tolerances(tol_cost=tol_cost, tol_step=tol_step, kc_max=kc_max)
     fp = build_filter_problem(
         model, data, process_noise=process_noise, noise_fixed=noise_fixed,
         noise_bounds=noise_bounds, form=form, gain=gain, inputs=inputs, outputs=outputs,
@@ -668,9 +704,10 @@ def filter_error(
         ny = model.n_outputs
         if R0.shape != (ny, ny) or not np.all(np.isfinite(R0)):
             raise OptionError(f"R0 must be a finite {ny}x{ny} matrix")
-    (theta, R, out, R_new, cost, costs, thetas, it, status, message,
-     n_active) = _relaxation(fp, max_iter=max_iter, tol_cost=tol_cost, update_from=update_from,
-                             kc_max=kc_max, full_R=noise == "full", R0=R0, progress=progress)
+    (theta, R, out, R_new, cost, costs, thetas, it, status, message, n_active,
+     steps) = _relaxation(fp, max_iter=max_iter, tol_cost=tol_cost, tol_step=tol_step,
+                          update_from=update_from, kc_max=kc_max, full_R=noise == "full",
+                          R0=R0, progress=progress)
     M, _, kc, _ = _information(fp, theta, R_new)
     cov, ok = _covariance(M)
     if not ok and status is Status.CONVERGED:
@@ -679,13 +716,21 @@ def filter_error(
                                                   strict=True) if t <= a or t >= b)
     fits = tuple(ManeuverFit(m.time, m.measured, m.measured - o[0], m.inputs, m.source)
                  for m, o in zip(fp.base.maneuvers, out, strict=True))
+    status, message = poor_fit_verdict(status, message, fits, model.outputs)
+    weak = insignificant_noise(fp, theta, cov, at_bound)
+    if weak:
+        warnings.warn(ProcessNoiseWarning(
+            f"{model.name}: process noise {', '.join(weak)} not significant (on its bound, or "
+            "|F| < 2 std): the data show no process noise there; fix it at 0 or use output "
+            "error"), stacklevel=2)
     extras = {"F": fp.F_matrix(theta), "K": out[0][1], "P": out[0][3],
               "C": out[0][2], "KC_diagonal": np.concatenate([o[4] for o in out]),
               "R_weighting": R, "active_constraints": n_active,
-              "whiteness": innovation_whiteness(np.concatenate([o[0] for o in out]))}
+              "whiteness": innovation_whiteness(np.concatenate([o[0] for o in out])),
+              "step_in_std": np.array(steps), "insignificant_noise": weak}
     options = {"form": form, "gain": gain, "noise": noise, "max_iter": max_iter,
-               "tol_cost": tol_cost, "update_from": update_from, "kc_max": kc_max,
-               "integrator": integrator}
+               "tol_cost": tol_cost, "tol_step": tol_step, "update_from": update_from,
+               "kc_max": kc_max, "integrator": integrator}
     return EstimationResult(
         method="filter_error", model=model.name, parameters=fp.with_values(theta),
         covariance=cov, R=R_new, cost=cost, cost_history=np.array(costs),

@@ -15,11 +15,19 @@ solved for the others and the step is projected onto the box).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["GaussNewton", "LevenbergMarquardt", "OPTIMIZERS", "solve_step"]
+from aerosid.errors import OptionError
+
+__all__ = ["OPTIMIZERS", "TOL_STEP", "GaussNewton", "LevenbergMarquardt", "check_tolerances",
+           "solve_step", "step_in_std"]
+
+#: Default of ``tol_step``: convergence needs the remaining Gauss–Newton step below this
+#: many Cramér–Rao standard deviations in every parameter (with the cost criterion).
+TOL_STEP = 0.1
 
 
 def solve_step(M: np.ndarray, g: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -34,6 +42,39 @@ def solve_step(M: np.ndarray, g: np.ndarray, active: np.ndarray) -> np.ndarray:
     except np.linalg.LinAlgError:
         delta[free] = np.linalg.lstsq(Mf, g[free], rcond=None)[0]
     return delta
+
+
+def check_tolerances(**tolerances) -> None:
+    """Raise :class:`~aerosid.errors.OptionError` unless every tolerance is finite and > 0."""
+    for name, value in tolerances.items():
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        if not (ok and math.isfinite(value) and value > 0):
+            raise OptionError(f"{name} must be a finite positive number, got {value!r}")
+
+
+def step_in_std(M: np.ndarray, delta: np.ndarray, active: np.ndarray, among=None) -> float:
+    """Largest step relative to the Cramér–Rao std, ``max |Δ_i| / sqrt((M_f⁻¹)_ii)``.
+
+    The Gauss–Newton decrement criterion of convergence: the step ``Δ`` that
+    remains at the current point (from ``M Δ = g``), measured in standard
+    deviations of the parameters not held on a bound (``active``, whose rows of M
+    are left out); only over the mask ``among`` when given. inf when that
+    information matrix is singular.
+    """
+    active = np.asarray(active, bool)
+    free = ~active
+    if among is not None:
+        delta = np.where(np.asarray(among, bool), delta, 0.0)
+    if not free.any():
+        return 0.0
+    try:
+        var = np.diag(np.linalg.inv(M[np.ix_(free, free)]))
+    except np.linalg.LinAlgError:
+        return math.inf
+    if not np.all(np.isfinite(var) & (var > 0)):
+        return math.inf
+    ratio = np.abs(np.asarray(delta)[free]) / np.sqrt(var)
+    return float(np.max(ratio)) if np.all(np.isfinite(ratio)) else math.inf
 
 
 @dataclass(frozen=True)

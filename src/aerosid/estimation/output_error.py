@@ -14,9 +14,13 @@ ch. 4; Klein & Morelli 2006, ch. 6):
    :math:`g = \\sum_k S_k^T R^{-1} e_k` and the exact sensitivities
    :math:`S_k = \\partial y_k / \\partial\\theta` (JAX forward mode);
 3. if det R rises (or the simulation diverges) the step is halved (up to 10
-   times); iteration stops when the relative change of det R falls below
-   ``tol_cost`` (the peers' criterion) or the largest relative parameter change
-   below ``tol_param``.
+   times); the result is CONVERGED when *both* the relative change of det R
+   falls below ``tol_cost`` (the peers' criterion; or the largest relative
+   parameter change below ``tol_param``) *and* the Gauss–Newton step that remains
+   at the new point, :math:`M^{-1} g`, is below ``tol_step`` = 0.1 Cramér–Rao
+   standard deviations in every parameter (det R alone stops early along flat
+   directions of the likelihood). A fit worse than a constant model is never
+   CONVERGED (status POOR_FIT).
 
 The Cramér–Rao bounds are :math:`\\sqrt{\\operatorname{diag} M^{-1}}` at the
 optimum. Nelder–Mead instead minimises a weighted sum of squared errors
@@ -33,13 +37,19 @@ from functools import partial
 
 import numpy as np
 
-from aerosid.errors import EstimationError
-from aerosid.estimation.optimizers import OPTIMIZERS
+from aerosid.errors import EstimationError, OptionError
+from aerosid.estimation.optimizers import (
+    OPTIMIZERS,
+    TOL_STEP,
+    check_tolerances,
+    solve_step,
+    step_in_std,
+)
 from aerosid.estimation.problem import Problem, build_problem
 from aerosid.estimation.progress import iteration_progress
-from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
+from aerosid.estimation.results import EstimationResult, ManeuverFit, Status, poor_fit_verdict
 
-__all__ = ["output_error", "residual_covariance"]
+__all__ = ["START_GAINS", "output_error", "residual_covariance"]
 
 
 def residual_covariance(residuals: Sequence[np.ndarray], *, full: bool = False) -> np.ndarray:
@@ -122,6 +132,7 @@ def _result(problem, theta, ys, R, cost, costs, thetas, iterations, status, mess
                      if t <= a or t >= b)
     fits = tuple(ManeuverFit(m.time, m.measured, y, m.inputs, m.source)
                  for m, y in zip(problem.maneuvers, ys, strict=True))
+    status, message = poor_fit_verdict(status, message, fits, problem.model.outputs)
     return EstimationResult(
         method=method, model=problem.model.name, parameters=problem.with_values(theta),
         covariance=cov, R=R, cost=cost, cost_history=np.array(costs),
@@ -131,19 +142,80 @@ def _result(problem, theta, ys, R, cost, costs, thetas, iterations, status, mess
         extras=extras or {})
 
 
-def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol_param, full_R,
-                         progress, options) -> EstimationResult:
+#: Gains κ of the stabilised start phase (see ``start_phase`` of :func:`output_error`).
+START_GAINS = (1.0, 0.2)
+
+
+def _finite(problem: Problem, theta) -> bool:
+    with np.errstate(all="ignore"):
+        return all(np.all(np.isfinite(y)) for y in problem.simulate(theta))
+
+
+def _stabilized_start(model, data, parameters, setup, problem) -> dict | None:
+    """Estimates of output error with artificial stabilisation of decreasing gain.
+
+    K corrects each state measured as a model output by κ (z − y) after each step
+    (κ in :data:`START_GAINS`); each stage starts from the last one's estimates of
+    the system parameters. None when no state is an output or a stage fails.
+    """
+    K = np.zeros((len(model.states), len(model.outputs)))
+    for i, s in enumerate(model.states):
+        if s in model.outputs:
+            K[i, model.outputs.index(s)] = 1.0
+    if not K.any():
+        return None
+    values, stages = dict(parameters or {}), []
+    for kappa in START_GAINS:
+        try:
+            p = build_problem(model, data, parameters=values, stabilization=kappa * K, **setup)
+            res = _gauss_newton_family(
+                p, OPTIMIZERS["gauss-newton"](), max_iter=15, tol_cost=1e-3, tol_param=1e-9,
+                tol_step=1.0, full_R=False, progress=False,
+                options={"sensitivities": "exact"})
+        except EstimationError:
+            return None
+        values.update({q.name: q.value for q in res.parameters
+                       if q.role == "system" and q.name in model.parameters})
+        stages.append({"gain": kappa, "iterations": res.iterations, "cost": res.cost})
+    return {"gains": list(START_GAINS), "stages": stages, "parameters": values}
+
+
+def _divergence_message(problem: Problem, phase) -> str:
+    """Why the start simulation is not finite: when, and which parameters cause it."""
+    theta = problem.theta0
+    with np.errstate(all="ignore"):
+        ys = problem.simulate(theta)
+    when = next((f" (outputs not finite from t = {m.time[np.flatnonzero(bad)[0]]:g} s"
+                 f"{' in ' + m.source if m.source else ''})"
+                 for m, y in zip(problem.maneuvers, ys, strict=True)
+                 if (bad := ~np.all(np.isfinite(y), axis=1)).any()), "")
+    culprits = []
+    for i, p in enumerate(problem.free):
+        if p.role == "system" and theta[i] != 0.0:
+            trial = theta.copy()
+            trial[i] = 0.0
+            if _finite(problem, trial):
+                culprits.append(f"{p.name} = {theta[i]:.6g}")
+    start = ", ".join(f"{p.name} = {v:.6g}" for p, v in zip(problem.free, theta, strict=True)
+                      if p.role == "system")
+    why = (f"it becomes finite with any one of {', '.join(culprits)} set to 0" if culprits
+           else "no single parameter set to 0 makes it finite")
+    tried = ("" if phase is None else
+             f" after a stabilised start phase (gains {phase['gains']})")
+    return (f"the simulation with the start values is not finite{tried}{when}: {why}; start "
+            f"values {start}. Check the start values, or use output error with artificial "
+            "stabilisation (option 'stabilization')")
+
+
+def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol_param, tol_step,
+                         full_R, progress, options) -> EstimationResult:
     theta = problem.theta0
     lo, hi = problem.lower, problem.upper
     evaluate = partial(_point, problem, full_R=full_R, sensitivities=options["sensitivities"])
     pt = evaluate(theta)
-    costs, thetas = [pt.cost], [theta.copy()]
+    costs, thetas, steps = [pt.cost], [theta.copy()], []
     if not math.isfinite(pt.cost):
-        raise EstimationError(
-            "the simulation with the start values is not finite (diverging or unstable model): "
-            "check the start values, or use output error with artificial stabilisation "
-            "(option 'stabilization')"
-        )
+        raise EstimationError(_divergence_message(problem, None))
     state = optimizer.init()
     status, message, it = Status.MAX_ITERATIONS, f"stopped after max_iter = {max_iter}", 0
     with iteration_progress("output error", progress) as report:
@@ -171,14 +243,19 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
             costs.append(pt.cost)
             thetas.append(theta.copy())
             report(it, pt.cost)
-            if rel_cost < tol_cost or rel_param < tol_param:
+            held = _active_set(theta, pt.g, lo, hi)
+            remaining = step_in_std(pt.M, solve_step(pt.M, pt.g, held), held)
+            steps.append(remaining)
+            if (rel_cost < tol_cost or rel_param < tol_param) and remaining < tol_step:
                 status = Status.CONVERGED
-                message = (f"relative cost change {rel_cost:.2e} < {tol_cost:g}"
-                           if rel_cost < tol_cost else
-                           f"relative parameter change {rel_param:.2e} < {tol_param:g}")
+                message = ((f"relative cost change {rel_cost:.2e} < {tol_cost:g}"
+                            if rel_cost < tol_cost else
+                            f"relative parameter change {rel_param:.2e} < {tol_param:g}")
+                           + f" and remaining Gauss-Newton step {remaining:.2e} std < "
+                             f"{tol_step:g}")
                 break
     return _result(problem, theta, pt.ys, pt.R, pt.cost, costs, thetas, it, status, message,
-                   "output_error", options, M=pt.M)
+                   "output_error", options, M=pt.M, extras={"step_in_std": np.array(steps)})
 
 
 def _nelder_mead(problem: Problem, weights, *, max_iter, tol_cost, full_R, progress, options):
@@ -246,6 +323,8 @@ def output_error(
     max_iter: int = 50,
     tol_cost: float = 1e-4,
     tol_param: float = 1e-9,
+    tol_step: float = TOL_STEP,
+    start_phase: str = "auto",
     integrator: str = "rk4",
     sensitivities: str = "exact",
     stabilization=None,
@@ -289,7 +368,11 @@ def output_error(
     tol_cost : float
         Convergence on the relative change of det R.
     tol_param : float
-        Convergence on the largest relative parameter change.
+        Alternative to ``tol_cost``: the largest relative parameter change.
+    tol_step : float, default 0.1
+        Convergence also needs the remaining Gauss–Newton step below this many
+        Cramér–Rao standard deviations in every free parameter (all three
+        tolerances must be finite and positive).
     integrator : {'rk4', 'exact', 'ab3'}
         See :mod:`aerosid.models.simulate`.
     sensitivities : {'exact', 'fd'}
@@ -298,6 +381,15 @@ def output_error(
     stabilization : array_like, shape (n_states, n_outputs), optional
         Fixed gain K of output error with artificial stabilisation for open-loop
         unstable models: the state is corrected by ``K (z − y)`` after each step.
+    start_phase : {'auto', 'stabilized', 'none'}
+        'auto' (default): when the simulation with the start values is not
+        finite, first estimate with artificial stabilisation of decreasing gain
+        (:data:`START_GAINS`: each state measured as an output corrected by
+        κ (z − y), 15 iterations per stage) and start from its estimates
+        (recorded in ``result.options['start_phase']``); when a run from the
+        given start values does not converge, restart it so and keep the better
+        of the two; 'stabilized': always start so; 'none': never. Not used with
+        an explicit ``stabilization`` (nor by Nelder–Mead's restart).
     progress : bool or None
         Rich progress on stderr (None: only when stderr is a terminal).
 
@@ -309,7 +401,9 @@ def output_error(
     ------
     EstimationError
         Inconsistent options, unknown names, or a start point whose simulation
-        is not finite. Non-convergence is reported in the result's status.
+        is not finite even after the start phase; the message names the time of
+        divergence and the parameters that, set to zero alone, make it finite.
+        Non-convergence is reported in the result's status.
 
     References
     ----------
@@ -325,19 +419,46 @@ def output_error(
         raise EstimationError(f"sensitivities must be 'exact' or 'fd', got {sensitivities!r}")
     if not (isinstance(max_iter, int) and max_iter >= 0):
         raise EstimationError(f"max_iter must be a non-negative integer, got {max_iter!r}")
-    problem = build_problem(
-        model, data, inputs=inputs, outputs=outputs, parameters=parameters, fixed=fixed,
-        bounds=bounds, x0=x0, x0_free=x0_free, per_maneuver=per_maneuver,
-        output_bias=output_bias, input_delay=input_delay, output_delay=output_delay,
-        integrator=integrator, stabilization=stabilization)
+    check_tolerances(tol_cost=tol_cost, tol_param=tol_param, tol_step=tol_step)
+    if start_phase not in ("auto", "stabilized", "none"):
+        raise OptionError(f"start_phase must be 'auto', 'stabilized' or 'none', "
+                          f"got {start_phase!r}")
+    setup = dict(inputs=inputs, outputs=outputs, fixed=fixed, bounds=bounds, x0=x0,
+                 x0_free=x0_free, per_maneuver=per_maneuver, output_bias=output_bias,
+                 input_delay=input_delay, output_delay=output_delay, integrator=integrator)
+    problem = build_problem(model, data, parameters=parameters, stabilization=stabilization,
+                            **setup)
     options = {"optimizer": optimizer, "noise": noise, "max_iter": max_iter,
-               "tol_cost": tol_cost, "tol_param": tol_param, "integrator": integrator,
+               "tol_cost": tol_cost, "tol_param": tol_param, "tol_step": tol_step,
+               "integrator": integrator,
                "sensitivities": sensitivities,
                "stabilized": stabilization is not None}
     full_R = noise == "full"
+    phase = None
+    if stabilization is None and start_phase != "none" and (
+            start_phase == "stabilized" or not _finite(problem, problem.theta0)):
+        phase = _stabilized_start(model, data, parameters, setup, problem)
+        if phase is not None:
+            problem = build_problem(model, data, parameters=phase["parameters"], **setup)
+            options["start_phase"] = phase
+    if not _finite(problem, problem.theta0):
+        raise EstimationError(_divergence_message(problem, phase))
     if optimizer == "nelder-mead":
         return _nelder_mead(problem, weights, max_iter=max_iter, tol_cost=tol_cost,
                             full_R=full_R, progress=progress, options=options)
-    return _gauss_newton_family(problem, OPTIMIZERS[optimizer](), max_iter=max_iter,
-                                tol_cost=tol_cost, tol_param=tol_param, full_R=full_R,
-                                progress=progress, options=options)
+    run = partial(_gauss_newton_family, optimizer=OPTIMIZERS[optimizer](), max_iter=max_iter,
+                  tol_cost=tol_cost, tol_param=tol_param, tol_step=tol_step, full_R=full_R,
+                  progress=progress)
+    result = run(problem, options=options)
+    if result.converged or phase is not None or stabilization is not None \
+            or start_phase != "auto":
+        return result
+    # not converged from the given start: restart from the stabilised estimates
+    phase = _stabilized_start(model, data, parameters, setup, problem)
+    if phase is None:
+        return result
+    retry = build_problem(model, data, parameters=phase["parameters"], **setup)
+    if not _finite(retry, retry.theta0):
+        return result
+    second = run(retry, options={**options, "start_phase": phase})
+    return second if second.converged or second.cost < result.cost else result

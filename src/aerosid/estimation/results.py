@@ -25,7 +25,7 @@ from aerosid.data import frozen_array
 from aerosid.estimation.metrics import fit_percent, theil_inequality
 from aerosid.models.parameters import Parameter
 
-__all__ = ["EstimationResult", "ManeuverFit", "Status", "jsonable"]
+__all__ = ["EstimationResult", "ManeuverFit", "Status", "jsonable", "poor_fit_verdict"]
 
 
 class Status(enum.Enum):
@@ -36,6 +36,24 @@ class Status(enum.Enum):
     STALLED = "no cost decrease after step halving"
     DIVERGED = "simulation diverged (non-finite outputs)"
     SINGULAR = "information matrix singular"
+    POOR_FIT = "fit worse than a constant model"
+
+
+def poor_fit_verdict(status: Status, message: str, maneuvers, outputs) -> tuple[Status, str]:
+    """``(status, message)``, CONVERGED turned into POOR_FIT when an output fits worse
+    than its mean (fit % < 0 over all maneuvers: the model explains less than a constant).
+    """
+    if status is not Status.CONVERGED:
+        return status, message
+    ym = np.concatenate([m.measured for m in maneuvers])
+    ys = np.concatenate([m.simulated for m in maneuvers])
+    with np.errstate(over="ignore", invalid="ignore"):
+        fp = fit_percent(ys, ym)
+    bad = [f"{o} ({f:.3g} %)" for o, f in zip(outputs, fp, strict=True) if f < 0]
+    if not bad:
+        return status, message
+    return Status.POOR_FIT, (f"{message}, but the fit is worse than a constant model for "
+                             f"{', '.join(bad)}: a local minimum or a wrong model")
 
 
 @dataclass(frozen=True, eq=False)
