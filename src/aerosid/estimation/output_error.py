@@ -95,12 +95,20 @@ def _point(problem: Problem, theta, *, full_R: bool, sensitivities: str) -> _Poi
         if R is None or not math.isfinite(cost):
             return _Point(ys, R, math.inf, None, None)
         w = 1.0 / np.diag(R)
-        return _Point(ys, R, cost, np.einsum("i,iab->ab", w, JtJ), w @ Jte)
+        with np.errstate(all="ignore"):
+            return _usable(_Point(ys, R, cost, np.einsum("i,iab->ab", w, JtJ), w @ Jte))
     ys, R, cost = _evaluate(problem, theta, full_R)
     if R is None or not math.isfinite(cost):
         return _Point(ys, R, math.inf, None, None)
     _, M, g = problem.information(theta, np.linalg.inv(R), sensitivities=sensitivities)
-    return _Point(ys, R, cost, M, g)
+    return _usable(_Point(ys, R, cost, M, g))
+
+
+def _usable(pt: _Point) -> _Point:
+    """The point, with cost inf when its sensitivities overflow (no step can be solved)."""
+    if np.all(np.isfinite(pt.M)) and np.all(np.isfinite(pt.g)):
+        return pt
+    return _Point(pt.ys, pt.R, math.inf, None, None)
 
 
 def _active_set(theta, g, lo, hi) -> np.ndarray:
@@ -147,8 +155,9 @@ START_GAINS = (1.0, 0.2)
 
 
 def _finite(problem: Problem, theta) -> bool:
+    """True when the simulation at ``theta`` and its cost det R are finite."""
     with np.errstate(all="ignore"):
-        return all(np.all(np.isfinite(y)) for y in problem.simulate(theta))
+        return math.isfinite(_evaluate(problem, theta, False)[2])
 
 
 def _stabilized_start(model, data, parameters, setup, problem) -> dict | None:
@@ -180,6 +189,19 @@ def _stabilized_start(model, data, parameters, setup, problem) -> dict | None:
     return {"gains": list(START_GAINS), "stages": stages, "parameters": values}
 
 
+def _culprits(problem: Problem, theta) -> list[int]:
+    """Free system parameters that, set to zero alone, make the simulated outputs finite."""
+    out = []
+    for i, p in enumerate(problem.free):
+        if p.role == "system" and theta[i] != 0.0:
+            trial = theta.copy()
+            trial[i] = 0.0
+            with np.errstate(all="ignore"):
+                if all(np.all(np.isfinite(y)) for y in problem.simulate(trial)):
+                    out.append(i)
+    return out
+
+
 def _divergence_message(problem: Problem, phase) -> str:
     """Why the start simulation is not finite: when, and which parameters cause it."""
     theta = problem.theta0
@@ -188,14 +210,9 @@ def _divergence_message(problem: Problem, phase) -> str:
     when = next((f" (outputs not finite from t = {m.time[np.flatnonzero(bad)[0]]:g} s"
                  f"{' in ' + m.source if m.source else ''})"
                  for m, y in zip(problem.maneuvers, ys, strict=True)
-                 if (bad := ~np.all(np.isfinite(y), axis=1)).any()), "")
-    culprits = []
-    for i, p in enumerate(problem.free):
-        if p.role == "system" and theta[i] != 0.0:
-            trial = theta.copy()
-            trial[i] = 0.0
-            if _finite(problem, trial):
-                culprits.append(f"{p.name} = {theta[i]:.6g}")
+                 if (bad := ~np.all(np.isfinite(y), axis=1)).any()),
+                " (the outputs are too large for a finite det R)")
+    culprits = [f"{problem.free[i].name} = {theta[i]:.6g}" for i in _culprits(problem, theta)]
     start = ", ".join(f"{p.name} = {v:.6g}" for p, v in zip(problem.free, theta, strict=True)
                       if p.role == "system")
     why = (f"it becomes finite with any one of {', '.join(culprits)} set to 0" if culprits
@@ -386,7 +403,7 @@ def output_error(
         finite, first estimate with artificial stabilisation of decreasing gain
         (:data:`START_GAINS`: each state measured as an output corrected by
         κ (z − y), 15 iterations per stage) and start from its estimates
-        (recorded in ``result.options['start_phase']``); when a run from the
+        (recorded in ``result.options['start_phase']``). When a run from the
         given start values does not converge, restart it so and keep the better
         of the two; 'stabilized': always start so; 'none': never. Not used with
         an explicit ``stabilization`` (nor by Nelder–Mead's restart).
