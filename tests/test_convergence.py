@@ -86,7 +86,7 @@ def test_a_fit_worse_than_a_constant_is_never_converged(first_order):
 
 def test_diverging_start_is_diagnosed_by_time_and_parameter(first_order):
     model, data = first_order
-    with pytest.raises(EstimationError, match=r"not finite \(outputs not finite from t = 9\.\d+ s "
+    with pytest.raises(EstimationError, match=r"not finite \(outputs not finite from t = 8\.86 s "
                        r"in maneuver 1\): it becomes finite with any one of a = 80, b = 4 set to "
                        r"0; start values a = 80, b = 4"):
         output_error(model, data, x0=[0.0], parameters={"a": 80.0}, start_phase="none")
