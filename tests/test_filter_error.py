@@ -22,7 +22,7 @@ from scipy.optimize import minimize
 from aerosid.cli import main
 from aerosid.data import FlightData
 from aerosid.design.signals import three_two_one_one
-from aerosid.errors import EstimationError, OptionError, SamplingError
+from aerosid.errors import EstimationError, OptionError, ProcessNoiseWarning, SamplingError
 from aerosid.estimation.filter_error import (
     build_filter_problem,
     compensate_F,
@@ -32,6 +32,7 @@ from aerosid.estimation.filter_error import (
 )
 from aerosid.estimation.kalman import discrete_noise, riccati, steady_state_gain
 from aerosid.estimation.output_error import output_error
+from aerosid.estimation.results import Status
 from aerosid.models.linear import LinearModel
 from aerosid.models.simulate import rk4_step
 from conftest import ROOT, shared_file
@@ -344,9 +345,10 @@ def test_full_process_noise_matrix(model):
     """A full F (here with a w–q cross entry) on data whose turbulence is uncorrelated."""
     d = lotte_data(model, 7, TURBULENCE)
     F0 = [[0.1, 0.01, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.0]]
-    res = filter_error(model, d, parameters=START, x0=[0.0, 0.0, 0.0], process_noise=F0,
-                       noise_fixed=("F_theta",), progress=False)
-    assert res.converged
+    with pytest.warns(ProcessNoiseWarning, match="process noise F_w_q not significant"):
+        res = filter_error(model, d, parameters=START, x0=[0.0, 0.0, 0.0], process_noise=F0,
+                           noise_fixed=("F_theta",), progress=False)
+    assert res.converged and res.extras["insignificant_noise"] == ["F_w_q"]
     v, s = res.values, res.std
     assert {"F_w", "F_w_q", "F_q"} <= set(res.free_names)
     assert abs(abs(v["F_w"]) - TURBULENCE["w"]) < 3 * s["F_w"]  # Q = F Fᵀ: sign is free
@@ -355,3 +357,13 @@ def test_full_process_noise_matrix(model):
     for n in TRUTH:
         assert abs(v[n] - TRUTH[n]) < 3 * s[n], n
     assert np.asarray(res.extras["F"]).shape == (3, 3)
+
+
+def test_no_process_noise_in_the_data_is_reported(model):
+    """Without turbulence F has nothing to fit: never a silent CONVERGED with F."""
+    d = lotte_data(model, 5, {"w": 0.0, "q": 0.0})
+    with pytest.warns(ProcessNoiseWarning, match="process noise F_w not significant"):
+        res = filter_error(model, d, parameters=START, x0=[0.0, 0.0, 0.0],
+                           process_noise={"w": 0.1, "q": 0.01}, progress=False)
+    assert "F_w" in res.extras["insignificant_noise"]
+    assert res.status is Status.STALLED and res.iterations > 4

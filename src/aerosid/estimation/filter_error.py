@@ -443,8 +443,9 @@ def _evaluate(fp: FilterProblem, theta, R, full_R: bool):
     es = [o[0] for o in out]
     if not all(np.all(np.isfinite(e)) for e in es):
         return out, None, math.inf
-    Rn = residual_covariance(es, full=full_R)
-    det = float(np.linalg.det(Rn))
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverged trial step: cost = inf
+        Rn = residual_covariance(es, full=full_R)
+        det = float(np.linalg.det(Rn))
     return out, Rn, det if np.isfinite(det) and det > 0 else math.inf
 
 

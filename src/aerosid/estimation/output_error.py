@@ -64,9 +64,10 @@ def _evaluate(problem: Problem, theta, full_R: bool, ys=None):
     ys = problem.simulate(theta) if ys is None else ys
     if not all(np.all(np.isfinite(y)) for y in ys):
         return ys, None, math.inf
-    R = residual_covariance([m.measured - y for m, y in zip(problem.maneuvers, ys, strict=True)],
-                            full=full_R)
     with np.errstate(over="ignore", invalid="ignore"):  # a diverged trial step: cost = inf
+        R = residual_covariance([m.measured - y
+                                 for m, y in zip(problem.maneuvers, ys, strict=True)],
+                                full=full_R)
         det = float(np.linalg.det(R))
     return ys, R, det if np.isfinite(det) else math.inf
 
