@@ -76,5 +76,7 @@ def test_every_error_derives_from_aerosid_error():
 
     for name in errors.__all__:
         cls = getattr(errors, name)
-        if name != "AerosidWarning":
+        if issubclass(cls, Warning):
+            assert issubclass(cls, aerosid.AerosidWarning), name
+        else:
             assert issubclass(cls, aerosid.AerosidError), name
