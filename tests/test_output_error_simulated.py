@@ -130,7 +130,8 @@ def test_unstable_aircraft_needs_artificial_stabilisation():
         x = x + 0.02 * (A @ x + B * de[k])
     data = FlightData.from_arrays(t, {"de": de, "alpha": xs[:, 0] + 1e-4 * rng.standard_normal(
         t.size), "q": xs[:, 1] + 1e-4 * rng.standard_normal(t.size)})
-    plain = output_error(model, data, parameters=start, fixed=("Z0", "M0", "Z_q"), x0=[0.0, 0.0])
+    plain = output_error(model, data, parameters=start, fixed=("Z0", "M0", "Z_q"), x0=[0.0, 0.0],
+                         start_phase="none")
     assert plain.fit["alpha"]["fit_percent"] < 50  # plain output error ends in a poor local fit
     r = output_error(model, data, parameters=start, fixed=("Z0", "M0", "Z_q"), x0=[0.0, 0.0],
                      stabilization=np.eye(2) * 0.5)
