@@ -44,6 +44,7 @@ from aerosid.errors import (  # noqa: E402
     ModelError,
     OptionError,
     PresetError,
+    SamplingError,
     TimeVectorError,
     UnitError,
 )
@@ -144,6 +145,7 @@ __all__ = [
     "ModelError",
     "OptionError",
     "PresetError",
+    "SamplingError",
     "TimeVectorError",
     "UnitError",
     "__version__",

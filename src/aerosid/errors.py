@@ -20,6 +20,8 @@ __all__ = [
     "ModelError",
     "OptionError",
     "PresetError",
+    "ProcessNoiseWarning",
+    "SamplingError",
     "TimeVectorError",
     "UnitError",
 ]
@@ -33,6 +35,10 @@ class AerosidWarning(UserWarning):
     """Base class of aerosid's warnings (turned into errors in the test suite)."""
 
 
+class ProcessNoiseWarning(AerosidWarning):
+    """Filter error: an estimated process-noise entry is not significant or on its bound."""
+
+
 class DataFileError(AerosidError):
     """A data file is missing, empty, truncated or malformed."""
 
@@ -43,6 +49,10 @@ class ChannelError(AerosidError):
 
 class TimeVectorError(AerosidError):
     """A time vector is not float64, finite and strictly increasing."""
+
+
+class SamplingError(TimeVectorError):
+    """A maneuver to be integrated has a gap or a jittering time step (not uniform)."""
 
 
 class UnitError(AerosidError):

@@ -60,6 +60,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerosid.data import check_uniform_time
 from aerosid.errors import ModelError
 from aerosid.models._jax import jax, jnp
 
@@ -426,7 +427,8 @@ def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str =
     ----------
     model : Model
     time : array_like, shape (N,)
-        Sample times [s], strictly increasing.
+        Sample times [s], strictly increasing with a uniform step (no gap, jitter at
+        most 0.1 %: :func:`aerosid.data.check_uniform_time`).
     inputs : array_like, shape (N, n_inputs)
         Input samples in the model's input order (SI units).
     parameters : mapping, optional
@@ -450,6 +452,7 @@ def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str =
     (100, 2)
     """
     t = np.asarray(time, dtype=np.float64)
+    check_uniform_time(t, f"{model.name}: simulate")
     u = np.asarray(inputs, dtype=np.float64).reshape(t.size, -1)
     if u.shape[1] != model.n_inputs:
         raise ModelError(
