@@ -4,7 +4,10 @@ Each :class:`~aerosid.cases.schema.DataFile` is read with its preset, channel
 map, units and MATLAB variable, then cut to its ``t_start``/``t_end`` window
 and, when it names ``segments``, split into one maneuver per segment. Every
 maneuver carries a label (the file name, ``"<file>:<segment>"``) used in the
-fit tables and the report.
+fit tables and the report. A flight log (PX4 ``.ulg``, ArduPilot ``.bin``) is
+first put on one uniform time base with every standard channel it can give
+(:func:`aerosid.preprocess.align`, at the rate of its angular-velocity topic; a
+``resample``/``decimate`` pipeline step changes the rate).
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ def read_maneuvers(files, *, where=None) -> list[tuple[str, FlightData]]:
     ``where`` (a :class:`~aerosid.cases._check.Where`) names the table in errors
     about time windows and segments.
     """
-    from aerosid.io import read
+    from aerosid.io import FlightLog, read
 
     def cut(d, t0, t1, key, f):
         try:
@@ -35,6 +38,10 @@ def read_maneuvers(files, *, where=None) -> list[tuple[str, FlightData]]:
     for i, f in enumerate(files):
         d = read(f.path, preset=f.preset, channel_map=f.channel_map, units=f.units,
                  variable=f.variable)
+        if isinstance(d, FlightLog):  # asynchronous topics: one uniform time base first
+            from aerosid.preprocess.align import align
+
+            d = align(d)
         if f.t_start is not None or f.t_end is not None:
             d = cut(d, f.t_start, f.t_end, f"files[{i + 1}]", f)
         label = f.label or f.path.name

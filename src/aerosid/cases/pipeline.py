@@ -201,6 +201,25 @@ def inflight_step(data: FlightData, *, mass, inertia: Mapping[str, float], sarea
                                  span=span, chord=chord, **options)
 
 
+def split_step(data: FlightData, *, gap_factor: float | None = None) -> list[FlightData]:
+    """The record cut at its time gaps into maneuvers (:meth:`FlightData.split_at_gaps`).
+
+    A gap is a step over ``gap_factor`` (default 1.5) median steps; each piece
+    records ``metadata['segment']``.
+    """
+    return data.split_at_gaps(**({} if gap_factor is None else {"gap_factor": gap_factor}))
+
+
+def regrid_step(data: FlightData, *, dt: float | None = None, method: str = "linear",
+                across_gaps: bool = False) -> FlightData:
+    """Interpolate onto a uniform step (:meth:`FlightData.regrid`; jittered time stamps).
+
+    ``dt`` [s] defaults to the median step; ``across_gaps = true`` also bridges gaps.
+    Recorded in ``metadata['regrid']``.
+    """
+    return data.regrid(dt, method=method, across_gaps=across_gaps)
+
+
 _P = "aerosid.preprocess"
 register_step("derive", f"{_P}.derived:derive_channels",
               description="channels from safe expressions of channels and [constants]")
@@ -217,5 +236,9 @@ register_step("air_data", f"{_P}.airdata:air_data",
               description="V, alpha, beta from body or NED velocities and wind")
 register_step("flow_conditions", f"{_P}.airdata:flow_conditions",
               description="rho, Mach, qbar from the ISA or measured p, T")
+register_step("split_at_gaps", split_step, description="cut the record at time gaps")
+register_step("regrid", regrid_step, description="interpolate onto a uniform time step")
+register_step("kinematics", f"{_P}.kinematics:add_kinematics",
+              description="Euler angles, V_a, alpha, beta, inertial accelerations from a log")
 register_step("inflight_coefficients", inflight_step,
               description="force and moment coefficients from accelerations and rates")
