@@ -94,3 +94,34 @@ def test_a_changed_case_runs_every_item_again(fleet, tmp_path):
 def test_bad_batch_input_is_a_typed_error(fleet, capsys):
     assert main(["batch", str(fleet / "case.toml"), "--data", str(fleet / "none*.ulg")]) == 2
     assert "matches no file" in capsys.readouterr().err
+
+
+def test_segments_auto_makes_one_item_per_excitation(tmp_path, capsys):
+    from aerosid import FlightData, simulate
+    from aerosid.design.signals import three_two_one_one
+    from aerosid.models.library import short_period
+
+    model = short_period()
+    t = np.arange(0.0, 60.0, 0.02)
+    de = (three_two_one_one(0.4, amplitude=np.deg2rad(2.0), t_start=5.0).sample(t)
+          - three_two_one_one(0.4, amplitude=np.deg2rad(2.0), t_start=35.0).sample(t))
+    _, y = simulate(model, t, de[:, None], parameters=SHORT_PERIOD_TRUTH, x0=[0.0, 0.0])
+    y = y + np.random.default_rng(7).normal(0.0, [0.002, 0.004], y.shape)
+    write_csv(tmp_path / "long.csv", FlightData.from_arrays(
+        t, {"de": de, "alpha": y[:, 0], "q": y[:, 1]},
+        units={"de": "rad", "alpha": "rad", "q": "rad/s"}))
+    start = "\n".join(f"{k} = {0.7 * v!r}" for k, v in SHORT_PERIOD_TRUTH.items())
+    (tmp_path / "case.toml").write_text(
+        CASE.format(start=start).replace("values = [0.0, 0.0]", 'values = "measured"'),
+        encoding="utf-8")
+    assert main(["batch", str(tmp_path / "case.toml"), "--data", str(tmp_path / "long.csv"),
+                 "--segments", "auto", "--workers", "0", "--json",
+                 "--output", str(tmp_path / "out")]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["items"] == 2 and d["ok"] == 2
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    starts = sorted(float(o["label"].split("[")[1].split(":")[0]) for o in summary["outcomes"])
+    assert 3.0 < starts[0] < 5.5 and 33.0 < starts[1] < 35.5
+    for o in summary["outcomes"]:
+        err = abs(o["estimates"]["M_q"] - SHORT_PERIOD_TRUTH["M_q"])
+        assert err < 3 * o["std"]["M_q"]

@@ -36,7 +36,7 @@ from aerosid.batch.run import BatchItem, BatchResult, run_batch
 from aerosid.errors import BatchError
 
 __all__ = ["CaseItemRunner", "batch_items", "case_digest", "flight_conditions",
-           "run_case_batch"]
+           "run_case_batch", "segment_items"]
 
 #: data channels read as airspeed and altitude, first found wins
 _AIRSPEED = ("V", "V_a", "Vt", "vt", "airspeed", "TAS")
@@ -55,6 +55,36 @@ def batch_items(patterns: Sequence[str]) -> list[BatchItem]:
             if Path(m).is_file():
                 seen.setdefault(Path(m).resolve(), None)
     return [BatchItem(p) for p in seen]
+
+
+def segment_items(case_path, items: Sequence[BatchItem], *,
+                  inputs: Sequence[str] = ("da", "de", "dr")) -> list[BatchItem]:
+    """One item per excitation manoeuvre proposed in each item's file (``--segments auto``).
+
+    Each file is read with the case's reader options (a flight log aligned onto one
+    time base) and searched by :func:`aerosid.preprocess.segments.detect_excitation`
+    for input energy above its surrounding level in ``inputs`` (the case's
+    ``[model] inputs`` channels when it maps them). A file that cannot be read, or
+    holds no proposal, stays one item (it then fails, or runs whole, on its own).
+    """
+    from aerosid.cases import load_case
+    from aerosid.cases.data import read_case_data
+    from aerosid.errors import AerosidError
+    from aerosid.preprocess.segments import detect_excitation
+
+    case = load_case(case_path)
+    if case.model is not None and case.model.inputs:
+        inputs = tuple(case.model.inputs.values())
+    out = []
+    for item in items:
+        spec = replace(case.data[0], path=item.path, t_start=item.t_start, t_end=item.t_end)
+        try:
+            (data,) = read_case_data([spec])
+            found = detect_excitation(data, inputs)
+        except AerosidError:
+            found = []
+        out += [BatchItem(item.path, s.t_start, s.t_end) for s in found] or [item]
+    return out
 
 
 def case_digest(case) -> str:

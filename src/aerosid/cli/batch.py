@@ -15,6 +15,9 @@ def register(sub) -> None:
     p.add_argument("--data", required=True, action="append", metavar="GLOB",
                    help="data files (a glob pattern, relative to the working directory; "
                         "repeatable)")
+    p.add_argument("--segments", choices=("file", "auto"), default="file",
+                   help="one item per file (default), or 'auto': one per excitation manoeuvre "
+                        "proposed in each file (input energy above its surrounding level)")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the local Dask cluster (default: one per core; "
                         "0: run in this process, one item after another)")
@@ -60,10 +63,12 @@ def run(args) -> int:
     import json
     from pathlib import Path
 
-    from aerosid.batch.case_items import batch_items, run_case_batch
+    from aerosid.batch.case_items import batch_items, run_case_batch, segment_items
     from aerosid.report.fleet import write_fleet_report
 
     items = batch_items(args.data)
+    if args.segments == "auto":
+        items = segment_items(args.case, items)
     update, stop = _progress(not (args.quiet or args.json), len(items))
     try:
         result = run_case_batch(args.case, items, output=args.output, workers=args.workers,
