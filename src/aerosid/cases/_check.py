@@ -56,6 +56,8 @@ class Where:
 
     def error(self, key: str | None, message: str) -> CaseFileError:
         """A :class:`CaseFileError` ``"FILE: [table] key: message"``."""
+        if key and not key.isprintable():      # a key with a newline or control character
+            key = repr(key)                    # stays on the one line of the message
         where = " ".join(w for w in (f"[{self.table}]" if self.table else "", key or "") if w)
         return CaseFileError(f"{self.path}: {where}: {message}" if where
                              else f"{self.path}: {message}")

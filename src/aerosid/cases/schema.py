@@ -335,6 +335,14 @@ def _read_toml(path: Path) -> dict:
         raise where.error(None, "invalid TOML: nested too deeply") from None
 
 
+def _path_string(where: Where, value, key: str) -> str:
+    """A path string of the case file (no NUL byte, which no file system accepts)."""
+    text = where.string(value, key)
+    if "\x00" in text:
+        raise where.error(key, f"is not a usable path (it contains a NUL byte): {text!r}")
+    return text
+
+
 def _data_file(entry, base: Path, where: Where, key: str, defaults: dict) -> DataFile:
     if isinstance(entry, str):
         entry = {"path": entry}
@@ -345,7 +353,7 @@ def _data_file(entry, base: Path, where: Where, key: str, defaults: dict) -> Dat
     if "path" not in entry:
         raise where.error(key, "has no 'path'")
     opts = {**defaults, **entry}
-    path = where.string(opts["path"], f"{key}.path")
+    path = _path_string(where, opts["path"], f"{key}.path")
     kw: dict[str, Any] = {}
     for name in ("preset", "variable"):
         if opts.get(name) is not None:
@@ -653,7 +661,8 @@ def parse_case(doc: Mapping, path) -> Case:
         wb = where.at("biases")
         wb.keys(bt, _BIAS_KEYS)
         biases = BiasSpec(*(wb.strings(bt.get(k, []), k) for k in _BIAS_KEYS))
-    output = (base / str(doc.get("output", f"out/{path.stem}"))).resolve()
+    output = (base / _path_string(where, doc.get("output", f"out/{path.stem}"), "output")
+              ).resolve()
     if output.exists() and not output.is_dir():
         raise where.error("output", f"{output} is an existing file, not a folder")
     reference = {}
