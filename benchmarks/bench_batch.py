@@ -46,7 +46,7 @@ def _write_items(folder: Path, n: int) -> None:
     from aerosid import FlightData
     from aerosid.io import read
     from aerosid.io.writers import write_csv
-    from aerosid.models import simulate
+    from aerosid import simulate
     from aerosid.models.library import hfb320_longitudinal
 
     flown = read(DATA, preset="fvsysid-hfb320")
