@@ -66,22 +66,54 @@ def test_difference_terms_explained(totter):
     assert h.size == 500
 
 
-def test_automatic_cutoff_on_cn(totter):
-    """SIDPAC's automatic mode picks 1.125 Hz; ours too with the SIDPAC noise floor."""
-    t, cn, _ = totter
-    r = fourier_smooth(t, cn)
-    assert r.automatic
-    assert r.cutoff_hz == pytest.approx(1.1254, abs=1e-4)
-    # the last coefficient with W >= 1/2 is k = 45, f = 1.125 Hz (what SIDPAC prints)
+def _last_half_power(r):
+    """Frequency of the last coefficient with W >= 1/2: the cut-off SIDPAC prints."""
     k_last = np.flatnonzero(r.weights >= 0.5)[-1] + 1
-    assert k_last == 45 and r.frequencies[k_last - 1] == pytest.approx(1.125)
+    return k_last, r.frequencies[k_last - 1]
+
+
+def test_automatic_cutoff_on_cn(totter):
+    """SIDPAC's automatic mode picks 1.125 Hz; both rules agree on Cn."""
+    t, cn, _ = totter
+    r = fourier_smooth(t, cn, cutoff_rule="sidpac")
+    assert r.automatic
+    assert r.cutoff_hz == pytest.approx(1.1369, abs=1e-4)
+    # the last coefficient with W >= 1/2 is k = 45, f = 1.125 Hz (what SIDPAC prints)
+    assert _last_half_power(r) == (45, pytest.approx(1.125))
     assert r.noise_floor == pytest.approx(8.925e-5, rel=1e-3)
+    rf = fourier_smooth(t, cn)           # default: fixed point
+    assert rf.cutoff_hz == pytest.approx(1.1254, abs=1e-4)
+    assert _last_half_power(rf)[0] == 45
     # the unbiased (all-coefficient) floor is lower, so the cut-off is higher
-    rr = fourier_smooth(t, cn, noise_floor="rms")
+    rr = fourier_smooth(t, cn, noise_floor="rms", cutoff_rule="fixed-point")
     assert rr.noise_floor == pytest.approx(6.427e-5, rel=1e-3)
     assert rr.cutoff_hz == pytest.approx(1.2561, abs=1e-4)
-    assert (rr.cutoff_hz / r.cutoff_hz) ** 3 == pytest.approx(
-        r.noise_floor / rr.noise_floor, rel=0.02)
+    assert (rr.cutoff_hz / rf.cutoff_hz) ** 3 == pytest.approx(
+        rf.noise_floor / rr.noise_floor, rel=0.02)
+
+
+@pytest.mark.parametrize(("column", "sidpac_hz", "fixed_point_hz"), [
+    (2, 1.75, 4.67),     # beta (fdata column 3)
+    (6, 1.725, 3.12),    # r (column 7)
+    (7, 1.225, 2.71),    # phi (column 8)
+])
+def test_automatic_cutoff_matches_sidpac_smoo_on_other_channels(totter, column, sidpac_hz,
+                                                                 fixed_point_hz):
+    """SIDPAC smoo (automatic) prints 1.75, 1.725, 1.225 Hz for beta, r, phi.
+
+    The fixed-point rule gives 4.67, 3.12, 2.71 Hz on the same records: its noise
+    band sits above a high first guess and its C is fitted to every peak below the
+    cut-off; SIDPAC fits C at the knee of the peak envelope (module docstring).
+    """
+    t, _, _ = totter
+    mat = loadmat(shared_file("sidpac/totter_f1_017_data.mat"), squeeze_me=True,
+                  struct_as_record=False)
+    z = mat["fdata"][:, column]
+    r = fourier_smooth(t, z, cutoff_rule="sidpac")
+    assert _last_half_power(r)[1] == pytest.approx(sidpac_hz)
+    assert sidpac_hz <= r.cutoff_hz < sidpac_hz + r.frequencies[0]
+    rf = fourier_smooth(t, z, cutoff_rule="fixed-point")
+    assert rf.cutoff_hz == pytest.approx(fixed_point_hz, abs=0.005)
 
 
 def _noisy_record(seed, sigma, n=1001, dt=0.02):
@@ -93,21 +125,30 @@ def _noisy_record(seed, sigma, n=1001, dt=0.02):
     return t, truth, truth + sigma * rng.standard_normal(n)
 
 
+#: per rule: (RMS error / sigma, cut-off range [Hz], noise-variance tolerance), measured
+#: 0.27-0.35 sigma / 2.0-3.5 Hz / -15 % (sidpac) and 0.24-0.28 sigma / 1.2-2.1 Hz / -9 %
+#: (fixed point); the best manual cut-off gives 0.23-0.26 sigma
+_SEEDED_BOUNDS = {"sidpac": (0.36, (1.5, 3.6), 0.17), "fixed-point": (0.3, (1.0, 2.5), 0.12)}
+
+
+@pytest.mark.parametrize("rule", list(_SEEDED_BOUNDS))
 @pytest.mark.parametrize("seed", [3, 4])
 @pytest.mark.parametrize("sigma", [0.02, 0.1])
-def test_seeded_smoothing_beats_the_noise(sigma, seed):
+def test_seeded_smoothing_beats_the_noise(sigma, seed, rule):
     """Error of the automatically smoothed signal vs the known truth (seeded).
 
-    Measured: RMS error 0.24–0.28 sigma (the best manual cut-off gives 0.24–0.27),
-    end points within 0.39 sigma, noise variance estimated to within 9 %.
+    SIDPAC's envelope rule puts the cut-off higher than the fixed point on these
+    records (its C comes from the last four envelope peaks, above the manoeuvre band),
+    so it keeps more noise; end points are within 0.39 sigma with either rule.
     """
+    rms_limit, (f_lo, f_hi), var_tol = _SEEDED_BOUNDS[rule]
     t, truth, z = _noisy_record(seed, sigma)
-    r = fourier_smooth(t, z)
+    r = fourier_smooth(t, z, cutoff_rule=rule)
     err = r.smoothed - truth
-    assert np.sqrt(np.mean(err**2)) < 0.3 * sigma
+    assert np.sqrt(np.mean(err**2)) < rms_limit * sigma
     assert np.max(np.abs(err[[0, -1]])) < 0.5 * sigma
-    assert 1.0 < r.cutoff_hz < 2.5
-    assert r.noise_variance == pytest.approx(sigma**2, rel=0.12)
+    assert f_lo < r.cutoff_hz < f_hi
+    assert r.noise_variance == pytest.approx(sigma**2, rel=var_tol)
 
 
 def test_endpoint_bias_on_a_slope_and_the_way_out():
@@ -151,6 +192,8 @@ def test_errors():
         fourier_smooth(t, z, cutoff_hz=-1.0)
     with pytest.raises(OptionError, match="noise_floor must be one of"):
         fourier_smooth(t, z, noise_floor="median")
+    with pytest.raises(OptionError, match="cutoff_rule must be one of"):
+        fourier_smooth(t, z, cutoff_rule="eye")
     with pytest.raises(OptionError, match="weight_floor"):
         fourier_smooth(t, z, weight_floor=0.7)
     with pytest.raises(TimeVectorError, match="at least 16"):

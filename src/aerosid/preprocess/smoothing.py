@@ -50,26 +50,44 @@ Let :math:`z_j`, :math:`j = 0 \\ldots N-1`, be a record sampled at
 
 Automatic cut-off
 -----------------
-``cutoff_hz=None`` chooses :math:`k_c` where the :math:`C k^{-3}` envelope of the
-coefficients meets the noise floor, by a fixed-point iteration: the noise floor
-:math:`\\sigma_b` is the RMS of the coefficients in the band of
-:math:`\\max(10, N/10)` coefficients above the current :math:`k_c`, ``C`` is the
-least-squares fit of :math:`C k^{-3}` to the local maxima of :math:`|b_k|` between
-:math:`k_p` and :math:`k_c`, and :math:`k_c \\leftarrow (C/\\sigma_b)^{1/3}` until it
-repeats. The iteration starts at the index holding 99 % of the coefficient energy;
-:math:`k_p` maximises :math:`|b_k|\\sqrt{k}`, which passes over a residual trend in
-the first few coefficients (HFB-320 pitch rate) and stays below the rise of white
-noise unless the signal-to-noise ratio is below about one. The noise floor statistic
-is a table (:data:`NOISE_FLOORS`): ``"peaks"`` (default) takes the RMS over the
-local maxima of :math:`|b_k|` in the band, as SIDPAC's Wiener filter does;
-``"rms"`` takes the RMS over all coefficients in the band, the unbiased estimate
-of :math:`\\sigma_b` for white noise, which puts :math:`k_c` higher (on Cn by a factor 1.12).
+``cutoff_hz=None`` chooses :math:`k_c` where the :math:`C k^{-3}` signal model meets
+the noise floor :math:`\\sigma_b`. Two rules are offered (:data:`CUTOFF_RULES`):
 
-On the Twin Otter Cn record (``totter_f1_017_data.mat``) the automatic cut-off is
-1.1253 Hz with ``"peaks"`` (SIDPAC reports 1.125 Hz: the last coefficient with
-:math:`W_k \\ge 1/2` is :math:`k = 45`) and 1.25 Hz with ``"rms"``; with the manual
-2 Hz cut-off the smoothed signal equals SIDPAC's stored ``fds.smoo.Cns`` to
-3e-15 of its RMS.
+``"sidpac"``, the rule of SIDPAC's Wiener filter (``smoo``/``wnfilt``). The local maxima of
+:math:`|b_k|` are scanned in order of ``k`` into a non-increasing *staircase
+envelope* (starting with :math:`|b_1|`): a new peak replaces the first entry that is
+not larger than it and drops the entries after that one. The trapezoid areas between
+successive envelope entries measure how much each adds; the *knee* is the first entry
+at which two successive areas are each at most 10 % of the total, and the envelope
+ends one entry after the knee (at 15 entries when there is no knee). ``C`` is the
+least-squares fit of :math:`C k^{-3}` to the last four envelope entries, and
+:math:`\\sigma_b` the RMS of the strict local maxima among the :math:`N/10`
+coefficients that follow the last entry.
+
+``"fixed-point"`` (default): the noise floor is taken in the band of :math:`\\max(10, N/10)`
+coefficients above the current :math:`k_c`, ``C`` is fitted to all local maxima
+between :math:`k_p` (which maximises :math:`|b_k|\\sqrt{k}`) and :math:`k_c`, and
+:math:`k_c \\leftarrow (C/\\sigma_b)^{1/3}` until it repeats, starting at the index
+holding 99 % of the coefficient energy.
+
+The two agree where the spectrum falls steeply into its floor (Twin Otter Cn: 1.125 Hz
+printed by SIDPAC, the last coefficient with :math:`W_k \\ge 1/2` being ``k = 45``)
+and differ where it falls in steps: the fixed point fits ``C`` to every peak below the
+cut-off, which the slow part of the spectrum dominates, and puts the noise band right
+above a high first guess, so on the Twin Otter's β, r and φ it gives 4.67, 3.12 and
+2.71 Hz; SIDPAC's envelope fits ``C`` at the knee only and gives 1.75, 1.725 and
+1.225 Hz, as ``smoo`` does. The fixed point stays the default because it recovers
+a known truth better: on seeded manoeuvres from trim to trim (0.3 and 0.7 Hz, white
+noise) its RMS error is 0.24–0.28 σ against 0.27–0.35 σ for SIDPAC's rule (whose knee
+lies above the manoeuvre band there, keeping more noise; the best manual cut-off gives
+0.23–0.26 σ). Pass ``cutoff_rule="sidpac"`` to get SIDPAC's cut-offs. The noise-floor statistic is a table
+(:data:`NOISE_FLOORS`): ``"peaks"`` (default) takes the RMS over the local maxima of
+:math:`|b_k|` in the band, as SIDPAC does; ``"rms"`` takes the RMS over all
+coefficients in the band, the unbiased estimate of :math:`\\sigma_b` for white
+noise, which puts :math:`k_c` higher.
+
+With the manual 2 Hz cut-off the smoothed Cn equals SIDPAC's stored
+``fds.smoo.Cns`` to 3e-15 of its RMS.
 
 References
 ----------
@@ -100,6 +118,7 @@ from aerosid.preprocess._checks import (
 )
 
 __all__ = [
+    "CUTOFF_RULES",
     "NOISE_FLOORS",
     "FourierSmoothResult",
     "FourierSmoother",
@@ -230,26 +249,61 @@ def _floor_rms(band: np.ndarray, peaks: np.ndarray) -> float:
 NOISE_FLOORS = {"peaks": _floor_peaks, "rms": _floor_rms}
 
 
-def automatic_cutoff(b: np.ndarray, *, noise_floor: str = "peaks", max_iter: int = 50):
-    """Cut-off index where the ``C k^-3`` envelope of ``|b_k|`` meets the noise floor.
+def _envelope(ab: np.ndarray, capacity: int, area_limit: float, n_small: int):
+    """Staircase envelope of the prominent peaks of ``ab`` and its knee (see module doc).
 
-    Parameters
-    ----------
-    b : ndarray, shape (M,)
-        Sine coefficients of one channel, k = 1…M.
-    noise_floor : {'peaks', 'rms'}
-        Statistic of :data:`NOISE_FLOORS` for the noise level of the band above k_c.
-
-    Returns
-    -------
-    k_c : float
-        Cut-off index (``f_c = k_c / (2T)``); M when the record has no noise floor.
-    c : float
-        Signal-model constant ``C`` (``|S_k| = C / k^3``).
-    sigma : float
-        Noise-floor level of ``|b_k|``.
+    Returns the 1-based indices and values of the envelope entries that count (at most
+    ``capacity``, fewer where the knee closes it earlier) and whether the scan ran out of
+    coefficients before the envelope filled.
     """
-    statistic = choice(noise_floor, NOISE_FLOORS, "fourier_smooth", "noise_floor")
+    ks, vals = [1], [float(ab[0])]
+    knee = None
+    m = ab.size
+    for i in range(2, m):            # 1-based index i, neighbours i - 1 and i + 1
+        a = ab[i - 1]
+        if not (a >= ab[i - 2] and ab[i] < a):
+            continue
+        pos = next((q for q, e in enumerate(vals) if e <= a), len(vals))
+        del ks[pos:], vals[pos:]
+        ks.append(i)
+        vals.append(float(a))
+        if knee is None and len(vals) > 1:
+            steps = np.diff(ks) * (np.asarray(vals[1:]) + np.asarray(vals[:-1])) / 2.0
+            small = steps / steps.sum() <= area_limit
+            run = 0
+            for q, s in enumerate(small, start=2):   # q: 1-based envelope entry
+                run = run + 1 if s else 0
+                if run >= n_small:
+                    knee = q
+                    capacity = q + 1
+                    break
+        if len(vals) >= capacity:
+            return np.asarray(ks[:capacity], float), np.asarray(vals[:capacity]), False
+    return np.asarray(ks, float), np.asarray(vals), True
+
+
+def _cutoff_sidpac(b: np.ndarray, statistic, max_iter: int):
+    """SIDPAC's rule: C from the last four envelope peaks, noise from the band after them."""
+    m = b.size
+    ab = np.abs(b)
+    ks, vals, _ = _envelope(ab, capacity=15, area_limit=0.10, n_small=2)
+    x = ks[-4:] ** -3.0
+    c = float(x @ vals[-4:] / (x @ x))
+    start = int(ks[-1])                       # band: the round(N/10) coefficients after it
+    band = slice(start, min(start + round((m + 2) / 10), m - 1))
+    peaks = np.zeros(m, dtype=bool)
+    peaks[1:-1] = (ab[1:-1] > ab[:-2]) & (ab[1:-1] > ab[2:])   # strict local maxima
+    sel = b[band]
+    if sel.size == 0:
+        return float(m), c, 0.0
+    sigma = statistic(sel, peaks[band])
+    if sigma <= 0.0 or c <= 0.0:
+        return float(m), c, sigma
+    return float(min((c / sigma) ** (1.0 / 3.0), m)), c, sigma
+
+
+def _cutoff_fixed_point(b: np.ndarray, statistic, max_iter: int):
+    """Fixed point: C from all peaks up to k_c, noise from the band above k_c."""
     m = b.size
     ab = np.abs(b)
     k = np.arange(1, m + 1, dtype=np.float64)
@@ -280,6 +334,39 @@ def automatic_cutoff(b: np.ndarray, *, noise_floor: str = "peaks", max_iter: int
         seen.append(kc_int)
         kc_int = new
     return float(min(kc, m)), c, sigma
+
+
+#: automatic cut-off rule: name -> f(b, noise statistic, max_iter) -> (k_c, C, sigma)
+CUTOFF_RULES = {"sidpac": _cutoff_sidpac, "fixed-point": _cutoff_fixed_point}
+
+
+def automatic_cutoff(b: np.ndarray, *, rule: str = "fixed-point", noise_floor: str = "peaks",
+                     max_iter: int = 50):
+    """Cut-off index where the ``C k^-3`` signal model meets the noise floor.
+
+    Parameters
+    ----------
+    b : ndarray, shape (M,)
+        Sine coefficients of one channel, k = 1…M.
+    rule : {'fixed-point', 'sidpac'}
+        How ``C`` and the noise band are chosen (:data:`CUTOFF_RULES`, module docstring).
+    noise_floor : {'peaks', 'rms'}
+        Statistic of :data:`NOISE_FLOORS` for the noise level of the band.
+    max_iter : int
+        Iteration limit of the ``'fixed-point'`` rule.
+
+    Returns
+    -------
+    k_c : float
+        Cut-off index (``f_c = k_c / (2T)``); M when the record has no noise floor.
+    c : float
+        Signal-model constant ``C`` (``|S_k| = C / k^3``).
+    sigma : float
+        Noise-floor level of ``|b_k|``.
+    """
+    statistic = choice(noise_floor, NOISE_FLOORS, "fourier_smooth", "noise_floor")
+    kernel = choice(rule, CUTOFF_RULES, "fourier_smooth", "cutoff_rule")
+    return kernel(np.asarray(b, dtype=np.float64), statistic, max_iter)
 
 
 # ----------------------------------------------------------------------------- result
@@ -322,7 +409,8 @@ class FourierSmoothResult:
     automatic: bool
 
 
-def _fourier_smooth_2d(v, dt, cutoff_hz, endpoint_cutoff_hz, noise_floor, weight_floor):
+def _fourier_smooth_2d(v, dt, cutoff_hz, endpoint_cutoff_hz, noise_floor, weight_floor,
+                       cutoff_rule="fixed-point"):
     """Kernel: (n, m) array -> dict of 2-D results (see :func:`fourier_smooth`)."""
     n, m = v.shape
     ze = v if endpoint_cutoff_hz is None else smooth_endpoints(v, dt, endpoint_cutoff_hz)
@@ -330,7 +418,8 @@ def _fourier_smooth_2d(v, dt, cutoff_hz, endpoint_cutoff_hz, noise_floor, weight
     freq = np.arange(1, n - 1) / (2.0 * (n - 1) * dt)
     df = freq[0]
     if cutoff_hz is None:
-        fits = [automatic_cutoff(b[:, j], noise_floor=noise_floor) for j in range(m)]
+        fits = [automatic_cutoff(b[:, j], rule=cutoff_rule, noise_floor=noise_floor)
+                for j in range(m)]
         fc = np.array([f[0] for f in fits]) * df
         floor = np.array([f[2] for f in fits])
     else:
@@ -357,6 +446,7 @@ def fourier_smooth(
     endpoint_cutoff_hz: float | None = 1.0,
     noise_floor: str = "peaks",
     weight_floor: float = 1e-4,
+    cutoff_rule: str = "fixed-point",
 ) -> FourierSmoothResult:
     """Global Fourier smoothing with a Wiener filter (Morelli 1998).
 
@@ -376,6 +466,9 @@ def fourier_smooth(
         Noise-floor statistic for the automatic cut-off (:data:`NOISE_FLOORS`).
     weight_floor : float
         Fourier terms whose filter weight is below this are dropped (SIDPAC: 1e-4).
+    cutoff_rule : {'fixed-point', 'sidpac'}
+        Rule of the automatic cut-off (:data:`CUTOFF_RULES`, module docstring): the
+        fixed-point iteration (default) or SIDPAC's peak envelope (``smoo``'s cut-offs).
 
     Returns
     -------
@@ -399,10 +492,11 @@ def fourier_smooth(
     if endpoint_cutoff_hz is not None:
         endpoint_cutoff_hz = positive(endpoint_cutoff_hz, where, "endpoint_cutoff_hz")
     choice(noise_floor, NOISE_FLOORS, where, "noise_floor")
+    choice(cutoff_rule, CUTOFF_RULES, where, "cutoff_rule")
     if not 0.0 <= weight_floor < 0.5:
         raise OptionError(f"{where}: weight_floor must be in [0, 0.5), got {weight_floor!r}")
     zs, fc, freq, b, w, floor, rr = _fourier_smooth_2d(
-        v, dt, cutoff_hz, endpoint_cutoff_hz, noise_floor, weight_floor
+        v, dt, cutoff_hz, endpoint_cutoff_hz, noise_floor, weight_floor, cutoff_rule
     )
 
     def scalar(x):
@@ -433,6 +527,7 @@ class FourierSmoother:
     endpoint_cutoff_hz: float | None = 1.0
     noise_floor: str = "peaks"
     weight_floor: float = 1e-4
+    cutoff_rule: str = "fixed-point"
 
     @property
     def name(self) -> str:
@@ -442,7 +537,7 @@ class FourierSmoother:
     def apply(self, values: np.ndarray, dt: float) -> np.ndarray:
         return _fourier_smooth_2d(
             values, dt, self.cutoff_hz, self.endpoint_cutoff_hz, self.noise_floor,
-            self.weight_floor,
+            self.weight_floor, self.cutoff_rule,
         )[0]
 
 
