@@ -80,11 +80,12 @@ above a high first guess, so on the Twin Otter's β, r and φ it gives 4.67, 3.1
 a known truth better: on seeded manoeuvres from trim to trim (0.3 and 0.7 Hz, white
 noise) its RMS error is 0.24–0.28 σ against 0.27–0.35 σ for SIDPAC's rule (whose knee
 lies above the manoeuvre band there, keeping more noise; the best manual cut-off gives
-0.23–0.26 σ). Pass ``cutoff_rule="sidpac"`` to get SIDPAC's cut-offs. The noise-floor statistic is a table
-(:data:`NOISE_FLOORS`): ``"peaks"`` (default) takes the RMS over the local maxima of
-:math:`|b_k|` in the band, as SIDPAC does; ``"rms"`` takes the RMS over all
-coefficients in the band, the unbiased estimate of :math:`\\sigma_b` for white
-noise, which puts :math:`k_c` higher.
+0.23–0.26 σ). Pass ``cutoff_rule="sidpac"`` to get SIDPAC's cut-offs.
+
+The noise-floor statistic is a table (:data:`NOISE_FLOORS`): ``"peaks"`` (default)
+takes the RMS over the local maxima of :math:`|b_k|` in the band, as SIDPAC does;
+``"rms"`` takes the RMS over all coefficients in the band, the unbiased estimate of
+:math:`\\sigma_b` for white noise, which puts :math:`k_c` higher.
 
 With the manual 2 Hz cut-off the smoothed Cn equals SIDPAC's stored
 ``fds.smoo.Cns`` to 3e-15 of its RMS.
