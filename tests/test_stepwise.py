@@ -197,3 +197,36 @@ def test_glider_clipping_and_exclusion_recover_the_true_model():
             assert abs(res.fit.estimates[k] - TRUE_CM[name]) < 3 * sigma, (seed, name)
         recovered.append(seed)
     assert len(recovered) >= 7, recovered
+
+
+def test_automatic_f_limits_follow_the_f_distribution():
+    """f_in = f_out = 'auto': F_0.95(1, N - p) at every step; a number overrides it."""
+    from scipy import stats
+
+    from aerosid.estimation.stepwise import f_limit
+
+    # the study's "automatically decided" 19.25 is the 95 % point of F(4, 2)
+    assert stats.f.ppf(0.95, 4, 2) == pytest.approx(19.25, abs=0.005)
+    assert f_limit("auto", 0.95, 10) == pytest.approx(4.9646, abs=1e-4)
+    assert f_limit(19.25, 0.95, 10) == 19.25
+    m = sio.loadmat(shared_file("sidpac/swr_demo_data.mat"), squeeze_me=True)
+    res = stepwise(m["x"], m["z"])
+    n = m["z"].size
+    for s in res.steps:
+        if s.action == "enter":          # model before entry held n_terms - 1 terms
+            assert s.f_limit == pytest.approx(stats.f.ppf(0.95, 1, n - s.n_terms - 1))
+            assert s.f > s.f_limit
+    # a short record: x3 (F between 4 and the 99.9 % point) enters only with a fixed limit 4
+    rng = np.random.default_rng(5)
+    X = rng.normal(size=(14, 2))
+    z = 1.0 * X[:, 0] + 0.35 * X[:, 1] + 0.5 * rng.normal(size=14)
+    strict = stepwise(X, z, f_confidence=0.999, pse=False, adjusted_r2=False)
+    loose = stepwise(X, z, f_in=4.0, f_out=4.0, pse=False, adjusted_r2=False)
+    f_x2 = [s.f for s in loose.steps if s.action == "enter" and s.term == "x2"]
+    assert f_x2 and 4.0 < f_x2[0] < stats.f.ppf(0.999, 1, 11)
+    assert "x2" in loose.selected and "x2" not in strict.selected
+    with pytest.raises(OptionError, match="'auto'"):
+        StepwiseOptions(f_in="automatic")
+    with pytest.raises(OptionError, match="f_confidence"):
+        StepwiseOptions(f_confidence=1.0)
+    assert StepwiseResult.from_json(res.to_json()).options.f_in == "auto"

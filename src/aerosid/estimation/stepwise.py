@@ -30,6 +30,8 @@ modified algorithm of Kutluay et al. 2009):
 2. Enter the candidate with the largest |partial correlation|, unless it is
    below ``partial_correlation_limit`` or its F-to-enter is below ``f_in``
    (stop: no candidate qualifies while all model terms pass ``f_out``).
+   By default (``f_in = f_out = "auto"``) both limits follow from the F
+   distribution at every step, see *F limits* below.
 3. Exclusion rule: if any pair of the model's parameters (constant excluded)
    now has |correlation| > ``exclusion_limit``, take the new term out again and
    delete it from the pool; go to 2.
@@ -39,6 +41,22 @@ modified algorithm of Kutluay et al. 2009):
 5. Re-test every model term by its partial F; remove (one at a time, smallest
    first) those below ``f_out``. Go to 2. A return to an earlier model, the
    ``max_terms`` limit or ``time_limit`` also stop the search.
+
+**F limits.** The partial F of one term is the square of its t statistic: with
+``p`` parameters (constant included) in the model that holds the term, it has 1 and
+``N - p`` degrees of freedom. ``f_in = "auto"`` enters a candidate only when its F
+exceeds :math:`F_{c}(1, N - k - 2)`, the ``f_confidence`` quantile (default 0.95) for
+the model of ``k`` terms plus the constant and the candidate, and ``f_out = "auto"``
+removes a term whose F is below :math:`F_{c}(1, N - k - 1)` for the current model
+(Klein & Morelli 2006, §5.4.2: F-to-enter and F-to-remove as quantiles of the F
+distribution, about 4 for long records). Both are recomputed after each step, so a
+short record, whose quantile is larger (:math:`F_{0.95}(1, 10) = 4.96`), is held to a
+stricter limit than 4. The gliding-vehicle study's "automatically decided" limit 19.25
+is :math:`F_{0.95}(4, 2) = 19.247`, the quantile with 4 numerator and 2 denominator
+degrees of freedom; a single-term partial F on thousands of samples never has 2
+denominator degrees of freedom, so aerosid does not use that rule; pass
+``f_in=19.25`` (with ``f_out`` at most that) to repeat the study's setting. A number
+for ``f_in``/``f_out`` fixes the limit.
 
 Every action is recorded as a :class:`StepRecord` (term in/out/excluded/
 rejected, R², adjusted R², F, partial correlation, PSE, fit error), so the
@@ -74,7 +92,7 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from scipy import linalg
+from scipy import linalg, stats
 
 from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.regression import RegressionResult, least_squares
@@ -84,6 +102,7 @@ __all__ = [
     "StepRecord",
     "StepwiseOptions",
     "StepwiseResult",
+    "f_limit",
     "stepwise",
     "stepwise_data",
 ]
@@ -110,8 +129,12 @@ class StepwiseOptions:
     min_correlation : float, default 0.2
         If no candidate's |correlation| with z reaches this at the first step,
         the default model is fitted instead (gliding-vehicle study).
-    f_in, f_out : float, default 4.0
-        F-to-enter and F-to-remove limits (partial F of one term).
+    f_in, f_out : float or 'auto', default 'auto'
+        F-to-enter and F-to-remove limits (partial F of one term); ``'auto'`` takes
+        the ``f_confidence`` quantile of the F distribution with 1 and N − p degrees of
+        freedom at every step (module docstring), a number fixes the limit.
+    f_confidence : float, default 0.95
+        Confidence level of the automatic F limits.
     r2_improvement : float, default 1e-5
         Smallest accepted increase of R² (fraction; 1e-5 = 0.001 % as in the study).
     adjusted_r2 : bool, default True
@@ -128,8 +151,9 @@ class StepwiseOptions:
 
     partial_correlation_limit: float = 0.1
     min_correlation: float = 0.2
-    f_in: float = 4.0
-    f_out: float = 4.0
+    f_in: float | str = "auto"
+    f_out: float | str = "auto"
+    f_confidence: float = 0.95
     r2_improvement: float = 1e-5
     adjusted_r2: bool = True
     pse: bool = True
@@ -142,11 +166,20 @@ class StepwiseOptions:
             v = getattr(self, name)
             if not 0.0 <= v < 1.0:
                 raise OptionError(f"stepwise: {name} must lie in [0, 1), got {v!r}")
-        for name in ("f_in", "f_out", "r2_improvement", "time_limit"):
+        for name in ("f_in", "f_out"):
+            v = getattr(self, name)
+            if isinstance(v, str) and v != "auto":
+                raise OptionError(f"stepwise: {name} must be a number or 'auto', got {v!r}")
+        for name in ("r2_improvement", "time_limit",
+                     *(n for n in ("f_in", "f_out") if not isinstance(getattr(self, n), str))):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise OptionError(f"stepwise: {name} must be finite and >= 0, got {v!r}")
-        if self.f_out > self.f_in:
+        if not 0.5 <= self.f_confidence < 1.0:
+            raise OptionError(
+                f"stepwise: f_confidence must lie in [0.5, 1), got {self.f_confidence!r}")
+        if (not isinstance(self.f_in, str) and not isinstance(self.f_out, str)
+                and self.f_out > self.f_in):
             raise OptionError(
                 f"stepwise: f_out = {self.f_out} must not exceed f_in = {self.f_in} "
                 "(a term could enter and leave at once)")
@@ -181,6 +214,8 @@ class StepRecord:
         Largest |parameter correlation| in the (tentative) model.
     model : tuple of str
         Terms in the model after the action.
+    f_limit : float
+        The F-to-enter (enter, exclude, reject) or F-to-remove (remove) limit in force.
     """
 
     step: int
@@ -195,6 +230,7 @@ class StepRecord:
     partial_correlation: float
     max_correlation: float
     model: tuple[str, ...]
+    f_limit: float = float("nan")
 
 
 @dataclass(frozen=True, eq=False)
@@ -375,6 +411,27 @@ def _model_stats(Xs, zc, model, sst, sigma2_max):
                 pse=sse / n + sigma2_max * p / n, s=float(np.sqrt(s2)), f=f, max_corr=max_corr)
 
 
+def f_limit(value: float | str, confidence: float, dof: int) -> float:
+    """An F-to-enter/remove limit: ``value``, or for ``'auto'`` the quantile F_c(1, dof).
+
+    Parameters
+    ----------
+    value : float or 'auto'
+    confidence : float
+        Quantile level c of the automatic limit.
+    dof : int
+        Denominator degrees of freedom N − p of the model holding the term.
+
+    Examples
+    --------
+    >>> round(f_limit("auto", 0.95, 1000), 3)
+    3.851
+    """
+    if isinstance(value, str):
+        return float(stats.f.ppf(confidence, 1, max(dof, 1)))
+    return float(value)
+
+
 def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOptions):
     """Run the automatic search; returns (selected indices, steps, stop reason, excluded)."""
     t0 = _time.perf_counter()
@@ -392,13 +449,13 @@ def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOpt
     excluded: list[str] = []
     seen_models = {frozenset()}
 
-    def record(action, term, stats, f=np.nan, pc=np.nan):
+    def record(action, term, stats, f=np.nan, pc=np.nan, limit=np.nan):
         steps.append(StepRecord(
             step=len(steps), action=action, term=term, n_terms=len(state.model),
             r2=float(stats["r2"]), r2_adjusted=float(stats["r2_adj"]), pse=float(stats["pse"]),
             fit_error=float(stats["s"]), f=float(f), partial_correlation=float(pc),
             max_correlation=float(stats["max_corr"]),
-            model=tuple(names[i] for i in state.model)))
+            model=tuple(names[i] for i in state.model), f_limit=float(limit)))
 
     cur = _model_stats(Xs, zc, [], sst, sigma2_max)
     record("start", "", cur)
@@ -425,15 +482,17 @@ def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOpt
         rj = float(r[j])
         k = len(state.model)
         f_in = rj * rj * (n - k - 2) / max(1.0 - rj * rj, 1e-300)
-        if abs(rj) < opt.partial_correlation_limit or f_in < opt.f_in:
+        lim_in = f_limit(opt.f_in, opt.f_confidence, n - k - 2)
+        if abs(rj) < opt.partial_correlation_limit or f_in < lim_in:
             reason = (f"no candidate qualifies: best {names[j]!r} has |partial correlation| "
                       f"{abs(rj):.3g} (limit {opt.partial_correlation_limit:g}) and F {f_in:.4g} "
-                      f"(f_in {opt.f_in:g}); all model terms have F >= {opt.f_out:g}")
+                      f"(f_in {lim_in:.4g}); all model terms have F >= "
+                      f"{f_limit(opt.f_out, opt.f_confidence, n - k - 1):.4g}")
             break
         trial = _model_stats(Xs, zc, [*state.model, j], sst, sigma2_max)
         state.model.append(j)     # for recording the tentative model
         if opt.exclusion_limit is not None and trial["max_corr"] > opt.exclusion_limit:
-            record("exclude", names[j], trial, f_in, rj)
+            record("exclude", names[j], trial, f_in, rj, lim_in)
             state.model.pop()
             available[j] = False
             excluded.append(names[j])
@@ -447,7 +506,7 @@ def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOpt
         elif opt.pse and trial["pse"] >= cur["pse"]:
             stop = f"PSE would not decrease with {names[j]!r}"
         if stop is not None:
-            record("reject", names[j], trial, f_in, rj)
+            record("reject", names[j], trial, f_in, rj, lim_in)
             state.model.pop()
             reason = stop
             break
@@ -455,16 +514,17 @@ def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOpt
         state.enter(j)
         available[j] = False
         cur = trial
-        record("enter", names[j], cur, f_in, rj)
+        record("enter", names[j], cur, f_in, rj, lim_in)
         # backward elimination by partial F
-        while len(state.model) > 0 and np.min(cur["f"]) < opt.f_out:
+        while len(state.model) > 0 and np.min(cur["f"]) < (
+                lim_out := f_limit(opt.f_out, opt.f_confidence, n - len(state.model) - 1)):
             i = int(np.argmin(cur["f"]))
             idx = state.model[i]
             f_rm = float(cur["f"][i])
             state.remove(idx)
             available[idx] = True
             cur = _model_stats(Xs, zc, state.model, sst, sigma2_max)
-            record("remove", names[idx], cur, f_rm)
+            record("remove", names[idx], cur, f_rm, limit=lim_out)
         key = frozenset(state.model)
         if key in seen_models and steps[-1].action == "remove":
             reason = "search returned to an earlier model"
