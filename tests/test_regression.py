@@ -209,3 +209,75 @@ def test_front_door_errors():
     with pytest.raises(EstimationError, match="no output channel"):
         least_squares_data(FlightData.from_arrays(np.arange(5.0), {"a": np.arange(5.0)}),
                            "Cm", ["a"])
+
+
+def _errors_in_variables(seed, n=3000, sigma=0.2):
+    """Two outputs of the same two regressors, every column measured with error sigma."""
+    rng = np.random.default_rng(seed)
+    x0 = rng.normal(size=(n, 2))
+    theta = np.array([[2.0, -1.0], [0.5, 1.5], [1.0, 0.2]])      # rows x1, x2, const
+    Z0 = np.column_stack([x0, np.ones(n)]) @ theta
+    X = np.column_stack([x0 + sigma * rng.normal(size=(n, 2)), np.ones(n)])
+    return X, Z0 + sigma * rng.normal(size=Z0.shape), theta
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_multivariate_tls_one_svd_recovers_the_truth(seed):
+    from aerosid.estimation.regression import total_least_squares
+
+    X, Z, theta = _errors_in_variables(seed)
+    res = total_least_squares(X, Z, ["x1", "x2", "const"], ["CL", "Cm"])
+    assert [r.output for r in res] == ["CL", "Cm"]
+    for j, r in enumerate(res):
+        assert np.all(np.abs(r.estimates - theta[:, j]) < 3 * r.std)
+        # FVSysID's definition (OLS formula at the TLS estimate) is smaller here
+        fv = total_least_squares(X, Z, ["x1", "x2", "const"], ["CL", "Cm"],
+                                 tls_std="fvsysid")[j]
+        np.testing.assert_array_equal(fv.estimates, r.estimates)
+        v = Z[:, j] - X @ r.estimates
+        np.testing.assert_allclose(
+            fv.std, np.sqrt(np.diag(v @ v / (X.shape[0] - 3) * np.linalg.inv(X.T @ X))),
+            rtol=1e-10)
+        assert np.all(fv.std[:2] < r.std[:2])
+    # one output: the multivariate form is the univariate TLS
+    one = total_least_squares(X, Z[:, 0], ["x1", "x2", "const"], ["CL"])[0]
+    uni = least_squares(X, Z[:, 0], ["x1", "x2", "const"], method="tls")
+    np.testing.assert_allclose(one.estimates, uni.estimates, rtol=1e-12)
+    np.testing.assert_allclose(one.std, uni.std, rtol=1e-12)
+    # FVSysID treats the constant as noisy too (exact=[]): a different, consistent estimate
+    allnoisy = total_least_squares(X, Z, ["x1", "x2", "const"], exact=[])
+    assert not np.allclose(allnoisy[0].estimates, res[0].estimates)
+
+
+def test_r2_definitions_press_and_prediction_interval():
+    X, Z, _ = _errors_in_variables(3, n=400)
+    z = Z[:, 0]
+    tls = least_squares(X, z, method="tls")
+    tls_e = least_squares(X, z, method="tls", r2="explained")
+    fc = tls.fitted - z.mean()
+    zc = z - z.mean()
+    assert tls_e.r2 == pytest.approx(fc @ fc / (zc @ zc), rel=1e-12)
+    assert tls_e.r2 != pytest.approx(tls.r2, rel=1e-6)
+    ols = least_squares(X, z)
+    ols_e = least_squares(X, z, r2="explained")
+    assert ols_e.r2 == pytest.approx(ols.r2, rel=1e-12)     # equal for OLS with a constant
+    # PRESS equals brute-force leave-one-out
+    sub = least_squares(X[:40], z[:40])
+    loo = [z[i] - X[i] @ np.linalg.lstsq(np.delete(X[:40], i, 0), np.delete(z[:40], i),
+                                         rcond=None)[0] for i in range(40)]
+    assert sub.press == pytest.approx(float(np.sum(np.square(loo))), rel=1e-10)
+    # 95 % prediction intervals cover fresh measurements about 95 % of the time
+    rng = np.random.default_rng(9)
+    Xc = np.column_stack([rng.normal(size=(400, 2)), np.ones(400)])
+    truth = Xc @ np.array([1.0, -2.0, 0.5])
+    fit = least_squares(Xc, truth + 0.1 * rng.normal(size=400))
+    lo, hi = fit.prediction_interval()
+    fresh = truth + 0.1 * rng.normal(size=400)
+    assert 0.92 < np.mean((fresh > lo) & (fresh < hi)) < 0.98
+    assert RegressionResult.from_json(fit.to_json()).press == fit.press
+    with pytest.raises(OptionError, match="tls_std"):
+        least_squares(X, z, method="tls", tls_std="sidpac")
+    with pytest.raises(OptionError, match="apply to method='tls' only"):
+        least_squares(X, z, tls_std="fvsysid")
+    with pytest.raises(OptionError, match="r2 must be"):
+        least_squares(X, z, r2="adjusted")

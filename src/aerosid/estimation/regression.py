@@ -85,6 +85,8 @@ __all__ = [
     "RegressionResult",
     "colored_residual_covariance",
     "least_squares",
+    "tls_kernel",
+    "total_least_squares",
     "least_squares_data",
     "ols_kernel",
 ]
@@ -130,35 +132,79 @@ def _ols(X, z) -> _Fit:
     return _Fit(theta, xtx_inv, v, float(v @ v) / dof)
 
 
-def _tls(X, z, exact: np.ndarray) -> _Fit:
+def tls_kernel(X: np.ndarray, Z: np.ndarray, exact: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, float]:
+    """Mixed LS–TLS estimate for one or several outputs from one SVD.
+
+    Parameters
+    ----------
+    X : ndarray, shape (N, p)
+        Regressors.
+    Z : ndarray, shape (N, d)
+        Dependent variables, all explained by the same regressors.
+    exact : ndarray of bool, shape (p,)
+        Columns of ``X`` free of error.
+
+    Returns
+    -------
+    theta : ndarray, shape (p, d)
+        :math:`\\Theta_n = -V_{12}V_{22}^{-1}` from the right singular vectors of the
+        ``d`` smallest singular values of the noisy block, the exact rows by
+        back-substitution.
+    noisy : ndarray of bool, shape (p,)
+        ``~exact``.
+    sigma2 : float
+        Error variance per noisy column, sum of the ``d`` smallest squared singular
+        values over ``d (N - p)``.
+    """
     n, p = X.shape
+    d = Z.shape[1]
     order = np.concatenate([np.flatnonzero(exact), np.flatnonzero(~exact)])
     n1 = int(exact.sum())
-    A = np.column_stack([X[:, order], z])
+    A = np.column_stack([X[:, order], Z])
     _, R = linalg.qr(A, mode="economic", check_finite=False)
     _, sv, vt = linalg.svd(R[n1:, n1:], check_finite=False)
-    v = vt[-1]
-    if abs(v[-1]) < 1e-14 * np.linalg.norm(v):
+    V = vt[-d:].T                                   # (p - n1 + d, d)
+    v22 = V[p - n1:]
+    if abs(np.linalg.det(v22)) < 1e-14 * max(1.0, np.linalg.norm(V) ** d):
         raise EstimationError(
             "least_squares(method='tls'): the TLS problem is non-generic (the smallest "
-            "singular vector has no z component); use method='ols'"
+            "singular vectors have no z component); use method='ols'"
         )
-    theta_n = -v[:-1] / v[-1]
+    theta_n = -linalg.solve(v22.T, V[:p - n1].T, check_finite=False).T
     if n1:
-        rhs = R[:n1, -1] - R[:n1, n1:p] @ theta_n
+        rhs = R[:n1, p:] - R[:n1, n1:p] @ theta_n
         theta_e = linalg.solve_triangular(R[:n1, :n1], rhs, check_finite=False)
     else:
-        theta_e = np.empty(0)
-    theta = np.empty(p)
-    theta[order] = np.concatenate([theta_e, theta_n])
-    sigma2 = float(sv[-1] ** 2) / (n - p)
-    D = np.diag((~exact).astype(float))
-    info = X.T @ X - n * sigma2 * D
+        theta_e = np.empty((0, d))
+    theta = np.empty((p, d))
+    theta[order] = np.vstack([theta_e, theta_n])
+    sigma2 = float(np.sum(sv[-d:] ** 2)) / (d * (n - p))
+    return theta, ~exact, sigma2
+
+
+def _tls(X, Z, exact: np.ndarray, std: str) -> list[_Fit]:
+    """One fit per column of ``Z`` (N, d), covariance by the ``std`` definition."""
+    n, p = X.shape
+    theta, noisy, sigma2 = tls_kernel(X, Z, exact)
+    xtx = X.T @ X
+    fits = []
+    for j in range(Z.shape[1]):
+        v = Z[:, j] - X @ theta[:, j]
+        if std == "fvsysid":      # the OLS formula at the TLS estimate (FVSysID's LS_Stat)
+            fits.append(_Fit(theta[:, j], _inv(xtx), v, float(v @ v) / (n - p)))
+            continue
+        tn = theta[noisy, j]
+        fits.append(_Fit(theta[:, j], _inv(xtx - n * sigma2 * np.diag(noisy.astype(float))), v,
+                         sigma2 * (1.0 + float(tn @ tn))))
+    return fits
+
+
+def _inv(a: np.ndarray) -> np.ndarray:
     try:
-        info_inv = linalg.inv(info, check_finite=False)
+        return linalg.inv(a, check_finite=False)
     except linalg.LinAlgError:  # pragma: no cover - degenerate
-        info_inv = np.full((p, p), np.nan)
-    return _Fit(theta, info_inv, z - X @ theta, sigma2 * (1.0 + float(theta_n @ theta_n)))
+        return np.full(a.shape, np.nan)
 
 
 def colored_residual_covariance(
@@ -243,6 +289,11 @@ class RegressionResult:
         Lengths of the concatenated maneuvers.
     output : str
         Name of the dependent variable.
+    press : float
+        Prediction sum of squares :math:`\\sum_i (\\hat\\nu_i / (1 - h_i))^2`, the
+        leave-one-out prediction error (same unit as ``z`` squared).
+    leverage : ndarray, shape (N,)
+        :math:`h_i = x_i^T(X^TX)^{-1}x_i`; see :meth:`prediction_interval`.
     """
 
     names: tuple[str, ...]
@@ -271,12 +322,17 @@ class RegressionResult:
     segments: tuple[int, ...] = ()
     output: str = "z"
     options: Mapping[str, Any] = field(default_factory=dict)
+    press: float = float("nan")
+    leverage: np.ndarray | None = None
 
     _ARRAYS = ("estimates", "std", "std_colored", "covariance", "covariance_colored",
                "correlation", "f_partial", "t_values", "ci_lower", "ci_upper", "fitted",
-               "residuals")
+               "residuals", "leverage")
+    _SERIES = ("fitted", "residuals", "leverage")
 
     def __post_init__(self):
+        if self.leverage is None:
+            object.__setattr__(self, "leverage", np.full(int(self.n_samples), np.nan))
         for name in self._ARRAYS:
             object.__setattr__(self, name, frozen_array(getattr(self, name)))
         object.__setattr__(self, "names", tuple(self.names))
@@ -295,6 +351,24 @@ class RegressionResult:
             raise EstimationError(
                 f"no parameter {name!r}; parameters are {', '.join(self.names)}"
             ) from None
+
+    def prediction_interval(self, confidence: float | None = None
+                            ) -> tuple[np.ndarray, np.ndarray]:
+        """Prediction interval of a new measurement at every fitted sample.
+
+        :math:`\\hat z_i \\pm t_{N-p}\\, s\\sqrt{1 + h_i}` (Student t at ``confidence``,
+        default the result's level), for the conventional (white-residual) error.
+
+        Returns
+        -------
+        lower, upper : ndarray, shape (N,)
+        """
+        level = self.confidence if confidence is None else float(confidence)
+        if not 0.0 < level < 1.0:
+            raise OptionError(f"prediction_interval: confidence must lie in (0, 1), got {level}")
+        half = (stats.t.ppf(0.5 + level / 2.0, self.dof) * self.fit_error
+                * np.sqrt(1.0 + self.leverage))
+        return self.fitted - half, self.fitted + half
 
     def high_correlations(self, limit: float = 0.9) -> list[tuple[str, str, float]]:
         """Parameter pairs with |correlation| above ``limit``."""
@@ -318,7 +392,8 @@ class RegressionResult:
                          f"{self.f_partial[k]:>12.4g}")
         lines.append("-" * len(head))
         lines.append(f"R^2 = {100 * self.r2:.3f} %   adj. R^2 = {100 * self.r2_adjusted:.3f} %   "
-                     f"s = {self.fit_error:.6g}   F = {self.f_total:.5g}   PSE = {self.pse:.6g}")
+                     f"s = {self.fit_error:.6g}   F = {self.f_total:.5g}   PSE = {self.pse:.6g}"
+                     f"   PRESS = {self.press:.6g}")
         high = self.high_correlations()
         if high:
             lines.append("|correlation| > 0.9: " + ", ".join(
@@ -329,10 +404,10 @@ class RegressionResult:
         """JSON-ready dictionary (``include_series=False`` drops fitted/residuals)."""
         out: dict[str, Any] = {"kind": "RegressionResult", "names": list(self.names)}
         for name in self._ARRAYS:
-            if name in ("fitted", "residuals") and not include_series:
+            if name in self._SERIES and not include_series:
                 continue
             out[name] = np.where(np.isfinite(a := getattr(self, name)), a, np.nan).tolist()
-        for name in ("r2", "r2_adjusted", "fit_error", "f_total", "pse", "confidence"):
+        for name in ("r2", "r2_adjusted", "fit_error", "f_total", "pse", "confidence", "press"):
             out[name] = float(getattr(self, name))
         out.update(n_samples=self.n_samples, dof=self.dof, method=self.method,
                    has_constant=self.has_constant, segments=list(self.segments),
@@ -422,6 +497,8 @@ def least_squares(
     confidence: float = 0.95,
     exact: Sequence[str] | None = None,
     error_scale=None,
+    tls_std: str = "asymptotic",
+    r2: str = "residual",
     output: str = "z",
 ) -> RegressionResult:
     """Equation-error least squares with conventional and coloured-residual errors.
@@ -449,6 +526,17 @@ def least_squares(
         TLS only: error standard deviation of each column of ``[X z]``; the
         columns are scaled by it so that the TLS assumption (equal error variance)
         holds, and the estimates are scaled back.
+    tls_std : {'asymptotic', 'fvsysid'}
+        TLS only: ``'asymptotic'`` (default) is the first-order covariance of the TLS
+        estimate (module docstring); ``'fvsysid'`` is FVSysID's (``LS_Stat``): the OLS
+        formula :math:`s^2(X^TX)^{-1}` with :math:`s^2` from the residuals
+        :math:`z - X\\hat\\theta_{TLS}` over N − p, which ignores the errors in the
+        regressors and is smaller (by up to 8.7× on FVSysID's ATTAS regressions).
+    r2 : {'residual', 'explained'}
+        ``'residual'`` (default): :math:`R^2 = 1 - \\mathrm{SSE}/\\mathrm{SST}`;
+        ``'explained'``: :math:`\\sum(\\hat z-\\bar z)^2/\\mathrm{SST}` (FVSysID's
+        ``LS_Stat``). They are equal for OLS with a constant term and differ for TLS,
+        whose residuals are not orthogonal to the fit.
     output : str
         Name of ``z`` for the summary.
 
@@ -477,6 +565,7 @@ def least_squares(
         raise OptionError(f"least_squares: method must be one of {_METHODS}, got {method!r}")
     if not 0.0 < confidence < 1.0:
         raise OptionError(f"least_squares: confidence must lie in (0, 1), got {confidence!r}")
+    _check_definitions(tls_std, r2, "least_squares")
     X, z, names = _check_inputs(X, z, names)
     n, p = X.shape
     if segments is None:
@@ -486,33 +575,122 @@ def least_squares(
         raise OptionError(f"least_squares: segments {segments} must be positive and sum to N = {n}")
     const = _constant_columns(X)
     if method == "ols":
-        if exact is not None or error_scale is not None:
-            raise OptionError("least_squares: exact and error_scale apply to method='tls' only")
+        if exact is not None or error_scale is not None or tls_std != "asymptotic":
+            raise OptionError(
+                "least_squares: exact, error_scale and tls_std apply to method='tls' only")
         fit = _ols(X, z)
     else:
-        if exact is None:
-            ex = const.copy()
-        else:
-            unknown = [e for e in exact if e not in names]
-            if unknown:
-                raise OptionError(f"least_squares: exact names {unknown} are not regressors")
-            ex = np.array([s in exact for s in names])
+        ex = _exact_mask(exact, names, const, "least_squares")
         if error_scale is None:
-            fit = _tls(X, z, ex)
+            fit = _tls(X, z[:, None], ex, tls_std)[0]
         else:
             sc = np.asarray(error_scale, dtype=float).reshape(-1)
             if sc.size != p + 1 or not np.all(sc > 0):
                 raise OptionError(f"least_squares: error_scale needs {p + 1} positive values")
-            f = _tls(X / sc[:p], z / sc[p], ex)
+            f = _tls(X / sc[:p], (z / sc[p])[:, None], ex, tls_std)[0]
             theta = f.theta * sc[p] / sc[:p]
             fit = _Fit(theta, f.xtx_inv * np.outer(1 / sc[:p], 1 / sc[:p]) * sc[p] ** 2,
                        z - X @ theta, f.cov_scale)
     return _assemble(X, z, names, fit, method=method, colored=colored, segments=segments,
-                     confidence=confidence, has_constant=bool(const.any()), output=output)
+                     confidence=confidence, has_constant=bool(const.any()), output=output,
+                     r2_definition=r2, options={"tls_std": tls_std} if method == "tls" else None)
+
+
+_TLS_STD = ("asymptotic", "fvsysid")
+_R2 = ("residual", "explained")
+
+
+def _check_definitions(tls_std, r2, where):
+    if tls_std not in _TLS_STD:
+        raise OptionError(f"{where}: tls_std must be one of {_TLS_STD}, got {tls_std!r}")
+    if r2 not in _R2:
+        raise OptionError(f"{where}: r2 must be one of {_R2}, got {r2!r}")
+
+
+def _exact_mask(exact, names, const, where) -> np.ndarray:
+    if exact is None:
+        return const.copy()
+    unknown = [e for e in exact if e not in names]
+    if unknown:
+        raise OptionError(f"{where}: exact names {unknown} are not regressors")
+    return np.array([s in exact for s in names])
+
+
+def total_least_squares(
+    X,
+    Z,
+    names: Sequence[str] | None = None,
+    outputs: Sequence[str] | None = None,
+    *,
+    exact: Sequence[str] | None = None,
+    tls_std: str = "asymptotic",
+    r2: str = "residual",
+    colored: bool = True,
+    segments: Sequence[int] | None = None,
+    confidence: float = 0.95,
+) -> tuple[RegressionResult, ...]:
+    """Multivariate total least squares: several outputs on the same regressors, one SVD.
+
+    The composed matrix ``[X Z]`` is decomposed once; the ``d`` right singular
+    vectors of its smallest singular values give all outputs' estimates at once,
+    :math:`\\Theta = -V_{12}V_{22}^{-1}` (Jategaonkar 2015 §6.9.2, FVSysID's
+    ``attasLonLat_mV_TLS``; with ``exact`` columns the mixed LS–TLS form of the module
+    docstring). The multivariate estimates differ from output-by-output TLS: the
+    error matrix of the regressors is shared.
+
+    Parameters
+    ----------
+    X : array_like, shape (N, p)
+        Regressors common to every output.
+    Z : array_like, shape (N, d)
+        Dependent variables.
+    names, outputs : sequence of str, optional
+        Regressor and output names.
+    exact : sequence of str, optional
+        Columns free of error (default: the constant columns; ``[]`` treats every
+        column as noisy, as FVSysID does).
+    tls_std, r2, colored, segments, confidence
+        As in :func:`least_squares`; the asymptotic covariance uses one error
+        variance per noisy column, the sum of the ``d`` smallest squared singular
+        values over ``d (N - p)``.
+
+    Returns
+    -------
+    tuple of RegressionResult
+        One per output, ``method='tls'``.
+    """
+    _check_definitions(tls_std, r2, "total_least_squares")
+    if not 0.0 < confidence < 1.0:
+        raise OptionError(
+            f"total_least_squares: confidence must lie in (0, 1), got {confidence!r}")
+    Z = np.asarray(Z, dtype=np.float64)
+    if Z.ndim == 1:
+        Z = Z[:, None]
+    if Z.ndim != 2:
+        raise EstimationError(f"total_least_squares: Z must be (N, d), got shape {Z.shape}")
+    d = Z.shape[1]
+    outputs = tuple(outputs) if outputs is not None else tuple(f"z{j + 1}" for j in range(d))
+    if len(outputs) != d:
+        raise EstimationError(f"total_least_squares: {len(outputs)} output names for {d} "
+                              "columns of Z")
+    checked = [_check_inputs(X, Z[:, j], names) for j in range(d)]
+    X, _, names = checked[0]
+    n = X.shape[0]
+    segments = tuple(int(s) for s in (segments if segments is not None else (n,)))
+    if sum(segments) != n or min(segments) < 1:
+        raise OptionError(
+            f"total_least_squares: segments {segments} must be positive and sum to N = {n}")
+    const = _constant_columns(X)
+    fits = _tls(X, Z, _exact_mask(exact, names, const, "total_least_squares"), tls_std)
+    return tuple(
+        _assemble(X, Z[:, j], names, f, method="tls", colored=colored, segments=segments,
+                  confidence=confidence, has_constant=bool(const.any()), output=outputs[j],
+                  r2_definition=r2, options={"tls_std": tls_std, "multivariate": d})
+        for j, f in enumerate(fits))
 
 
 def _assemble(X, z, names, fit: _Fit, *, method, colored, segments, confidence, has_constant,
-              output, options=None) -> RegressionResult:
+              output, options=None, r2_definition="residual") -> RegressionResult:
     n, p = X.shape
     dof = n - p
     v = fit.residuals
@@ -530,7 +708,15 @@ def _assemble(X, z, names, fit: _Fit, *, method, colored, segments, confidence, 
     with np.errstate(divide="ignore", invalid="ignore"):
         corr = cov / np.outer(std, std)
         t_values = fit.theta / std
-    r2 = 1.0 - sse / sst if sst > 0 else np.nan
+    if r2_definition == "explained":
+        fc = (z - v) - z.mean()
+        r2 = float(fc @ fc) / sst if sst > 0 else np.nan
+    else:
+        r2 = 1.0 - sse / sst if sst > 0 else np.nan
+    # leverage h_i = x_i^T (X^T X)^-1 x_i: PRESS and prediction intervals
+    xtx_inv = fit.xtx_inv if method == "ols" else _inv(X.T @ X)
+    leverage = np.einsum("ij,ij->i", X @ xtx_inv, X)
+    press = float(np.sum((v / (1.0 - np.minimum(leverage, 1.0 - 1e-12))) ** 2))
     r2_adj = 1.0 - (1.0 - r2) * (n - 1) / dof if has_constant else 1.0 - (1.0 - r2) * n / dof
     s2 = sse / dof
     if has_constant and p > 1:
@@ -547,7 +733,8 @@ def _assemble(X, z, names, fit: _Fit, *, method, colored, segments, confidence, 
         pse=float(pse), t_values=t_values, confidence=confidence, ci_lower=fit.theta - half,
         ci_upper=fit.theta + half, n_samples=n, dof=dof, fitted=z - v, residuals=v,
         method=method, has_constant=has_constant, segments=segments, output=output,
-        options=dict(options or {}, colored=colored),
+        options=dict(options or {}, colored=colored, r2=r2_definition),
+        press=press, leverage=leverage,
     )
 
 
