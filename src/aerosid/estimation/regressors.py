@@ -6,10 +6,15 @@ power (``alpha^2``), a truncated-power spline term of a variable
 (``(alpha>0.1)``, 1 where α > 0.1). Term names are a small grammar, parsed by
 :func:`parse_term` (never ``eval``)::
 
-    term    := 'const' | factor ('*' factor)*
+    term    := 'const' | factor (('*' | '/') factor)*
     factor  := NAME ['^' INT]
              | '(' NAME ('-'|'+') NUMBER ')+' ['^' INT]      spline (hinge) term
              | '(' NAME '>' NUMBER ')'                       step term
+
+A factor after ``/`` divides (``alpha/V``, ``qbar*alpha/V^2``: a negative power of a
+plain variable; hinge and step factors cannot divide). Powers of a variable add
+up, so ``alpha^2/alpha`` is ``alpha``; a sample where a divisor is zero gives a
+non-finite regressor, which the estimators reject naming the term.
 
 Variables are channels of a :class:`~aerosid.data.FlightData` (or keys of a
 mapping of arrays), or *derived variables* computed from them by a table of
@@ -106,7 +111,7 @@ class Factor:
     variable : str
         Variable (channel or derived variable) name.
     power : int
-        Integer power ≥ 1.
+        Integer power ≠ 0 (negative: a divisor, plain powers only).
     kind : {'power', 'hinge', 'step'}
         Plain power, truncated power ``max(x - knot, 0)^power``, or step ``x > knot``.
     knot : float
@@ -122,8 +127,10 @@ class Factor:
         if self.kind not in _FACTOR_KINDS:
             raise OptionError(
                 f"Factor: kind must be one of {tuple(_FACTOR_KINDS)}, got {self.kind!r}")
-        if int(self.power) != self.power or self.power < 1:
-            raise OptionError(f"Factor {self.variable!r}: power must be an integer >= 1")
+        if int(self.power) != self.power or self.power == 0:
+            raise OptionError(f"Factor {self.variable!r}: power must be a non-zero integer")
+        if self.power < 0 and self.kind != "power":
+            raise OptionError(f"Factor {self.variable!r}: only a plain variable can divide")
 
     @property
     def name(self) -> str:
@@ -169,7 +176,10 @@ class Term:
             key = (f.variable, f.kind, f.knot)
             if key in merged and f.kind == "power":
                 old = merged[key]
-                merged[key] = Factor(f.variable, old.power + f.power)
+                if old.power + f.power == 0:
+                    del merged[key]
+                else:
+                    merged[key] = Factor(f.variable, old.power + f.power)
             elif key in merged and f.kind == "step":
                 continue
             elif key in merged:
@@ -181,7 +191,12 @@ class Term:
 
     @property
     def name(self) -> str:
-        return "*".join(f.name for f in self.factors) if self.factors else CONSTANT
+        num = "*".join(f.name for f in self.factors if f.power > 0)
+        den = "".join("/" + Factor(f.variable, -f.power).name for f in self.factors
+                      if f.power < 0)
+        if not self.factors:
+            return CONSTANT
+        return (num or "1") + den
 
     @property
     def is_constant(self) -> bool:
@@ -193,7 +208,8 @@ class Term:
 
     @property
     def degree(self) -> int:
-        """Total polynomial degree (hinge/step factors count by their power)."""
+        """Total polynomial degree (hinge/step factors count by their power; divisors
+        subtract)."""
         return int(sum(f.power for f in self.factors))
 
     def __mul__(self, other: Term) -> Term:
@@ -219,7 +235,18 @@ def parse_term(text: str | Term) -> Term:
         return Term()
     if not s:
         raise EstimationError("empty regressor name")
-    return Term(tuple(_parse_factor(part) for part in s.split("*")))
+    parts = re.split(r"([*/])", s)
+    factors = [] if parts[0] == "1" and len(parts) > 1 else [_parse_factor(parts[0])]
+    for op, text in zip(parts[1::2], parts[2::2], strict=True):
+        f = _parse_factor(text)
+        if op == "/":
+            if f.kind != "power":
+                raise EstimationError(
+                    f"cannot parse regressor {text!r} after '/': only a plain variable "
+                    "(NAME or NAME^k) can divide")
+            f = Factor(f.variable, -f.power)
+        factors.append(f)
+    return Term(tuple(factors))
 
 
 # ---------------------------------------------------------------------------- derived variables
@@ -301,7 +328,10 @@ FAMILIES: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "mach": ("mach",),
 })
 
-_CANONICAL = ("alpha", "beta", "p", "q", "r", "da", "de", "dr", "mach")
+_CANONICAL = ("alpha", "beta", "p", "q", "r", "da", "de", "dr", "mach", "alpha_dot")
+
+#: how family terms in q are built (the study's Table 1 note): canonical q -> variable
+PITCH_RATES = ("q", "q+alpha_dot")
 
 
 # ---------------------------------------------------------------------------- data access
@@ -409,6 +439,12 @@ class RegressorPool:
     def variables(self) -> tuple[str, ...]:
         """Base variables (channels) the pool needs, derived variables resolved."""
         out: dict[str, None] = {}
+        for t in self.terms:
+            out.update(dict.fromkeys(self._base(t)))
+        return tuple(out)
+
+    def _base(self, term: Term) -> tuple[str, ...]:
+        out: dict[str, None] = {}
 
         def visit(name, depth=0):
             if name in self.derived and depth < 16:
@@ -417,10 +453,34 @@ class RegressorPool:
             else:
                 out[name] = None
 
-        for t in self.terms:
-            for v in t.variables:
-                visit(v)
+        for v in term.variables:
+            visit(v)
         return tuple(out)
+
+    def available(self, data) -> tuple[RegressorPool, tuple[str, ...]]:
+        """Split the pool by what ``data`` holds.
+
+        Parameters
+        ----------
+        data : FlightData, sequence of FlightData or mapping of arrays
+
+        Returns
+        -------
+        pool : RegressorPool
+            The terms whose variables are all channels of ``data`` (a channel also
+            stands in for a derived variable of its name).
+        skipped : tuple of str
+            Names of the other terms, in pool order.
+        """
+        source, _ = stack_maneuvers(data)
+
+        def present(term: Term) -> bool:
+            return all(v in source or all(b in source for b in self._base(Term((Factor(v),))))
+                       for v in term.variables)
+
+        keep = tuple(t for t in self.terms if present(t))
+        skipped = tuple(t.name for t in self.terms if not present(t))
+        return RegressorPool(keep, self.derived), skipped
 
     def matrix(self, data) -> np.ndarray:
         """Regressor matrix, shape (N, len(pool)), columns in pool order.
@@ -461,7 +521,7 @@ class RegressorPool:
 def family_pool(families: Iterable[str] = tuple(FAMILIES), *,
                 variables: Mapping[str, str] | None = None, extra: Iterable[str] = (),
                 derived: Mapping[str, Derived] | None = None,
-                constant: bool = False) -> RegressorPool:
+                constant: bool = False, pitch_rate: str = "q") -> RegressorPool:
     """Pool of the gliding-vehicle regressor families with the caller's variable names.
 
     Parameters
@@ -472,13 +532,19 @@ def family_pool(families: Iterable[str] = tuple(FAMILIES), *,
     variables : mapping, optional
         Canonical name -> channel name, e.g. ``{'p': 'phat', 'q': 'qhat', 'r': 'rhat'}``
         to build the rate terms from nondimensional rates. Canonical names:
-        alpha, beta, p, q, r, da, de, dr, mach.
+        alpha, beta, p, q, r, da, de, dr, mach, alpha_dot.
     extra : iterable of str
         User-supplied terms (any channel names, spline terms) appended to the pool.
     derived : mapping, optional
         Further derived variables.
     constant : bool
         Include the constant term (stepwise() always keeps one; not needed there).
+    pitch_rate : {'q', 'q+alpha_dot'}
+        Terms in q use the pitch rate alone (default) or the combination
+        :math:`q + \\dot\\alpha` (the study's Table 1 note): a derived variable
+        ``q_alpha_dot`` (the name in the terms) of the channels that
+        ``variables`` gives for ``q`` and ``alpha_dot`` (e.g. ``qhat`` and a
+        nondimensional :math:`\\dot\\alpha\\bar c/2V` channel).
 
     Returns
     -------
@@ -494,6 +560,15 @@ def family_pool(families: Iterable[str] = tuple(FAMILIES), *,
     bad = [k for k in variables if k not in _CANONICAL]
     if bad:
         raise OptionError(f"family_pool: unknown canonical variable(s) {bad}; use {_CANONICAL}")
+    if pitch_rate not in PITCH_RATES:
+        raise OptionError(f"family_pool: pitch_rate must be one of {PITCH_RATES}, "
+                          f"got {pitch_rate!r}")
+    d = {"delta2": delta_squared(*(variables.get(c, c) for c in ("da", "de", "dr")))}
+    if pitch_rate == "q+alpha_dot":
+        d["q_alpha_dot"] = Derived((variables.get("q", "q"),
+                                    variables.get("alpha_dot", "alpha_dot")),
+                                   lambda q, ad: q + ad, "pitch rate plus alpha-dot")
+        variables["q"] = "q_alpha_dot"
     names: list[Term] = []
     for fam in families:
         if fam not in FAMILIES:
@@ -505,7 +580,6 @@ def family_pool(families: Iterable[str] = tuple(FAMILIES), *,
     names.extend(parse_term(e) for e in extra)
     if constant:
         names.append(Term())
-    d = {"delta2": delta_squared(*(variables.get(c, c) for c in ("da", "de", "dr")))}
     d.update(derived or {})
     return RegressorPool(tuple(names), d)
 

@@ -84,6 +84,7 @@ Kutluay, Ü., Mahmutyazıcıoğlu, G. and Platin, B. E., AIAA 2009-5724.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time as _time
 from collections.abc import Mapping, Sequence
@@ -255,6 +256,9 @@ class StepwiseResult:
     pool : tuple of str
         The candidate pool.
     options : StepwiseOptions
+    skipped : tuple of str
+        Pool terms left out because the data lack one of their variables
+        (:func:`stepwise_data` with ``missing='skip'``).
     """
 
     selected: tuple[str, ...]
@@ -265,6 +269,7 @@ class StepwiseResult:
     excluded: tuple[str, ...]
     pool: tuple[str, ...]
     options: StepwiseOptions = field(default_factory=StepwiseOptions)
+    skipped: tuple[str, ...] = ()
 
     @property
     def identified(self) -> bool:
@@ -294,6 +299,9 @@ class StepwiseResult:
                  f"{list(self.selected)} + const", self.steps_table(), f"stop: {self.message}"]
         if self.excluded:
             parts.append(f"excluded by the correlation rule: {list(self.excluded)}")
+        if self.skipped:
+            parts.append(f"{len(self.skipped)} pool terms skipped (variables not in the data): "
+                         f"{list(self.skipped)}")
         if self.fit is not None:
             parts.append(self.fit.summary())
         return "\n".join(parts)
@@ -310,6 +318,7 @@ class StepwiseResult:
             "excluded": list(self.excluded),
             "pool": list(self.pool),
             "options": asdict(self.options),
+            "skipped": list(self.skipped),
         }
 
     def to_json(self, **kwargs) -> str:
@@ -325,7 +334,7 @@ class StepwiseResult:
             steps=tuple(StepRecord(**{**s, "model": tuple(s["model"])}) for s in d["steps"]),
             stop_reason=d["stop_reason"], used_default_model=d["used_default_model"],
             excluded=tuple(d["excluded"]), pool=tuple(d["pool"]),
-            options=StepwiseOptions(**d["options"]),
+            options=StepwiseOptions(**d["options"]), skipped=tuple(d.get("skipped", ())),
         )
 
     @classmethod
@@ -690,6 +699,7 @@ def stepwise_data(
     *,
     default_model: str | Sequence[str] | None = None,
     colored: bool = True,
+    missing: str = "error",
     options: StepwiseOptions | None = None,
     **option_values,
 ) -> StepwiseResult:
@@ -706,6 +716,10 @@ def stepwise_data(
     default_model : str or sequence of str, optional
         As in :func:`stepwise`; here the default terms need not be in the pool, they
         are evaluated from the data (e.g. ``default_model='Cm'``).
+    missing : {'error', 'skip'}
+        A pool term whose variable is not in the data raises (default) or is left out
+        of the pool and listed in ``result.skipped`` (family pools on data without,
+        say, Mach or aileron).
     colored, options, **option_values
         As in :func:`stepwise`.
 
@@ -721,6 +735,11 @@ def stepwise_data(
     source, segments = stack_maneuvers(data)
     if output not in source:
         raise EstimationError(f"stepwise_data: no output channel {output!r} in the data")
+    if missing not in ("error", "skip"):
+        raise OptionError(f"stepwise_data: missing must be 'error' or 'skip', got {missing!r}")
+    skipped: tuple[str, ...] = ()
+    if missing == "skip":
+        pool, skipped = pool.available(source)
     X = pool.matrix(source)
     z = np.asarray(source[output], dtype=np.float64)
     dterms = _resolve_default(default_model, output)
@@ -733,5 +752,6 @@ def stepwise_data(
         raise EstimationError("stepwise_data: the pool holds no candidate terms")
     if not np.isfinite(X).all() or not np.isfinite(z).all():
         raise EstimationError("stepwise_data: regressors or output hold non-finite values")
-    return _run(X, z, pool.names, opt, dterms, dX, segments=segments, output=output,
-                colored=colored)
+    res = _run(X, z, pool.names, opt, dterms, dX, segments=segments, output=output,
+               colored=colored)
+    return dataclasses.replace(res, skipped=skipped) if skipped else res
