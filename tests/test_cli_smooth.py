@@ -46,3 +46,20 @@ def test_bad_options_exit_with_status_2(tmp_path, capsys):
                "-o", str(tmp_path / "x.csv")])
     assert rc == 2 and "nosuch" in capsys.readouterr().err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_plot_shows_the_sine_coefficients_and_sidpac_rule(tmp_path, capsys):
+    """--plot writes the fig. 6 / fig. 7 PNG; --cutoff-rule sidpac gives smoo's cut-offs."""
+    path = shared_file("sidpac/totter_f1_017_data.mat")
+    png = tmp_path / "smooth.png"
+    assert main(["smooth", str(path), "--preset", "sidpac-standard", "--channels", "beta,r,phi",
+                 "--cutoff-rule", "sidpac", "--plot", str(png), "-o",
+                 str(tmp_path / "clean.csv")]) == 0
+    out = capsys.readouterr().out
+    # SIDPAC prints the last coefficient with W >= 1/2: 1.75, 1.725, 1.225 Hz
+    assert "beta 1.763 Hz" in out and "r 1.736 Hz" in out and "phi 1.245 Hz" in out
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    assert main(["smooth", str(path), "--preset", "sidpac-standard", "--channels", "beta",
+                 "--method", "butterworth", "--cutoff", "2", "--plot", str(png), "-o",
+                 str(tmp_path / "b.csv")]) == 2
+    assert "--method fourier" in capsys.readouterr().err

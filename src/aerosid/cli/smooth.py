@@ -12,6 +12,11 @@ units row; :func:`aerosid.io.read` reads it back), atomically. The steps:
 
 and ``--resample RATE`` (Hz) resamples every channel afterwards with an
 anti-alias polyphase filter. Each step is recorded in the data's provenance.
+
+``--plot OUT.png`` (Fourier method) draws, for choosing the cut-off by eye, the
+sine-series coefficients |b_k| against frequency with the Wiener filter and its
+cut-off (the gliding-vehicle study's fig. 6) above the smoothed against the raw
+channels (its fig. 7); ``--cutoff-rule sidpac`` uses SIDPAC's automatic rule.
 """
 
 from __future__ import annotations
@@ -34,6 +39,10 @@ def register(sub) -> None:
     p.add_argument("--order", type=int, default=4, help="Butterworth order (default 4)")
     p.add_argument("--points", type=int, default=5, help="moving-average length (odd)")
     p.add_argument("--resample", type=float, metavar="RATE", help="resample to RATE Hz after")
+    p.add_argument("--cutoff-rule", choices=("fixed-point", "sidpac"), default="fixed-point",
+                   help="automatic Fourier cut-off rule (default fixed-point; sidpac = smoo)")
+    p.add_argument("--plot", metavar="OUT.png",
+                   help="fourier: sine coefficients with the Wiener cut-off, smoothed vs raw")
     p.add_argument("-o", "--output", required=True, help="output CSV file")
     p.set_defaults(func=smooth)
 
@@ -57,8 +66,13 @@ def smooth(args) -> int:
 
     data = read(args.file, preset=args.preset)
     names = [c.strip() for c in args.channels.split(",") if c.strip()]
+    if args.plot and args.method != "fourier":
+        raise OptionError("--plot shows the Fourier sine coefficients: use --method fourier")
     if args.method == "fourier":
-        cleaned = smooth_channels(data, names, cutoff_hz=args.cutoff)
+        cleaned = smooth_channels(data, names, cutoff_hz=args.cutoff,
+                                  cutoff_rule=args.cutoff_rule)
+        if args.plot:
+            print(f"figure -> {_plot(data, names, args)}")
     else:
         cleaned = filter_channels(data, names, _filter(args.method, args))
     if args.resample is not None:
@@ -68,3 +82,20 @@ def smooth(args) -> int:
         print(step)
     print(f"{cleaned.n_samples} samples, dt {cleaned.dt:g} s -> {out}")
     return 0
+
+
+def _plot(data, names, args) -> Path:
+    """Write the fig. 6 (left) and fig. 7 (right) panels into one PNG."""
+    from matplotlib.figure import Figure
+
+    from aerosid.preprocess import fourier_smooth
+    from aerosid.report.figures import save_figure
+    from aerosid.report.regression import plot_sine_coefficients, plot_smoothed
+
+    values = data.matrix(names)
+    res = fourier_smooth(data.time, values, cutoff_hz=args.cutoff, cutoff_rule=args.cutoff_rule)
+    fig = Figure(figsize=(14.0, 2.4 * len(names) + 0.5))
+    left, right = fig.subfigures(1, 2)
+    plot_sine_coefficients(res, names=names, figure=left)
+    plot_smoothed(data.time, values, res.smoothed, names=names, figure=right)
+    return save_figure(fig, Path(args.plot))

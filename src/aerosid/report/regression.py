@@ -1,0 +1,230 @@
+"""Figures of equation-error work: smoothing cut-off, coefficient spectra, model fits.
+
+The figures of the gliding-vehicle study's tool chain (Kutluay et al. 2009) and of
+orthogonal-function modelling:
+
+* :func:`plot_sine_coefficients` — |b_k| of the Fourier sine series against
+  frequency with the Wiener filter and its cut-off (study fig. 6), to choose the
+  smoothing cut-off by eye;
+* :func:`plot_smoothed` — smoothed against raw signal (study fig. 7);
+* :func:`plot_coefficient_psd` — PSDs of the in-flight coefficients before and
+  after clipping (study figs. 3 and 5);
+* :func:`plot_coefficient_fits` — measured coefficient against the identified
+  model, one panel per coefficient (study figs. 10–15);
+* :func:`plot_orthogonal_fit` — a model of :func:`~aerosid.estimation.orthogonal.orthogonal_fit`
+  as a surface (two variables) or curves (one variable) over the data.
+
+All return a matplotlib :class:`~matplotlib.figure.Figure` (Agg canvas, pyplot never
+imported); write them with :func:`aerosid.report.figures.save_figure`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from aerosid.report.figures import display_unit
+
+__all__ = [
+    "plot_coefficient_fits",
+    "plot_coefficient_psd",
+    "plot_orthogonal_fit",
+    "plot_sine_coefficients",
+    "plot_smoothed",
+]
+
+
+def _column(a, j):
+    a = np.asarray(a)
+    return a if a.ndim == 1 else a[:, j]
+
+
+def plot_sine_coefficients(result, *, names: Sequence[str] | None = None,
+                           figure=None) -> Figure:
+    """|b_k| against f_k with the Wiener filter, its cut-off and the noise floor (fig. 6).
+
+    Parameters
+    ----------
+    result : FourierSmoothResult
+        Of :func:`aerosid.preprocess.fourier_smooth` (one or several channels).
+    names : sequence of str, optional
+        Channel names for the panel titles.
+    figure : Figure or SubFigure, optional
+        Draw into this (e.g. one half of ``Figure.subfigures(1, 2)``).
+    """
+    b = np.asarray(result.coefficients)
+    m = 1 if b.ndim == 1 else b.shape[1]
+    names = list(names or [f"channel {j + 1}" for j in range(m)])
+    fig = figure if figure is not None else Figure(figsize=(7.0, 2.4 * m + 0.4))
+    axes = fig.subplots(m, 1, squeeze=False)[:, 0]
+    f = result.frequencies
+    for j, ax in enumerate(axes):
+        ab = np.abs(_column(b, j))
+        fc = float(np.atleast_1d(result.cutoff_hz)[j])
+        floor = float(np.atleast_1d(result.noise_floor)[j])
+        w = _column(result.weights, j)
+        ax.semilogy(f, np.maximum(ab, 1e-300), ".", ms=2.0, color="0.3", label="|b_k|")
+        ax.axvline(fc, color="tab:red", lw=1.0, label=f"cut-off {fc:.4g} Hz")
+        if floor > 0:
+            ax.axhline(floor, color="tab:green", lw=0.8, ls="--", label="noise floor")
+        ax2 = ax.twinx()
+        ax2.plot(f, w, color="tab:blue", lw=0.9)
+        ax2.set_ylim(0, 1.05)
+        ax2.set_ylabel("Wiener filter", fontsize=7, color="tab:blue")
+        ax2.tick_params(labelsize=7)
+        ax.set_xlim(0, min(f[-1], 6 * fc) if fc > 0 else f[-1])
+        ax.set_ylabel("|b_k|", fontsize=8)
+        ax.set_title(f"{names[j]}: frequency cut-off at {fc:.4g} Hz "
+                     f"({'automatic' if result.automatic else 'manual'})", fontsize=8)
+        ax.grid(True, lw=0.3, which="both")
+        ax.tick_params(labelsize=7)
+        ax.legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("frequency [Hz]", fontsize=8)
+    fig.subplots_adjust(hspace=0.45, left=0.12, right=0.88, top=0.93, bottom=0.12)
+    return fig
+
+
+def plot_smoothed(time, raw, smoothed, *, names: Sequence[str] | None = None,
+                  figure=None) -> Figure:
+    """Smoothed against raw time histories, one panel per channel (fig. 7).
+
+    Angles and rates are shown in degrees (:func:`~aerosid.report.figures.display_unit`);
+    ``figure`` as in :func:`plot_sine_coefficients`.
+    """
+    raw = np.atleast_2d(np.asarray(raw).T).T
+    smoothed = np.atleast_2d(np.asarray(smoothed).T).T
+    m = raw.shape[1]
+    names = list(names or [f"channel {j + 1}" for j in range(m)])
+    fig = figure if figure is not None else Figure(figsize=(7.0, 1.9 * m + 0.5))
+    axes = fig.subplots(m, 1, sharex=True, squeeze=False)[:, 0]
+    for j, ax in enumerate(axes):
+        s, u = display_unit(names[j], None)
+        ax.plot(time, s * raw[:, j], lw=0.6, color="0.6", label="measured")
+        ax.plot(time, s * smoothed[:, j], lw=1.0, color="tab:red", label="smoothed")
+        ax.set_ylabel(f"{names[j]} [{u}]" if u else names[j], fontsize=8)
+        ax.grid(True, lw=0.3)
+        ax.tick_params(labelsize=7)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("time [s]", fontsize=8)
+    fig.subplots_adjust(hspace=0.15, left=0.12, right=0.97, top=0.96, bottom=0.1)
+    return fig
+
+
+def plot_coefficient_psd(spectra: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray]]]
+                         ) -> Figure:
+    """PSDs of the in-flight coefficients for several data sets (figs. 3 and 5).
+
+    Parameters
+    ----------
+    spectra : mapping label -> mapping coefficient -> (frequency [Hz], psd [1/Hz])
+        E.g. ``{"whole record": {...}, "clipped": {...}}`` from
+        :func:`~aerosid.estimation.collinearity.coefficient_psd`.
+    """
+    labels = list(spectra)
+    coefs = list(dict.fromkeys(c for v in spectra.values() for c in v))
+    ncols = 2
+    nrows = max(1, int(np.ceil(len(coefs) / ncols)))
+    fig = Figure(figsize=(8.0, 2.0 * nrows + 0.6))
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True)
+    colors = ("0.35", "tab:red", "tab:blue", "tab:green")
+    for k, ax in enumerate(axes.flat):
+        if k >= len(coefs):
+            ax.set_visible(False)
+            continue
+        c = coefs[k]
+        for i, lab in enumerate(labels):
+            if c in spectra[lab]:
+                f, p = spectra[lab][c]
+                ax.semilogy(f, np.maximum(p, 1e-300), lw=0.9, color=colors[i % 4], label=lab)
+        ax.set_ylabel(f"{c} [1/Hz]", fontsize=8)
+        ax.grid(True, lw=0.3, which="both")
+        ax.tick_params(labelsize=7)
+    axes.flat[0].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency [Hz]", fontsize=8)
+    fig.subplots_adjust(hspace=0.3, wspace=0.3, left=0.1, right=0.97, top=0.95, bottom=0.1)
+    return fig
+
+
+def plot_coefficient_fits(result) -> Figure:
+    """Measured coefficient and model against sample number, per coefficient (figs. 10–15).
+
+    Parameters
+    ----------
+    result : CoefficientsResult
+        Of :func:`aerosid.estimation.coefficients.regress_coefficients` (its fits must
+        keep their fitted values, as they do unless rebuilt without series).
+    """
+    coefs = [c for c, f in result.fits.items() if f is not None]
+    ncols = 2
+    nrows = max(1, int(np.ceil(len(coefs) / ncols)))
+    fig = Figure(figsize=(9.0, 2.0 * nrows + 0.6))
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(coefs):
+            ax.set_visible(False)
+            continue
+        fit = result.fits[coefs[k]]
+        n = np.arange(fit.n_samples)
+        ax.plot(n, fit.fitted + fit.residuals, lw=0.6, color="0.4", label="flight data")
+        ax.plot(n, fit.fitted, lw=0.9, color="tab:red", ls="--", label="model")
+        ax.set_ylabel(coefs[k], fontsize=8)
+        ax.set_title(f"{coefs[k]}: R² = {100 * fit.r2:.2f} %", fontsize=8)
+        ax.grid(True, lw=0.3)
+        ax.tick_params(labelsize=7)
+    axes.flat[0].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("sample", fontsize=8)
+    fig.subplots_adjust(hspace=0.45, wspace=0.25, left=0.08, right=0.98, top=0.94, bottom=0.1)
+    return fig
+
+
+def plot_orthogonal_fit(result, x, z, *, grid: int = 30) -> Figure:
+    """An orthogonal-function model over its data: surface (2 variables) or curves (1).
+
+    Parameters
+    ----------
+    result : OrthogonalFitResult
+    x : array_like, shape (N, n_var)
+        The independent variables of the fit.
+    z : array_like, shape (N,)
+        The dependent variable.
+    grid : int
+        Points per axis of the model surface.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    z = np.asarray(z, dtype=np.float64)
+    names = result.variables
+    if x.shape[1] == 1:
+        fig = Figure(figsize=(6.0, 4.0))
+        ax = fig.add_subplot(1, 1, 1)
+        order = np.argsort(x[:, 0])
+        ax.plot(x[:, 0], z, ".", ms=3, color="0.4", label="data")
+        ax.plot(x[order, 0], result.predict(x[order]), color="tab:red", label="model")
+        ax.set_xlabel(names[0])
+        ax.set_ylabel(result.output)
+        ax.legend(fontsize=8)
+        ax.grid(True, lw=0.3)
+        return fig
+    if x.shape[1] != 2:
+        from aerosid.errors import OptionError
+
+        raise OptionError("plot_orthogonal_fit: one or two independent variables only")
+    fig = Figure(figsize=(7.5, 5.5))
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    g0 = np.linspace(x[:, 0].min(), x[:, 0].max(), grid)
+    g1 = np.linspace(x[:, 1].min(), x[:, 1].max(), grid)
+    G0, G1 = np.meshgrid(g0, g1)
+    Zm = result.predict(np.column_stack([G0.ravel(), G1.ravel()])).reshape(G0.shape)
+    ax.plot_surface(G0, G1, Zm, cmap="viridis", alpha=0.55, linewidth=0)
+    ax.scatter(x[:, 0], x[:, 1], z, s=5, color="k", label="data")
+    ax.set_xlabel(names[0], fontsize=8)
+    ax.set_ylabel(names[1], fontsize=8)
+    ax.set_zlabel(result.output, fontsize=8)
+    ax.set_title(f"{result.output} = {' + '.join(result.names)}  (PSE {result.pse:.4g})",
+                 fontsize=8)
+    ax.tick_params(labelsize=7)
+    return fig
