@@ -90,3 +90,19 @@ def test_errors():
         orthogonal_fit(x, x, max_orders=[2], max_total_order=2, noise_variance=-1.0)
     with pytest.raises(EstimationError, match="no term"):
         orthogonal_fit(x, x, max_orders=[2], max_total_order=2)["beta"]
+
+
+def test_surface_figure(demo, tmp_path):
+    from aerosid.report.figures import save_figure
+    from aerosid.report.regression import plot_orthogonal_fit
+
+    r = orthogonal_fit(demo["x"], demo["z"], max_orders=demo["nord"],
+                       max_total_order=int(demo["maxord"]), variables=["alpha", "mach"])
+    fig = plot_orthogonal_fit(r, demo["x"], demo["z"], grid=12)
+    ax = fig.axes[0]
+    assert ax.name == "3d" and "alpha^2*mach" in ax.get_title()
+    lo, hi = ax.get_zlim()
+    assert lo <= demo["z"].min() and hi >= demo["z"].max()
+    assert save_figure(fig, tmp_path / "s.png").read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(OptionError, match="one or two"):
+        plot_orthogonal_fit(r, np.ones((5, 3)), np.ones(5))
