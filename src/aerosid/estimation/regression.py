@@ -531,7 +531,7 @@ def least_squares(
         estimate (module docstring); ``'fvsysid'`` is FVSysID's (``LS_Stat``): the OLS
         formula :math:`s^2(X^TX)^{-1}` with :math:`s^2` from the residuals
         :math:`z - X\\hat\\theta_{TLS}` over N − p, which ignores the errors in the
-        regressors and is smaller (by up to 8.7× on FVSysID's ATTAS regressions).
+        regressors and is smaller.
     r2 : {'residual', 'explained'}
         ``'residual'`` (default): :math:`R^2 = 1 - \\mathrm{SSE}/\\mathrm{SST}`;
         ``'explained'``: :math:`\\sum(\\hat z-\\bar z)^2/\\mathrm{SST}` (FVSysID's
