@@ -86,16 +86,10 @@ def smooth(args) -> int:
 
 def _plot(data, names, args) -> Path:
     """Write the fig. 6 (left) and fig. 7 (right) panels into one PNG."""
-    from matplotlib.figure import Figure
-
     from aerosid.preprocess import fourier_smooth
     from aerosid.report.figures import save_figure
-    from aerosid.report.regression import plot_sine_coefficients, plot_smoothed
+    from aerosid.report.regression import plot_smoothing
 
     values = data.matrix(names)
     res = fourier_smooth(data.time, values, cutoff_hz=args.cutoff, cutoff_rule=args.cutoff_rule)
-    fig = Figure(figsize=(14.0, 2.4 * len(names) + 0.5))
-    left, right = fig.subfigures(1, 2)
-    plot_sine_coefficients(res, names=names, figure=left)
-    plot_smoothed(data.time, values, res.smoothed, names=names, figure=right)
-    return save_figure(fig, Path(args.plot))
+    return save_figure(plot_smoothing(res, data.time, values, names=names), Path(args.plot))

@@ -33,6 +33,7 @@ __all__ = [
     "plot_orthogonal_fit",
     "plot_sine_coefficients",
     "plot_smoothed",
+    "plot_smoothing",
 ]
 
 
@@ -109,6 +110,19 @@ def plot_smoothed(time, raw, smoothed, *, names: Sequence[str] | None = None,
     axes[0].legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("time [s]", fontsize=8)
     fig.subplots_adjust(hspace=0.15, left=0.12, right=0.97, top=0.96, bottom=0.1)
+    return fig
+
+
+def plot_smoothing(result, time, raw, *, names: Sequence[str] | None = None) -> Figure:
+    """Both smoothing figures side by side: sine coefficients (left), smoothed vs raw (right).
+
+    ``result`` is the :class:`~aerosid.preprocess.smoothing.FourierSmoothResult` of ``raw``.
+    """
+    m = np.atleast_2d(np.asarray(raw).T).shape[0]
+    fig = Figure(figsize=(14.0, 2.4 * m + 0.5))
+    left, right = fig.subfigures(1, 2)
+    plot_sine_coefficients(result, names=names, figure=left)
+    plot_smoothed(time, raw, result.smoothed, names=names, figure=right)
     return fig
 
 
