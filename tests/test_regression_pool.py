@@ -94,3 +94,34 @@ def test_several_maneuvers_are_concatenated():
     pool = RegressorPool.from_names(["alpha*de"])
     X = pool.matrix([d, d.slice(0, 1.0)])
     assert X.shape == (50 + 11, 1)
+
+
+def test_division_in_the_grammar():
+    d = sample_data()
+    assert parse_term("alpha/q").name == "alpha/q"
+    assert parse_term("alpha^2*de/alpha").name == "alpha*de"
+    assert parse_term("1/q^2").name == "1/q^2"
+    assert parse_term("alpha/alpha").is_constant
+    q = d["q"]
+    safe = np.where(np.abs(q) < 1e-3, 1e-3, q)
+    d2 = d.with_channels({"qs": safe})
+    np.testing.assert_allclose(RegressorPool.from_names(["alpha*de/qs^2"]).matrix(d2)[:, 0],
+                               d["alpha"] * d["de"] / safe ** 2)
+    for bad in ("alpha/(alpha-0.1)+", "alpha/(alpha>0)", "alpha/"):
+        with pytest.raises(EstimationError, match="cannot parse"):
+            parse_term(bad)
+
+
+def test_pitch_rate_with_alpha_dot_and_skipping_missing_variables():
+    d = sample_data()
+    d = d.with_channels({"adot": 0.5 * d["q"] + 0.1})
+    pool = family_pool(["rates"], pitch_rate="q+alpha_dot", variables={"alpha_dot": "adot"})
+    assert "q_alpha_dot" in pool.names and "q" not in pool.names
+    k = pool.names.index("q_alpha_dot")
+    np.testing.assert_allclose(pool.matrix(d)[:, k], d["q"] + d["adot"])
+    with pytest.raises(OptionError, match="pitch_rate"):
+        family_pool(["rates"], pitch_rate="alpha_dot")
+    kept, skipped = family_pool(["alpha", "mach"]).available(d.select(
+        [n for n in d.names if n != "mach"]))
+    assert "mach" in skipped and "alpha*delta2" in kept.names
+    assert all("mach" not in n for n in kept.names)
