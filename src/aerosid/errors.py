@@ -11,9 +11,11 @@ from __future__ import annotations
 __all__ = [
     "AerosidError",
     "AerosidWarning",
+    "BatchError",
     "CaseFileError",
     "ChannelError",
     "DataFileError",
+    "DependencyError",
     "EstimationError",
     "ModelError",
     "OptionError",
@@ -65,3 +67,11 @@ class CaseFileError(AerosidError):
 
 class OptionError(AerosidError, ValueError):
     """A keyword option has an invalid value or does not apply to this call."""
+
+
+class BatchError(AerosidError):
+    """A batch run cannot start: no items, no Dask, or an unreachable scheduler."""
+
+
+class DependencyError(AerosidError, ImportError):
+    """An optional dependency this call needs is not installed (the message names the extra)."""

@@ -78,8 +78,6 @@ import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 from scipy import stats
 
@@ -90,6 +88,7 @@ from aerosid.estimation.output_error import residual_covariance
 from aerosid.estimation.problem import FreeParameters, Problem, build_problem
 from aerosid.estimation.progress import iteration_progress
 from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
+from aerosid.models._jax import jax, jnp
 from aerosid.models.parameters import Parameter
 from aerosid.models.simulate import Layout, rk4_step
 
@@ -695,14 +694,3 @@ def filter_error(
         status=status, message=message, outputs=model.outputs, inputs=model.inputs,
         maneuvers=fits, at_bound=at_bound, options=options, extras=extras)
 
-
-def run_filter_error(case, **overrides):
-    """Run a case whose method is ``filter_error`` (``[method] process_noise = {...}``)."""
-    from aerosid.estimation.runner import _check_keywords, case_keywords
-    from aerosid.io.case import load_model, read_case_data
-
-    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
-    data = read_case_data(case.data)
-    keywords = {**case_keywords(case, model, data), **overrides}
-    _check_keywords(case, filter_error, keywords)
-    return filter_error(model, data, **keywords)

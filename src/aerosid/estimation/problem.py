@@ -14,13 +14,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aerosid.data import FlightData
 from aerosid.errors import ChannelError, EstimationError
 from aerosid.models.parameters import Parameter
-from aerosid.models.simulate import Layout, get_simulator
+
+if TYPE_CHECKING:
+    from aerosid.models.simulate import Layout
 
 __all__ = ["FreeParameters", "ManeuverSetup", "Problem", "build_problem", "initial_state_values"]
 
@@ -94,21 +97,46 @@ class Problem(FreeParameters):
         return [np.asarray(sim.outputs(self.full_vector(m, theta), m.time, m.inputs, m.measured))
                 for m in self.maneuvers]
 
+    def _equal_length_groups(self) -> list[list[int]]:
+        """Indices of the maneuvers that one vectorised pass can simulate together
+        (same length and the same free entries), in first-seen order."""
+        groups: dict[tuple, list[int]] = {}
+        for k, m in enumerate(self.maneuvers):
+            groups.setdefault((m.time.size, m.positions), []).append(k)
+        return list(groups.values())
+
     def output_moments(self, theta):
-        """Outputs and the per-output moments ``(JᵀJ)_i``, ``(Jᵀe)_i`` over all maneuvers."""
+        """Outputs and the per-output moments ``(JᵀJ)_i``, ``(Jᵀe)_i`` over all maneuvers.
+
+        Maneuvers of equal length (with the same free entries) are simulated
+        together in one vectorised pass (:meth:`Simulator.output_moments_batch`).
+        """
         n, ny = len(self.free), len(self.model.outputs)
-        JtJ, Jte, ys = np.zeros((ny, n, n)), np.zeros((ny, n)), []
+        JtJ, Jte = np.zeros((ny, n, n)), np.zeros((ny, n))
+        ys: list = [None] * len(self.maneuvers)
         theta = np.asarray(theta)
-        for m in self.maneuvers:
-            if not m.positions:
-                ys.append(np.asarray(self.simulator.outputs(m.full, m.time, m.inputs, m.measured)))
+        sim = self.simulator
+        for group in self._equal_length_groups():
+            ms = [self.maneuvers[k] for k in group]
+            if not ms[0].positions:
+                for k, m in zip(group, ms, strict=True):
+                    ys[k] = np.asarray(sim.outputs(m.full, m.time, m.inputs, m.measured))
                 continue
-            y, A, b = self.simulator.output_moments(theta[m.theta_index], m.full, m.time,
-                                                    m.inputs, m.measured, m.positions)
-            ix = m.theta_index
-            np.add.at(JtJ, (slice(None), ix[:, None], ix[None, :]), np.asarray(A))
-            np.add.at(Jte, (slice(None), ix), np.asarray(b))
-            ys.append(np.asarray(y))
+            if len(ms) == 1:
+                m = ms[0]
+                y, A, b = sim.output_moments(theta[m.theta_index], m.full, m.time, m.inputs,
+                                             m.measured, m.positions)
+                y, A, b = y[None], np.asarray(A)[None], np.asarray(b)[None]
+            else:
+                y, A, b = sim.output_moments_batch(
+                    np.stack([theta[m.theta_index] for m in ms]), np.stack([m.full for m in ms]),
+                    np.stack([m.time for m in ms]), np.stack([m.inputs for m in ms]),
+                    np.stack([m.measured for m in ms]), ms[0].positions)
+            for j, (k, m) in enumerate(zip(group, ms, strict=True)):
+                ix = m.theta_index
+                np.add.at(JtJ, (slice(None), ix[:, None], ix[None, :]), A[j])
+                np.add.at(Jte, (slice(None), ix), b[j])
+                ys[k] = np.asarray(y[j])
         return ys, JtJ, Jte
 
     def information(self, theta, weight, *, sensitivities: str = "exact"):
@@ -180,7 +208,14 @@ def _columns(d: FlightData, channels: Sequence[str], kind: str, k: int) -> np.nd
 
 
 def initial_state_values(x0, model, d: FlightData, out_channels, k: int) -> np.ndarray:
-    """Initial state of maneuver ``k`` from 'measured', an array, a dict, or a per-maneuver list."""
+    """Initial state of maneuver ``k`` from 'measured', values, a dict, or a per-maneuver list.
+
+    Given values and measured ones may be mixed per state: a dict
+    ``{"V": 106.0, "alpha": "measured", "q": "q_filtered"}`` or a list
+    ``[106.0, "measured", ...]`` in state order. ``"measured"`` (and a state left
+    out of a dict) takes the first sample of the output, else the channel, named
+    like the state; another string names the channel whose first sample is used.
+    """
     states = model.states
     if isinstance(x0, list | tuple) and x0 and isinstance(x0[0], list | tuple | dict | np.ndarray):
         x0 = x0[k] if k < len(x0) else x0[-1]
@@ -188,20 +223,30 @@ def initial_state_values(x0, model, d: FlightData, out_channels, k: int) -> np.n
         if x0 != "measured":
             raise EstimationError(f"x0 must be 'measured', values or a dict, got {x0!r}")
         x0 = {}
+    if isinstance(x0, list | tuple) and any(isinstance(v, str) for v in x0):
+        if len(x0) != len(states):
+            raise EstimationError(f"x0 has {len(x0)} entries, the model has {len(states)} "
+                                  f"states {list(states)}")
+        x0 = dict(zip(states, x0, strict=True))
     if isinstance(x0, Mapping):
+        unknown = sorted(set(x0) - set(states))
+        if unknown:
+            raise EstimationError(f"x0 names unknown state(s) {unknown}; the states are "
+                                  f"{list(states)}")
         vals = []
         for s in states:
-            if s in x0:
-                v = x0[s]
-                vals.append(d[v][0] if isinstance(v, str) else float(v))
+            v = x0.get(s, "measured")
+            if not isinstance(v, str):
+                vals.append(float(v))
                 continue
-            chan = out_channels[model.outputs.index(s)] if s in model.outputs else s
-            if chan not in d:
+            if v == "measured":
+                v = out_channels[model.outputs.index(s)] if s in model.outputs else s
+            if v not in d:
                 raise EstimationError(
-                    f"x0 of state {s!r} cannot be taken from the data (no channel {chan!r}); "
-                    "give it in x0"
+                    f"x0 of state {s!r} cannot be taken from the data (no channel {v!r}); "
+                    "give it a value in x0"
                 )
-            vals.append(float(d[chan][0]))
+            vals.append(float(d[v][0]))
         return np.array(vals)
     arr = np.asarray(x0, dtype=float).reshape(-1)
     if arr.size != len(states):
@@ -230,19 +275,24 @@ def build_problem(
     output_delay=None,
     integrator: str = "rk4",
     stabilization=None,
+    stabilization_convention: str = "aerosid",
+    delay_convention: str = "interpolate",
 ) -> Problem:
     """Validate the estimation settings and assemble a :class:`Problem`.
 
     See :func:`aerosid.output_error` for the meaning of each argument.
     """
+    from aerosid.models.simulate import Layout, get_simulator  # JAX: only once a problem is built
+
     items = _as_list(data)
     n_m = len(items)
     names = model.parameter_names
     start = dict(model.parameters)
     parameters = dict(parameters or {})
+    delays = {f"delay_{n}" for n in (*dict(input_delay or {}), *dict(output_delay or {}))}
     for label, group in (("parameters", parameters), ("fixed", fixed), ("bounds", bounds or {}),
                          ("per_maneuver", per_maneuver)):
-        unknown = sorted(set(group) - set(names))
+        unknown = sorted(set(group) - set(names) - (delays if label == "fixed" else set()))
         if unknown:
             raise EstimationError(f"{label} names unknown model parameter(s) {unknown}; "
                                   f"the model has {list(names)}")
@@ -277,11 +327,11 @@ def build_problem(
         if n in per_maneuver:
             continue
         lo, hi = bounds.get(n, (-math.inf, math.inf))
-        shared[n] = add(Parameter(n, start[n], n not in fixed, lo, hi, "system"))
-    for n, v in in_delay.items():
-        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
-    for n, v in out_delay.items():
-        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), True, role="delay"))
+        shared[n] = add(Parameter(n, start[n], n not in fixed, lo, hi, "system",
+                                  unit=model.unit(n)))
+    for n, v in (*in_delay.items(), *out_delay.items()):
+        shared[f"delay_{n}"] = add(Parameter(f"delay_{n}", float(v), f"delay_{n}" not in fixed,
+                                             role="delay", unit="s"))
 
     entry_maps, x0s = [], []
     for k, d in enumerate(items):
@@ -289,15 +339,17 @@ def build_problem(
         emap = {}
         for n in per_maneuver:
             lo, hi = bounds.get(n, (-math.inf, math.inf))
-            emap[n] = add(Parameter(n + sfx, start[n], n not in fixed, lo, hi, "system", k))
+            emap[n] = add(Parameter(n + sfx, start[n], n not in fixed, lo, hi, "system", k,
+                                    model.unit(n)))
         x0k = initial_state_values(x0, model, d, out_ch, k)
         x0s.append(x0k)
         for s, v in zip(model.states, x0k, strict=True):
             emap[f"x0_{s}"] = add(Parameter(f"x0_{s}{sfx}", float(v), s in x0_free,
-                                            role="initial_state", maneuver=k))
+                                            role="initial_state", maneuver=k,
+                                            unit=model.unit(s)))
         for o in output_bias:
             emap[f"bias_{o}"] = add(Parameter(f"bias_{o}{sfx}", 0.0, True, role="output_bias",
-                                              maneuver=k))
+                                              maneuver=k, unit=model.unit(o)))
         entry_maps.append(emap)
 
     free_pos = {}
@@ -326,7 +378,9 @@ def build_problem(
             if not d.is_uniform:
                 raise EstimationError(
                     f"maneuver {k + 1}: integrator 'exact' needs uniform sampling")
-    sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization)
+    sim = get_simulator(model, layout, integrator=integrator, stabilization=stabilization,
+                        stabilization_convention=stabilization_convention,
+                        delay_convention=delay_convention)
     if not any(p.free for p in params):
         raise EstimationError("no free parameters: everything is fixed")
     return Problem(model, layout, tuple(params), tuple(setups), sim, in_ch, out_ch)

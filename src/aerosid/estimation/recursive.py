@@ -54,14 +54,13 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from aerosid.data import frozen_array
 from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.problem import build_problem
 from aerosid.estimation.results import jsonable
+from aerosid.models._jax import jax, jnp
 from aerosid.models.simulate import rk4_step
 
 __all__ = ["MerweScaledSigmaPoints", "RecursiveResult", "ekf", "rls", "ukf"]
@@ -521,61 +520,3 @@ def _rls_final_cov(X, lam, p0, n):
     A = (X * w[:, None]).T @ X + np.eye(n) * lam ** X.shape[0] / p0
     return np.linalg.inv(A)
 
-
-# ---------------------------------------------------------------------------- case runners
-def _run_augmented(case, function, overrides):
-    from aerosid.estimation.runner import _check_keywords, case_keywords
-    from aerosid.io.case import load_model, read_case_data
-
-    model = load_model(case.model, base_dir=case.path.parent, options=case.model_options)
-    data = read_case_data(case.data)
-    keywords = {**case_keywords(case, model, data), **overrides}
-    if not keywords.get("x0_free"):
-        keywords.pop("x0_free", None)
-    keywords.pop("per_maneuver", None) if not keywords.get("per_maneuver") else None
-    _check_keywords(case, function, keywords)
-    return function(model, data, **keywords)
-
-
-def run_ekf(case, **overrides):
-    """Run a case whose method is ``ekf``."""
-    return _run_augmented(case, ekf, overrides)
-
-
-def run_ukf(case, **overrides):
-    """Run a case whose method is ``ukf``."""
-    return _run_augmented(case, ukf, overrides)
-
-
-def run_rls(case, **overrides):
-    """Run a case whose method is ``rls``: ``[method] output = "qdot"``,
-    ``regressors = ["alpha", "q", "de"]``, ``constant = true``, ``forgetting = 0.99``."""
-    from aerosid.errors import CaseFileError
-    from aerosid.io.case import read_case_data
-
-    overrides.pop("progress", None)
-    opts = dict(case.method_options)
-    unknown = set(opts) - {"output", "regressors", "constant", "forgetting", "P0",
-                           "noise_variance"}
-    if unknown or "output" not in opts or "regressors" not in opts:
-        raise CaseFileError(f"{case.path}: [method] rls needs output and regressors (and "
-                            f"accepts constant, forgetting, P0, noise_variance); "
-                            f"unknown: {sorted(unknown)}")
-    data = read_case_data(case.data)
-    names = list(opts["regressors"])
-    X, z, t = [], [], []
-    for d in data:
-        missing = [c for c in [*names, opts["output"]] if c not in d]
-        if missing:
-            raise CaseFileError(f"{case.path}: channel(s) {missing} not in the data")
-        cols = [d[c] for c in names]
-        if opts.get("constant", False):
-            cols.append(np.ones(d.n_samples))
-        X.append(np.column_stack(cols))
-        z.append(d[opts["output"]])
-        t.append(d.time)
-    if opts.get("constant", False):
-        names.append("constant")
-    return rls(np.concatenate(X), np.concatenate(z), forgetting=opts.get("forgetting", 1.0),
-               P0=opts.get("P0"), noise_variance=opts.get("noise_variance"), names=names,
-               time=np.concatenate(t), model=f"{opts['output']} regression")

@@ -93,7 +93,7 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from scipy import linalg, stats
+from scipy import linalg, special
 
 from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.regression import RegressionResult, least_squares
@@ -437,7 +437,7 @@ def f_limit(value: float | str, confidence: float, dof: int) -> float:
     3.851
     """
     if isinstance(value, str):
-        return float(stats.f.ppf(confidence, 1, max(dof, 1)))
+        return float(special.fdtri(1, max(dof, 1), confidence))
     return float(value)
 
 
@@ -727,7 +727,12 @@ def stepwise_data(
     -------
     StepwiseResult
     """
-    from aerosid.estimation.regressors import RegressorPool, stack_maneuvers
+    from aerosid.estimation.regressors import (
+        RegressorPool,
+        channel_units,
+        parameter_units,
+        stack_maneuvers,
+    )
 
     opt = _build_options(options, option_values)
     pool = pool if isinstance(pool, RegressorPool) else RegressorPool.from_names(pool)
@@ -752,6 +757,11 @@ def stepwise_data(
         raise EstimationError("stepwise_data: the pool holds no candidate terms")
     if not np.isfinite(X).all() or not np.isfinite(z).all():
         raise EstimationError("stepwise_data: regressors or output hold non-finite values")
-    res = _run(X, z, pool.names, opt, dterms, dX, segments=segments, output=output,
-               colored=colored)
-    return dataclasses.replace(res, skipped=skipped) if skipped else res
+    result = _run(X, z, pool.names, opt, dterms, dX, segments=segments, output=output,
+                  colored=colored)
+    if skipped:
+        result = dataclasses.replace(result, skipped=skipped)
+    if result.fit is None:
+        return result
+    units = parameter_units(result.fit.names, output, channel_units(data))
+    return dataclasses.replace(result, fit=dataclasses.replace(result.fit, units=units))

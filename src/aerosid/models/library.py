@@ -7,23 +7,41 @@ Ready-made models used by the examples, the tests and ``aerosid demo``:
 * :func:`lateral_directional` — linear lateral-directional model, β as input or as a state.
 * :func:`rigid_body_6dof` — generic nonlinear rigid-body 6-DoF model with a user-supplied
   aerodynamic coefficient function.
+* :func:`lotte` — nonlinear flight mechanics of the research airship Lotte
+  (:mod:`aerosid.models.airship`).
 
 Case files refer to these as ``"aerosid.models.library:NAME"``; a library
 function takes only keyword arguments with defaults, so it can be called with
-none.
+none, and is declared a :func:`~aerosid.models.factory.model_factory`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
-import jax.numpy as jnp
-
 from aerosid.atmosphere import G0
+from aerosid.models._jax import jnp
+from aerosid.models.airship import lotte
+from aerosid.models.factory import model_factory
 from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
 
-__all__ = ["hfb320_longitudinal", "lateral_directional", "rigid_body_6dof", "short_period"]
+__all__ = ["hfb320_longitudinal", "lateral_directional", "lotte", "rigid_body_6dof",
+           "short_period"]
+
+#: SI units of the signals the library models use (states, inputs, outputs)
+SIGNAL_UNITS = {
+    "V": "m/s", "u": "m/s", "v": "m/s", "w": "m/s", "alpha": "rad", "beta": "rad",
+    "theta": "rad", "phi": "rad", "psi": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+    "qdot": "rad/s^2", "ax": "m/s^2", "ay": "m/s^2", "az": "m/s^2", "de": "rad", "da": "rad",
+    "dr": "rad", "thrust": "N",
+}
+
+
+def _units(*names: str, **parameters: str) -> dict[str, str]:
+    """Units of the named signals plus explicit parameter units."""
+    return {**{n: SIGNAL_UNITS[n] for n in names if n in SIGNAL_UNITS}, **parameters}
+
 
 HFB320_START = {
     "CD0": 5.67516e-3, "CD_V": 7.72612e-3, "CD_alpha": 0.674256,
@@ -33,6 +51,7 @@ HFB320_START = {
 }
 
 
+@model_factory
 def hfb320_longitudinal(*, rho: float = 0.792, parameters: Mapping[str, float] | None = None):
     """HFB-320 longitudinal nonlinear model (Jategaonkar 2015, FVSysID test case 4).
 
@@ -99,9 +118,13 @@ def hfb320_longitudinal(*, rho: float = 0.792, parameters: Mapping[str, float] |
         outputs=["V", "alpha", "theta", "q", "qdot", "ax", "az"],
         parameters=start, f=f, h=h, name="hfb320_longitudinal",
         description="HFB-320 longitudinal nonlinear model, FVSysID test case 4",
+        units=_units("V", "alpha", "theta", "q", "qdot", "ax", "az", "de", "thrust",
+                     **{n: ("1/rad" if n.endswith(("_alpha", "_q", "_de")) else "")
+                        for n in HFB320_START}),
     )
 
 
+@model_factory
 def short_period(*, parameters: Mapping[str, float] | None = None, biases: bool = True):
     """Linear short-period model (FVSysID test case 11 form).
 
@@ -132,6 +155,7 @@ def short_period(*, parameters: Mapping[str, float] | None = None, biases: bool 
         C=[[1, 0], [0, 1]], state_bias=["Z0", "M0"] if biases else None,
         parameters=start, name="short_period",
         description="linear short-period model, FVSysID test case 11 form",
+        units=_units("alpha", "q", "de"),
     )
 
 
@@ -143,6 +167,7 @@ LATERAL_START = {
 }
 
 
+@model_factory
 def lateral_directional(*, beta_as: str = "input", V0: float = 100.0,
                         parameters: Mapping[str, float] | None = None):
     """Linear lateral-directional model, β as a measured input or as a state.
@@ -183,6 +208,7 @@ def lateral_directional(*, beta_as: str = "input", V0: float = 100.0,
             C=[[1, 0], [0, 1]], state_bias=["L0", "N0"], parameters=start,
             name="lateral_directional_beta_input",
             description="linear roll/yaw model with measured sideslip as pseudo-input",
+            units=_units("p", "r", "beta", "da", "dr"),
         )
     if beta_as != "state":
         from aerosid.errors import ModelError
@@ -203,9 +229,11 @@ def lateral_directional(*, beta_as: str = "input", V0: float = 100.0,
         state_bias={"p": "L0", "r": "N0"}, parameters=start,
         name="lateral_directional_beta_state",
         description="linear lateral-directional model with sideslip as a state",
+        units=_units("beta", "p", "r", "phi", "ay", "da", "dr"),
     )
 
 
+@model_factory
 def rigid_body_6dof(
     *,
     coefficients: Callable | None = None,
@@ -297,6 +325,11 @@ def rigid_body_6dof(
         outputs=["V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "ax", "ay", "az"],
         parameters=defaults, f=f, h=h, name="rigid_body_6dof",
         description="nonlinear rigid-body 6-DoF model with user aerodynamic coefficients",
+        units=_units("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "V", "alpha", "beta",
+                     "ax", "ay", "az", *controls, "thrust",
+                     **({} if coefficients is not _linear_coefficients else
+                        {n: ("1/rad" if n.endswith(("_alpha", "_beta", "_de", "_da", "_dr"))
+                             else "") for n in _LINEAR_6DOF})),
     )
 
 
