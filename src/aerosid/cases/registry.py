@@ -113,6 +113,9 @@ register_method("least_squares", f"{_M}.equation_error:run_least_squares", needs
                 tables=("regression",), description="equation-error least squares")
 register_method("stepwise", f"{_M}.equation_error:run_stepwise", needs_model=False,
                 tables=("regression",), description="automatic stepwise regression")
+register_method("coefficients", f"{_M}.coefficients:run_coefficients", needs_model=False,
+                tables=("regression",),
+                description="several coefficients in one equation-error run (one table)")
 register_method("fd_equation_error", f"{_M}.frequency:run_fd_equation_error", needs_model=False,
                 tables=("regression",),
                 description="frequency-domain equation error (complex least squares)")

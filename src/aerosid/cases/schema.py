@@ -153,6 +153,9 @@ SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
         "constant": ("boolean, default true", "least_squares: append the term 'const'"),
         "pool": ("table {families, variables, extra}", "stepwise: the candidate pool"),
         "channels": ("table, default {}", "term variable = data channel"),
+        "coefficients": ("table of tables", "coefficients: NAME = {terms or pool, reference, "
+                                            "options} per coefficient"),
+        "defaults": ("table, default {}", "coefficients: options (or pool) shared by all"),
     },
 })
 

@@ -57,6 +57,7 @@ from scipy import optimize, signal
 from aerosid.atmosphere import G0, isa
 from aerosid.data import FlightData
 from aerosid.errors import ModelError
+from aerosid.models.factory import model_factory
 from aerosid.models.library import rigid_body_6dof
 from aerosid.models.model import Model
 
@@ -188,6 +189,7 @@ def _trim(body: Model, V: float, h: float) -> tuple[float, float, float]:
     return float(sol[0]), float(sol[1]), float(sol[2])
 
 
+@model_factory
 def glider(
     *,
     V0: float = 80.0,

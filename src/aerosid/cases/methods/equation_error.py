@@ -37,7 +37,8 @@ from aerosid.cases.job import Job
 __all__ = ["regression_data", "regression_table", "run_least_squares", "run_stepwise"]
 
 _REGRESSION_KEYS = {"least_squares": ("output", "terms", "constant", "channels"),
-                    "stepwise": ("output", "pool", "channels")}
+                    "stepwise": ("output", "pool", "channels"),
+                    "coefficients": ("coefficients", "defaults", "channels")}
 _POOL_KEYS = ("families", "variables", "extra")
 _LS_OPTIONS = ("variant", "colored", "confidence", "exact", "error_scale")
 

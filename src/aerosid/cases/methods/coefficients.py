@@ -1,0 +1,60 @@
+"""Adapter of ``[method] name = "coefficients"``: several coefficients in one run.
+
+The case names the coefficients in ``[regression.coefficients]``, each with its
+``terms`` (least squares) or ``pool`` (stepwise) and its own options;
+``[regression] defaults`` and the ``[method]`` options apply to every coefficient
+(each only where it is an option of that coefficient's method)::
+
+    [regression]
+    channels = { x1 = "x_1" }                  # optional: variable name -> data channel
+    defaults = { colored = true }              # shared (also: pool = {...}, f_in, ...)
+
+    [regression.coefficients.Cn]
+    terms = ["beta", "phat", "rhat", "da", "dr"]
+    reference = { beta = 0.085 }               # the percent-error column
+
+    [regression.coefficients.CY]
+    pool = { families = ["beta"], extra = ["rhat", "dr"] }
+    default_model = true                       # the gliding-vehicle study's Table 2 model
+
+    [method]
+    name = "coefficients"
+
+It calls :func:`~aerosid.estimation.coefficients.regress_coefficients`; the result is
+a :class:`~aerosid.estimation.coefficients.CoefficientsResult` (result.json holds
+its ``to_dict()``, the console its summary: the study's Tables 3–8 layout). No HTML
+report is written for it.
+"""
+
+from __future__ import annotations
+
+from aerosid.cases._check import Where
+from aerosid.cases.job import Job
+from aerosid.cases.methods.equation_error import _REGRESSION_KEYS, regression_data
+
+__all__ = ["run_coefficients"]
+
+
+def run_coefficients(job: Job, **overrides):
+    """``[method] name = "coefficients"``: several coefficients on the same data."""
+    from aerosid.errors import OptionError
+    from aerosid.estimation.coefficients import regress_coefficients
+
+    w = Where(job.case.path, "regression" if job.stage is None else
+              f"stage {job.stage + 1} regression")
+    table = job.case.tables.get("regression")
+    if table is None:
+        raise w.error(None, "method 'coefficients' needs a [regression] table with "
+                            "[regression.coefficients.NAME] tables (terms = [...] or pool = {...})")
+    w.keys(table, _REGRESSION_KEYS["coefficients"])
+    coefs = w.mapping(table.get("coefficients", {}), "coefficients")
+    if not coefs:
+        raise w.error("coefficients", "missing: give [regression.coefficients.NAME] tables")
+    specs = {str(k): w.mapping(v, f"coefficients.{k}") for k, v in coefs.items()}
+    defaults = {**w.mapping(table.get("defaults", {}), "defaults"), **job.method.options,
+                **{k: v for k, v in overrides.items() if k != "progress"}}
+    data = regression_data(job, table, w)
+    try:
+        return regress_coefficients(data, specs, defaults=defaults)
+    except OptionError as exc:
+        raise w.error("coefficients", str(exc)) from None
