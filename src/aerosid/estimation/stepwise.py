@@ -394,22 +394,24 @@ class _State:
         self.rebuild()
 
 
-def _model_stats(Xs, zc, model, sst, sigma2_max):
-    """Fit statistics, partial F and max |parameter correlation| of a centred model."""
-    n = zc.size
+def _model_stats(gram, xz, n, model, sst, sigma2_max):
+    """Fit statistics, partial F and max |parameter correlation| of a centred model.
+
+    Works on the Gram matrix ``gram = Xs^T Xs`` and ``xz = Xs^T zc`` of the centred,
+    unit-norm candidates (computed once per search), so a trial costs O(k^3), not O(N k):
+    :math:`\\hat\\theta = G_M^{-1} b_M`, SSE = SST − :math:`b_M^T\\hat\\theta`. The final
+    fit is refitted by QR (:func:`~aerosid.estimation.regression.least_squares`).
+    """
     k = len(model)
     p = k + 1
     if k == 0:
         sse = sst
         return dict(sse=sse, r2=0.0, r2_adj=0.0, pse=sse / n + sigma2_max * p / n,
                     s=np.sqrt(sse / (n - 1)), f=np.empty(0), max_corr=0.0)
-    A = Xs[:, model]
-    Q, R = linalg.qr(A, mode="economic", check_finite=False)
-    theta = linalg.solve_triangular(R, Q.T @ zc, check_finite=False)
-    res = zc - A @ theta
-    sse = float(res @ res)
-    Rinv = linalg.solve_triangular(R, np.eye(k), check_finite=False)
-    cinv = Rinv @ Rinv.T
+    cinv = np.linalg.inv(gram[np.ix_(model, model)])
+    b = xz[model]
+    theta = cinv @ b
+    sse = max(float(sst - b @ theta), 0.0)
     s2 = sse / (n - p)
     d = np.diag(cinv)
     f = theta ** 2 / (s2 * d) if s2 > 0 else np.full(k, np.inf)
@@ -453,6 +455,8 @@ def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOpt
     sst = float(zc @ zc)
     sigma2_max = sst / n
     state = _State(Xs, zc)
+    gram = Xs.T @ Xs
+    xz = Xs.T @ zc
     available = usable.copy()
     steps: list[StepRecord] = []
     excluded: list[str] = []
@@ -466,7 +470,7 @@ def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOpt
             max_correlation=float(stats["max_corr"]),
             model=tuple(names[i] for i in state.model), f_limit=float(limit)))
 
-    cur = _model_stats(Xs, zc, [], sst, sigma2_max)
+    cur = _model_stats(gram, xz, n, [], sst, sigma2_max)
     record("start", "", cur)
     if sst <= 0:
         return [], steps, "z is constant: nothing to explain", excluded, True
@@ -498,7 +502,7 @@ def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOpt
                       f"(f_in {lim_in:.4g}); all model terms have F >= "
                       f"{f_limit(opt.f_out, opt.f_confidence, n - k - 1):.4g}")
             break
-        trial = _model_stats(Xs, zc, [*state.model, j], sst, sigma2_max)
+        trial = _model_stats(gram, xz, n, [*state.model, j], sst, sigma2_max)
         state.model.append(j)     # for recording the tentative model
         if opt.exclusion_limit is not None and trial["max_corr"] > opt.exclusion_limit:
             record("exclude", names[j], trial, f_in, rj, lim_in)
@@ -532,7 +536,7 @@ def _search(X: np.ndarray, z: np.ndarray, names: Sequence[str], opt: StepwiseOpt
             f_rm = float(cur["f"][i])
             state.remove(idx)
             available[idx] = True
-            cur = _model_stats(Xs, zc, state.model, sst, sigma2_max)
+            cur = _model_stats(gram, xz, n, state.model, sst, sigma2_max)
             record("remove", names[idx], cur, f_rm, limit=lim_out)
         key = frozenset(state.model)
         if key in seen_models and steps[-1].action == "remove":
