@@ -51,3 +51,20 @@ def test_bad_coefficient_table_names_the_key(tmp_path, capsys):
                                 json.dumps(data)).replace("colored = true", "f_inn = 4"))
     assert main(["run", str(bad), "--output", str(tmp_path / "o")]) == 2
     assert "f_inn" in capsys.readouterr().err
+
+
+def test_least_squares_case_takes_the_tls_definitions(tmp_path, capsys):
+    """variant = "tls" with tls_std = "fvsysid" and r2 = "explained" (FVSysID's LS_Stat)."""
+    shared_file("sidpac/totter_f1_017_data.mat")
+    text = (ROOT / "examples" / "twin_otter_cn_least_squares.toml").read_text()
+    data = str(ROOT.parent / "shared" / "data" / "sidpac" / "totter_f1_017_data.mat")
+    case = tmp_path / "tls.toml"
+    case.write_text(text.replace('"../../shared/data/sidpac/totter_f1_017_data.mat"',
+                                 json.dumps(data)).replace(
+        'variant = "ols"', 'variant = "tls"\ntls_std = "fvsysid"\nr2 = "explained"'))
+    rc = main(["run", str(case), "--json", "--output", str(tmp_path / "o"), "--no-report"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    fit = out["equation_error"]
+    assert fit["method"] == "tls" and fit["options"]["tls_std"] == "fvsysid"
+    assert fit["options"]["r2"] == "explained"

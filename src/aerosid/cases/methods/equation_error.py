@@ -40,7 +40,7 @@ _REGRESSION_KEYS = {"least_squares": ("output", "terms", "constant", "channels")
                     "stepwise": ("output", "pool", "channels"),
                     "coefficients": ("coefficients", "defaults", "channels")}
 _POOL_KEYS = ("families", "variables", "extra")
-_LS_OPTIONS = ("variant", "colored", "confidence", "exact", "error_scale")
+_LS_OPTIONS = ("variant", "colored", "confidence", "exact", "error_scale", "tls_std", "r2")
 
 
 def regression_table(job: Job, kind: str) -> tuple[dict, Where]:
