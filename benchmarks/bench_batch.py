@@ -43,10 +43,9 @@ NOISE = {"V": 0.571, "alpha": 2.28e-3, "theta": 1.20e-2, "q": 2.63e-3, "qdot": 7
 def _write_items(folder: Path, n: int) -> None:
     import numpy as np
 
-    from aerosid import FlightData
+    from aerosid import FlightData, simulate
     from aerosid.io import read
     from aerosid.io.writers import write_csv
-    from aerosid import simulate
     from aerosid.models.library import hfb320_longitudinal
 
     flown = read(DATA, preset="fvsysid-hfb320")
