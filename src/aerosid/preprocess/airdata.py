@@ -42,13 +42,13 @@ def _noted(data: FlightData, note: str) -> FlightData:
 
 
 def body_from_ned(phi, theta, psi, north, east, down):
-    """Components in body axes of a NED vector (Euler angles ZYX, rad)."""
-    cf, sf, ct, st, cp, sp = (np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta),
-                              np.cos(psi), np.sin(psi))
-    x = ct * cp * north + ct * sp * east - st * down
-    y = (sf * st * cp - cf * sp) * north + (sf * st * sp + cf * cp) * east + sf * ct * down
-    z = (cf * st * cp + sf * sp) * north + (cf * st * sp - sf * cp) * east + cf * ct * down
-    return x, y, z
+    """Components in body axes of a NED vector (Euler angles ZYX, rad): ``C_nbᵀ v``."""
+    from aerosid.preprocess.kinematics import euler_to_dcm
+
+    v = np.stack(np.broadcast_arrays(*(np.asarray(c, dtype=np.float64)
+                                       for c in (north, east, down))), -1)
+    b = np.einsum("...ji,...j->...i", euler_to_dcm(phi, theta, psi), v)
+    return b[..., 0], b[..., 1], b[..., 2]
 
 
 def air_data(data: FlightData, *, body: Sequence[str] | None = ("u", "v", "w"),
@@ -90,10 +90,9 @@ def air_data(data: FlightData, *, body: Sequence[str] | None = ("u", "v", "w"),
             raise OptionError("air_data: wind applies to NED velocities (give ned = [...])")
         u, v, wz = _columns(data, body, "air_data body")
         source = f"body velocities {', '.join(body)}"
-    V = np.sqrt(u * u + v * v + wz * wz)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        beta = np.arcsin(np.clip(np.where(V > 0, v / V, 0.0), -1.0, 1.0))
-    alpha = np.arctan2(wz, u)
+    from aerosid.preprocess.kinematics import wind_angles
+
+    V, alpha, beta = wind_angles(np.stack(np.broadcast_arrays(u, v, wz), -1))
     out = data.with_channels(dict(zip(names, (V, alpha, beta), strict=True)),
                              units=dict(zip(names, ("m/s", "rad", "rad"), strict=True)))
     return _noted(out, f"air data {', '.join(names)} from {source}")

@@ -48,6 +48,7 @@ __all__ = [
     "normalize_quaternion",
     "quaternion_to_dcm",
     "quaternion_to_euler",
+    "wind_angles",
 ]
 
 #: channel names of the quaternion components (w, x, y, z)
@@ -189,12 +190,22 @@ def air_data(v_ned, q, wind_ned=None):
     if wind_ned is not None:
         rel = rel - np.asarray(wind_ned, dtype=np.float64)
     uvw = ned_to_body(rel, q)
+    return (*wind_angles(uvw), uvw)
+
+
+def wind_angles(uvw) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Airspeed [m/s], angle of attack and sideslip [rad] of body-axis air velocities.
+
+    :math:`V = |(u, v, w)|`, :math:`\\alpha = \\operatorname{atan2}(w, u)`,
+    :math:`\\beta = \\arcsin(v / V)` (0 where V = 0); ``uvw`` has shape (..., 3).
+    """
+    uvw = np.asarray(uvw, dtype=np.float64)
     V = np.linalg.norm(uvw, axis=-1)
     alpha = np.arctan2(uvw[..., 2], uvw[..., 0])
     with np.errstate(invalid="ignore", divide="ignore"):
         beta = np.where(V > 0, np.arcsin(np.clip(uvw[..., 1] / np.where(V > 0, V, 1.0),
                                                  -1.0, 1.0)), 0.0)
-    return V, alpha, beta, uvw
+    return V, alpha, beta
 
 
 def align_hemisphere(q) -> np.ndarray:
