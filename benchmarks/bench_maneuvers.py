@@ -9,7 +9,9 @@ biases. Side by side in this one run, warm (compiled first): the Gauss–Newton
 moments of all maneuvers from one vectorised pass (``Simulator.output_moments_batch``,
 what ``output_error`` now does for maneuvers of equal length) against one pass per
 maneuver in a Python loop (what it did before), and the whole ``output_error``
-estimate. Prints milliseconds (median of 20) and the ratio.
+estimate. Prints milliseconds (median of 20) and the ratio. Then, when JAX sees a
+GPU, a joint estimate over ``--gpu-maneuvers`` maneuvers on the CPU and on the GPU
+with the CPU/GPU ratio; without a GPU that part is skipped with the reason printed.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ def _median_ms(fn, repeat: int = 20) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maneuvers", type=int, default=10)
+    ap.add_argument("--gpu-maneuvers", type=int, default=100,
+                    help="maneuvers of the joint estimate timed on CPU and GPU")
     args = ap.parse_args()
     from aerosid.estimation.output_error import output_error
     from aerosid.estimation.problem import build_problem
@@ -69,7 +73,39 @@ def main() -> int:
           f"(speed-up {loop / batch:.1f}x; target >= 4x)")
     print(f"output_error estimate: {res.iterations} iterations, warm {est:.1f} ms "
           f"(first call incl. compilation {first:.1f} s)")
+    _gpu_check(args.gpu_maneuvers)
     return 0
+
+
+def _gpu_check(n: int) -> None:
+    """A joint estimate over ``n`` maneuvers on the CPU and, when JAX sees one, the GPU."""
+    import jax
+
+    from aerosid.estimation.output_error import output_error
+    from aerosid.testing import short_period_problem
+
+    try:
+        gpus = jax.devices("gpu")
+    except RuntimeError as exc:
+        gpus, reason = [], str(exc).splitlines()[0]
+    else:
+        reason = ""
+    if not gpus:
+        print(f"GPU check skipped: JAX sees no GPU ({reason or 'no GPU device'}); "
+              f"devices: {jax.devices()}")
+        return
+    sp = short_period_problem(0, n_maneuvers=n)
+    data, x0 = list(sp.data), [[0.0, 0.0]] * n
+    times = {}
+    for label, device in (("CPU", jax.devices("cpu")[0]), ("GPU", gpus[0])):
+        with jax.default_device(device):
+            def run():
+                return output_error(sp.model, data, parameters=sp.start, x0=x0,
+                                    progress=False)
+
+            times[label] = _median_ms(run, repeat=3)
+    print(f"joint estimate over {n} maneuvers: CPU {times['CPU']:.1f} ms, "
+          f"GPU {times['GPU']:.1f} ms, CPU/GPU {times['CPU'] / times['GPU']:.2f}")
 
 
 if __name__ == "__main__":
