@@ -10,6 +10,8 @@ checks the method options against the estimator's signature and calls it.
 
 from __future__ import annotations
 
+import inspect
+
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -21,7 +23,7 @@ from aerosid.cases.schema import BiasSpec, Case, InitialStateSpec, MethodSpec, P
 from aerosid.data import FlightData
 from aerosid.errors import AerosidError, CaseFileError
 
-__all__ = ["Job", "call_estimator", "estimator_keywords", "run_adapter"]
+__all__ = ["PEER_CONVENTIONS", "Job", "call_estimator", "estimator_keywords", "run_adapter"]
 
 # estimator keywords that come from other tables than [method]
 _FROM_TABLES = {"inputs": "[model] inputs", "outputs": "[model] outputs",
@@ -150,11 +152,33 @@ def estimator_keywords(job: Job) -> dict:
                 **options)
 
 
+#: estimator options implied by ``[method] conventions = "<peer>"`` (explicit options win):
+#: FVSysID's stabilised output error and time delays, SIDPAC's RK2 integrator
+PEER_CONVENTIONS: dict[str, dict[str, str]] = {
+    "aerosid": {},
+    "fvsysid": {"stabilization_convention": "fvsysid", "delay_convention": "fvsysid"},
+    "sidpac": {"integrator": "rk2"},
+}
+
+
 def call_estimator(job: Job, function: Callable, keywords: Mapping[str, Any],
                    overrides: Mapping[str, Any]):
-    """Check the method options against ``function``'s signature, then call it."""
-    check_signature_options(job.at, "", function, dict(job.method.options),
-                            skip=("model", "data"))
+    """Check the method options against ``function``'s signature, then call it.
+
+    ``conventions = "fvsysid" | "sidpac" | "aerosid"`` in the method table sets the
+    peer's conventions (:data:`PEER_CONVENTIONS`) as defaults of the options that
+    ``function`` takes; options given explicitly keep their values.
+    """
+    options = dict(job.method.options)
+    peer = options.pop("conventions", None)
+    check_signature_options(job.at, "", function, options, skip=("model", "data"))
+    keywords = {k: v for k, v in keywords.items() if k != "conventions"}
+    if peer is not None:
+        peer = job.at.string(peer, "conventions", choices=tuple(PEER_CONVENTIONS))
+        accepted = inspect.signature(function).parameters
+        for name, value in PEER_CONVENTIONS[peer].items():
+            if name in accepted:
+                keywords.setdefault(name, value)
     return function(job.model, list(job.data), **{**keywords, **overrides})
 
 
