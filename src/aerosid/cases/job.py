@@ -11,7 +11,6 @@ checks the method options against the estimator's signature and calls it.
 from __future__ import annotations
 
 import inspect
-
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
