@@ -22,6 +22,8 @@ that it can still be written.
 
 from __future__ import annotations
 
+import inspect
+
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -151,20 +153,19 @@ class CaseRun:
 
         return jsonable(record)           # strict JSON: non-finite values as null
 
-    def _result_summary(self) -> str:
-        """The result's table, with the coloured-residual std next to the Cramér–Rao std
-        (and the whiteness verdict) when the bounds were computed."""
-        if self.colored_bounds is not None:
-            return self.result.summary(corrected=self.colored_bounds)
-        return self.result.summary()
+    def summary(self, *, angles: str = "rad") -> str:
+        """The case name, each stage's table, the fit table and the reference comparison.
 
-    def summary(self) -> str:
-        """The case name, each stage's table, the fit table and the reference comparison."""
+        ``angles="deg"`` shows angles, rates and derivatives per angle in degrees
+        (where the result's table supports it); the coloured-residual std stand next
+        to the Cramér–Rao std (with the whiteness verdict) when the bounds were computed.
+        """
         lines = [f"case: {self.case.name}"]
         for k, st in enumerate(self.stages):
-            lines += ["", f"stage {k + 1}: {st.name} ({st.method})", st.result.summary()]
+            lines += ["", f"stage {k + 1}: {st.name} ({st.method})",
+                      _table(st.result, angles=angles)]
         if not self.stages and self.result is not None:
-            lines.append(self._result_summary())
+            lines.append(_table(self.result, angles=angles, corrected=self.colored_bounds))
         if self.stages:
             lines += ["", "final parameters (stage that estimated each):"]
             lines += [f"  {n:<16} {e['value']:>14.6g}  {_std(e['std'])}  {e['stage']}"
@@ -222,6 +223,13 @@ class StageFailed(AerosidError):
 
 
 # ----------------------------------------------------------------------------- preparing
+def _table(result, **options) -> str:
+    """``result.summary(**options)`` with the options its summary takes (None ones dropped)."""
+    accepted = inspect.signature(result.summary).parameters
+    return result.summary(**{k: v for k, v in options.items()
+                             if k in accepted and v is not None})
+
+
 def case_model(case: Case, *, allow_external_model: bool = False):
     """The model of ``case`` (None when it has no ``[model]`` table)."""
     if case.model is None:

@@ -16,6 +16,9 @@ def register(sub) -> None:
     p.add_argument("--output", help="output folder (default: the case file's 'output')")
     p.add_argument("--no-report", action="store_true",
                    help="do not write report.html (the HTML report) next to result.json")
+    p.add_argument("--units", choices=("rad", "deg"), default="rad",
+                   help="console table: angles, rates and derivatives per angle in radians "
+                        "(SI, default) or degrees")
     p.add_argument("--allow-external-model", action="store_true",
                    help="allow [model] source to name a model.py outside the case folder")
     p.set_defaults(func=run)
@@ -76,6 +79,6 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(compact(record)))
     else:
-        print(outcome.summary())
+        print(outcome.summary(angles=args.units))
         print(f"\nresult written to {written['result.json']}", file=sys.stderr)
     return 0
