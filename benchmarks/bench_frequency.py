@@ -3,10 +3,11 @@
 Run: ``.venv/bin/python benchmarks/bench_frequency.py [--threads 2] [--repeat 10]``. Cold
 includes the Fourier transforms, JAX tracing and compilation of the transfer matrix and its
 exact sensitivities; warm repeats the estimation with the compiled kernel (start values from
-the frequency-domain equation error, also timed). Target: warm < 50 ms. Peer (SIDPAC
-``fdoe`` under single-threaded Octave, ../shared/data/README.md): about 7 s CPU for the
-output-error part; it cannot run here (no Octave/MATLAB), so its ratio uses that recorded
-CPU time and is not a side-by-side measurement.
+the frequency-domain equation error, also timed). Target: warm < 50 ms. Peer: SIDPAC
+``fdoe`` on the same data (Fourier transforms by SIDPAC ``fint``, start values by ``lesq``,
+aerosid's lateral model written as an Octave model file), measured in the same run under
+single-threaded ``octave-cli`` when ``AEROSID_SIDPAC`` names a SIDPAC folder (with the Octave
+``signal`` package for ``czt``); otherwise the benchmark says why it was not measured.
 """
 
 from __future__ import annotations
@@ -17,9 +18,46 @@ import sys
 import time
 from pathlib import Path
 
+from peers import run_octave
+
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "sidpac" / "totter_f1_017_data.mat"
-PEER_FDOE_CPU_S = 7.0
+PEER_MODEL = r"""function Y = aerosid_lat_fd(p, U, w, x0, c)
+A = [c.k1*p(1), c.sa, -c.ca + c.k1*c.b2v*p(2), c.gv;
+     c.ci*[p(4), c.b2v*p(5), c.b2v*p(6), 0; p(9), c.b2v*p(10), c.b2v*p(11), 0];
+     0, 1, c.tt, 0];
+B = [0, c.k1*p(3); c.ci*[p(7), p(8); p(12), p(13)]; 0, 0];
+C = [eye(4); c.k2*p(1), 0, c.k2*c.b2v*p(2), 0];
+D = [zeros(4, 2); 0, c.k2*p(3)];
+Y = zeros(numel(w), 5);
+for k = 1:numel(w)
+  Y(k, :) = (C*((1i*w(k)*eye(4) - A)\(B*U(k, :).')) + D*U(k, :).').';
+end
+end
+"""
+PEER_DRIVER = r"""addpath(getenv('AEROSID_PEER_DIR'));
+if isempty(which('czt')), pkg load signal; end
+load(getenv('AEROSID_DATA'));
+d = pi/180; f = (0.1:0.02:1.5)'; w = 2*pi*f; g = 32.174;
+X = [fint(zep([fdata(:,3)*d, fdata(:,71), fdata(:,73), fdata(:,15:16)*d]), t, w), ...
+     ones(numel(w), 1)];
+[~, pY] = lesq(X(:, [1 3 5 6]), fint(zep(fdata(:,62)), t, w));
+[~, pl] = lesq(X, fint(zep(fdata(:,64)), t, w));
+[~, pn] = lesq(X, fint(zep(fdata(:,66)), t, w));
+Z = fint(zep([fdata(:, [3 5 7 8])*d, fdata(:,12)]), t, w);
+U = fint(zep(fdata(:, 15:16)*d), t, w);
+m = mean(fdata); qs = m(27)*sarea; V = m(2);
+c.k1 = qs/(m(48)*V); c.k2 = qs/(m(48)*g); c.b2v = bspan/(2*V);
+c.sa = sin(m(4)*d); c.ca = cos(m(4)*d); c.gv = g*cos(m(9)*d)/V; c.tt = tan(m(9)*d);
+c.ci = qs*bspan*[m(51), m(52); m(52), m(49)]/(m(49)*m(51) - m(52)^2);
+p0 = real([pY(1:3); pl(1:5); pn(1:5)]);
+t0 = cputime;
+[Y, p, crb] = fdoe('aerosid_lat_fd', p0, U, t, w, c, Z, 1);
+printf('AEROSID_PEER cpu %.6f\n', cputime - t0);
+printf('AEROSID_PEER p %s\n', sprintf('%.9g ', p));
+printf('AEROSID_PEER std %s\n', sprintf('%.9g ', sqrt(diag(crb))));
+printf('AEROSID_PEER octave %s\n', version());
+"""
 TERMS = {"Cn": ["beta", "phat", "rhat", "da", "dr"], "CY": ["beta", "rhat", "dr"],
          "Cl": ["beta", "phat", "rhat", "da", "dr"]}
 
@@ -47,6 +85,7 @@ def main() -> int:
 
     from aerosid.estimation import fd_output_error, fd_regression
     from aerosid.io import read
+    from aerosid.models.nondimensional import LATERAL_PARAMETERS as NAMES
     from aerosid.models.nondimensional import lateral_nondimensional, mean_condition
 
     data = read(DATA, preset="sidpac-standard")
@@ -77,9 +116,19 @@ def main() -> int:
     print(f"  output error warm (best of {args.repeat:2d})        {1e3 * best_wall:8.1f} ms wall "
           f"{1e3 * best_cpu:8.1f} ms CPU   target < 50 ms: "
           f"{'met' if best_wall < 0.05 else 'NOT met'}")
-    print(f"  peer fdoe ≈ {PEER_FDOE_CPU_S:g} s CPU (recorded, not side by side): "
-          f"{PEER_FDOE_CPU_S / best_cpu:,.0f}x less CPU warm, "
-          f"{PEER_FDOE_CPU_S / cold_cpu:,.0f}x cold")
+    peer, why = run_octave("AEROSID_SIDPAC", {"aerosid_lat_fd.m": PEER_MODEL,
+                                              "driver.m": PEER_DRIVER}, "driver.m",
+                           env={"AEROSID_DATA": str(DATA)})
+    if peer is None:
+        print(f"  peer SIDPAC fdoe not measured: {why}")
+        return 0
+    cpu = peer.values["cpu"][0]
+    z = [abs(v - res.estimates[res.names.index(n)]) / s for n, v, s in
+         zip(NAMES, peer.values["p"], peer.values["std"], strict=True)]
+    print(f"  peer SIDPAC fdoe (octave-cli {peer.octave}, side by side) {1e3 * cpu:8.1f} ms CPU "
+          f"({peer.process_cpu_s:.1f} s CPU for the whole Octave process); max |aerosid - "
+          f"SIDPAC| = {max(z):.2g} std")
+    print(f"  peer CPU / aerosid CPU: {cpu / best_cpu:,.0f}x warm, {cpu / cold_cpu:,.1f}x cold")
     return 0
 
 
