@@ -23,7 +23,6 @@ that it can still be written.
 from __future__ import annotations
 
 import inspect
-
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
