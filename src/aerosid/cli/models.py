@@ -21,6 +21,9 @@ SOURCES = (
     "aerosid.models.library:hfb320_longitudinal",
     "aerosid.models.library:rigid_body_6dof",
     "aerosid.models.kinematics:flight_path_reconstruction",
+    "aerosid.models.library:lotte",
+    "aerosid.models.tailsitter:tailsitter",
+    "aerosid.models.glider:glider",
 )
 
 

@@ -61,6 +61,7 @@ from aerosid.atmosphere import G0, isa
 from aerosid.errors import ModelError
 from aerosid.models._jax import jnp
 from aerosid.models.blocks import compose, esc, hammerstein_motor, propeller, servo
+from aerosid.models.factory import model_factory
 from aerosid.models.model import Model
 
 __all__ = [
@@ -237,6 +238,7 @@ def tailsitter_airframe(
     )
 
 
+@model_factory
 def tailsitter(
     *,
     dynamic: Sequence[str] = VARIABLES,
