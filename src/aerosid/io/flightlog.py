@@ -50,6 +50,11 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _mean_rate(time: np.ndarray) -> float:
+    """Mean sample rate [Hz] of a time vector: (n − 1) / duration (0 below 2 samples)."""
+    span = float(time[-1] - time[0]) if time.size > 1 else 0.0
+    return (time.size - 1) / span if span > 0 else 0.0
+
 @dataclass(frozen=True, eq=False)
 class Topic:
     """One topic instance: time stamps [s] and raw field arrays, as logged.
@@ -89,8 +94,7 @@ class Topic:
     @property
     def rate(self) -> float:
         """Mean sample rate [Hz] ((n − 1) / duration; 0 for fewer than 2 samples)."""
-        span = float(self.time[-1] - self.time[0]) if self.time.size > 1 else 0.0
-        return (self.time.size - 1) / span if span > 0 else 0.0
+        return _mean_rate(self.time)
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,8 +132,8 @@ class Series:
 
     @property
     def rate(self) -> float:
-        span = float(self.time[-1] - self.time[0]) if self.time.size > 1 else 0.0
-        return (self.time.size - 1) / span if span > 0 else 0.0
+        """Mean sample rate [Hz] ((n − 1) / duration; 0 for fewer than 2 samples)."""
+        return _mean_rate(self.time)
 
 
 def _combine(src: Source, topic: Topic) -> np.ndarray:

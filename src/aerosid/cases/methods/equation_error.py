@@ -34,7 +34,8 @@ from typing import Any
 from aerosid.cases._check import Where
 from aerosid.cases.job import Job
 
-__all__ = ["regression_data", "regression_table", "run_least_squares", "run_stepwise"]
+__all__ = ["regression_data", "regression_table", "regression_terms", "run_least_squares",
+           "run_stepwise"]
 
 _REGRESSION_KEYS = {"least_squares": ("output", "terms", "constant", "channels"),
                     "stepwise": ("output", "pool", "channels"),
@@ -60,6 +61,17 @@ def regression_table(job: Job, kind: str) -> tuple[dict, Where]:
                                 "e.g. \"Cn\")")
     w.string(table["output"], "output")
     return table, w
+
+
+def regression_terms(table: Mapping, w: Where) -> tuple[list[str], bool]:
+    """The ``terms`` and ``constant`` of a least-squares ``[regression]`` table, checked."""
+    if "terms" not in table:
+        raise w.error("terms", "missing: give terms = [\"alpha\", \"q\", ...]")
+    terms = list(w.strings(table["terms"], "terms"))
+    constant = w.boolean(table.get("constant", True), "constant")
+    if not terms and not constant:
+        raise w.error("terms", "is empty and constant = false: the regression has no terms")
+    return terms, constant
 
 
 def _check_unused_tables(job: Job) -> None:
@@ -119,12 +131,7 @@ def run_least_squares(job: Job, **overrides):
     if job.stage is None:
         _check_unused_tables(job)
     table, w = regression_table(job, "least_squares")
-    if "terms" not in table:
-        raise w.error("terms", "missing: give terms = [\"alpha\", \"q\", ...]")
-    terms = list(w.strings(table["terms"], "terms"))
-    constant = w.boolean(table.get("constant", True), "constant")
-    if not terms and not constant:
-        raise w.error("terms", "is empty and constant = false: the regression has no terms")
+    terms, constant = regression_terms(table, w)
     options = _options(job, _LS_OPTIONS, overrides)
     keywords = dict(options)
     if "variant" in keywords:

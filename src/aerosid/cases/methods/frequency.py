@@ -21,7 +21,11 @@ table like ``least_squares``'s (``output``, ``terms``, ``constant``,
 from __future__ import annotations
 
 from aerosid.cases.job import Job, parameter_settings
-from aerosid.cases.methods.equation_error import regression_data, regression_table
+from aerosid.cases.methods.equation_error import (
+    regression_data,
+    regression_table,
+    regression_terms,
+)
 
 __all__ = ["run_fd_equation_error", "run_fd_output_error"]
 
@@ -69,12 +73,7 @@ def run_fd_equation_error(job: Job, **overrides):
     from aerosid.estimation.frequency.equation_error import fd_regression
 
     table, w = regression_table(job, "least_squares")
-    if "terms" not in table:
-        raise w.error("terms", "missing: give terms = [\"beta\", \"rhat\", ...]")
-    terms = list(w.strings(table["terms"], "terms"))
-    constant = w.boolean(table.get("constant", True), "constant")
-    if not terms and not constant:
-        raise w.error("terms", "is empty and constant = false: the regression has no terms")
+    terms, constant = regression_terms(table, w)
     options = _options(job, _EE_KEYS, overrides)
     return fd_regression(regression_data(job, table, w), table["output"], terms,
                          constant=constant, **options)
