@@ -92,14 +92,17 @@ def _kernel(model, names: tuple[str, ...], x0, u0, values: dict[str, float]):
 
 
 def _normal_equations(S, V, Rinv):
-    SR = np.einsum("kyi,yz->kzi", S.conj(), Rinv)
-    M = np.real(np.einsum("kzi,kzj->ij", SR, S))
-    g = np.real(np.einsum("kzi,kz->i", SR, V))
+    """``M = Re Σ_k S_kᴴ R⁻¹ S_k`` and ``g = Re Σ_k S_kᴴ R⁻¹ v_k`` (S: (N, ny, np))."""
+    n = S.shape[-1]
+    Sh = S.conj().reshape(-1, n).T                       # (np, N·ny)
+    M = np.real(Sh @ (Rinv @ S).reshape(-1, n))
+    g = np.real(Sh @ (V @ Rinv.T).reshape(-1))
     return M, g
 
 
 def _cost(V, Rinv) -> float:
-    return 0.5 * float(np.real(np.einsum("ky,yz,kz->", V.conj(), Rinv, V)))
+    """``½ Σ_k v_kᴴ R⁻¹ v_k``."""
+    return 0.5 * float(np.real(np.vdot(V, V @ Rinv.T)))
 
 
 def _covariance(V) -> np.ndarray:
@@ -213,7 +216,8 @@ def fd_output_error(
             M, g = _normal_equations(S, V, Rinv)
             # directions without information (e.g. every derivative zero at the start)
             # are not moved: singular values below N * eps of the largest are dropped
-            step = np.linalg.pinv(M, rcond=Z.shape[0] * np.finfo(float).eps, hermitian=True) @ g
+            Minv = np.linalg.pinv(M, rcond=Z.shape[0] * np.finfo(float).eps, hermitian=True)
+            step = Minv @ g
             cost0 = history[-1]
             for _ in range(12):
                 Yn, Sn = evaluate(theta + step)
@@ -227,7 +231,7 @@ def fd_output_error(
             theta, Y, S, V = theta + step, Yn, Sn, Vn
             history.append(_cost(V, Rinv))
             with np.errstate(divide="ignore", invalid="ignore"):
-                rel_step = np.abs(step) / np.sqrt(np.abs(np.diag(np.linalg.pinv(M))))
+                rel_step = np.abs(step) / np.sqrt(np.abs(np.diag(Minv)))
             if abs(cost0 - history[-1]) <= tol * cost0 and np.all(rel_step < 1e-3):
                 inner_done = True
                 break
