@@ -120,6 +120,8 @@ def _case(tmp_path, body: str) -> Path:
     ('[regression]\noutput = "z"\npool = { extra = ["x_1"], fams = [] }\n'
      '[method]\nname = "stepwise"\n', r"pool.fams: unknown key \(did you mean 'pool.families'\?\)"),
     ('[regression]\noutput = "z"\npool = {}\n[method]\nname = "stepwise"\n', "holds no terms"),
+    ('[regression]\noutput = "z"\npool = { extra = ["x_1"], pitch_rate = "q+alpha" }\n'
+     '[method]\nname = "stepwise"\n', r"pool.pitch_rate: 'q\+alpha' is not one of q, q\+alpha_dot"),
     ('[regression]\noutput = "z"\nterms = ["x_1"]\n[parameters]\na = 1\n'
      '[method]\nname = "least_squares"\n', r"\[parameters\]: does not apply"),
     ('[regression]\noutput = "z"\nterms = ["x1"]\nchannels = { x1 = "nope" }\n'

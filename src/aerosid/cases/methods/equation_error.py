@@ -9,7 +9,7 @@ in the method table::
     constant = true                            # least_squares: append 'const' (default)
     # stepwise: the candidate pool instead of terms
     # pool = { families = ["beta", "rates"], variables = { p = "phat", r = "rhat" },
-    #          extra = ["da", "dr"] }
+    #          extra = ["da", "dr"], pitch_rate = "q" }   # or "q+alpha_dot"
     channels = { x1 = "x_1" }                  # optional: variable name -> data channel
 
     [method]
@@ -40,7 +40,7 @@ __all__ = ["regression_data", "regression_table", "regression_terms", "run_least
 _REGRESSION_KEYS = {"least_squares": ("output", "terms", "constant", "channels"),
                     "stepwise": ("output", "pool", "channels"),
                     "coefficients": ("coefficients", "defaults", "channels")}
-_POOL_KEYS = ("families", "variables", "extra")
+_POOL_KEYS = ("families", "variables", "extra", "pitch_rate")
 _LS_OPTIONS = ("variant", "colored", "confidence", "exact", "error_scale", "tls_std", "r2")
 
 
@@ -112,7 +112,10 @@ def _pool(table: Mapping, w: Where):
     variables = w.string_table(spec.get("variables", {}), "pool.variables")
     if not families and not extra:
         raise w.error("pool", "holds no terms (give families and/or extra)")
-    return family_pool(list(families), variables=variables, extra=list(extra))
+    pitch_rate = w.string(spec.get("pitch_rate", "q"), "pool.pitch_rate",
+                          choices=("q", "q+alpha_dot"))
+    return family_pool(list(families), variables=variables, extra=list(extra),
+                       pitch_rate=pitch_rate)
 
 
 def _options(job: Job, accepted, overrides: Mapping[str, Any]) -> dict:
