@@ -111,3 +111,20 @@ def test_rk4_integrator_differs_from_sidpac_only_in_the_gyro_bias():
     for name, (ref, std, factor) in REFERENCE.items():
         dev = abs(res.values[name] * factor - ref) / std
         assert dev < (1.5 if name == "q_bias" else 0.5), (name, dev)
+
+
+def test_compat_leaves_the_result_of_aerosid_run_alone(tmp_path, capsys):
+    from aerosid.cli import main
+
+    data = shared_file("sidpac/dca_lon_demo_data.mat")
+    case = tmp_path / "case.toml"
+    case.write_text(CASE.read_text().replace("../../shared/data/sidpac/dca_lon_demo_data.mat",
+                                             str(data)).replace(
+        'output = "out/dca_lon_compatibility"', f'output = "{tmp_path / "out"}"'))
+    assert main(["run", str(case), "--quiet", "--no-report"]) == 0
+    run_record = (tmp_path / "out" / "result.json").read_text()
+    assert main(["compat", str(case), "--json"]) in (0, 1)
+    capsys.readouterr()
+    assert (tmp_path / "out" / "result.json").read_text() == run_record
+    assert (tmp_path / "out" / "compat" / "result.json").is_file()
+    assert (tmp_path / "out" / "compat" / "dca_lon_demo_data_cleaned.csv").is_file()

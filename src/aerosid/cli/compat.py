@@ -3,7 +3,9 @@
 Runs the case (``[method] name = "compatibility"``, see
 :mod:`aerosid.cases.methods.compatibility`), writes ``result.json`` and, for each
 data file, ``<file stem>_cleaned.csv`` (instrument errors removed, sensors moved
-to the CG) into the output folder, and prints the parameter table with the
+to the CG) into the folder ``compat/`` below the case's output folder (so the
+result of ``aerosid run`` of the same case is not overwritten; ``--output`` names
+the folder itself), and prints the parameter table with the
 plausibility verdict (or one JSON object with ``--json``). Exit status 0 when
 every maneuver passes the plausibility criterion, 1 when it does not.
 """
@@ -19,7 +21,8 @@ def register(sub) -> None:
                                       "writes the cleaned data set")
     p.add_argument("case", help="case file (TOML) with [method] name = \"compatibility\"")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    p.add_argument("--output", help="output folder (default: the case file's 'output')")
+    p.add_argument("--output", help="output folder (default: 'compat' below the case file's "
+                                    "'output')")
     p.add_argument("--no-cg", action="store_true",
                    help="remove instrument errors only; do not move sensors to the CG")
     p.set_defaults(func=run)
@@ -41,7 +44,7 @@ def run(args) -> int:
         raise Where(case.path, "method").error(
             "name", f"aerosid compat needs name = \"compatibility\", got "
                     f"{case.method.name!r} (use aerosid run)")
-    out_dir = Path(args.output).resolve() if args.output else case.output
+    out_dir = Path(args.output).resolve() if args.output else case.output / "compat"
     enable_compilation_cache()
     job = prepare(case)
     result, channels = check(job, progress=False if args.json else None)
