@@ -100,3 +100,32 @@ def test_console_script_exit_status(tmp_path):
     assert proc.returncode == 2
     assert "ragged rows: line 2" in proc.stderr and "Traceback" not in proc.stderr
     assert proc.stdout == ""
+
+
+def test_plot_of_100_channels_stays_legible_and_channels_select(tmp_path, capsys):
+    import struct
+
+    import numpy as np
+
+    from aerosid import FlightData
+    from aerosid.io.writers import write_csv
+
+    t = np.arange(0.0, 10.0, 0.1)
+    path = tmp_path / "wide.csv"
+    write_csv(path, FlightData.from_arrays(t, {f"ch{i:03d}": np.sin(t * (1 + i / 10))
+                                               for i in range(100)}))
+
+    def size(png):
+        return struct.unpack(">II", png.read_bytes()[16:24])
+
+    assert main(["inspect", str(path), "--plot", str(tmp_path / "all.png")]) == 0
+    width, height = size(tmp_path / "all.png")
+    assert width < 2000 and height > width          # 4 columns of 25 panels, not 10 columns
+    assert main(["inspect", str(path), "--plot", str(tmp_path / "two.png"),
+                 "--channels", "ch001,ch050"]) == 0
+    assert size(tmp_path / "two.png")[1] < height / 5
+    capsys.readouterr()
+    assert main(["inspect", str(path), "--plot", str(tmp_path / "x.png"),
+                 "--channels", "ch1000"]) == 2
+    err = capsys.readouterr().err
+    assert "--channels: no channel 'ch1000'" in err and err.count("\n") == 1

@@ -81,7 +81,7 @@ def run(args) -> int:
     if args.plot:
         from aerosid.report.figures import plot_channels
 
-        plot_channels(data, args.plot)
+        plot_channels(data.select(_plot_channels(args, data)), args.plot)
     if args.json:
         print(json.dumps(summary, allow_nan=False))
     else:
@@ -98,7 +98,8 @@ def _run_log(args, log) -> int:
     if args.plot:
         from aerosid.report.flightlog import plot_log
 
-        plot_log(data, segments, args.plot)
+        plot_log(data, segments, args.plot,
+                 channels=_plot_channels(args, data) if args.channels else None)
     if args.json:
         print(json.dumps(summary, allow_nan=False))
     else:
@@ -106,6 +107,24 @@ def _run_log(args, log) -> int:
         if args.plot:
             print(f"plot written to {args.plot}")
     return 0
+
+
+def _plot_channels(args, data) -> list[str]:
+    """The ``--channels`` to plot (all by default); unknown names are a ChannelError."""
+    import difflib
+
+    from aerosid.errors import ChannelError
+
+    if not args.channels:
+        return list(data.names)
+    names = [c.strip() for c in args.channels.split(",") if c.strip()]
+    for n in names:
+        if n not in data.names:
+            close = difflib.get_close_matches(n, data.names, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ChannelError(f"{args.file}: --channels: no channel {n!r}{hint}; channels: "
+                               f"{', '.join(data.names)}")
+    return names
 
 
 def register(subparsers) -> None:
@@ -120,4 +139,6 @@ def register(subparsers) -> None:
                    "sidpac-standard")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="OUT.png", help="write a PNG of all channels")
+    p.add_argument("--channels", metavar="A,B,...",
+                   help="with --plot: only these channels (comma-separated)")
     p.set_defaults(func=run)

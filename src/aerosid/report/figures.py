@@ -89,7 +89,8 @@ def _log_y(ax) -> None:
     ax.yaxis.set_minor_locator(NullLocator())
 
 
-def plot_channels(data: FlightData, path, *, max_rows: int = 10, dpi: int = 100) -> Path:
+def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: int = 4,
+                  dpi: int = 100) -> Path:
     """Plot every channel of ``data`` against time, one small panel each, to a PNG.
 
     Parameters
@@ -99,7 +100,10 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, dpi: int = 100)
     path : str or Path
         Output image (``.png``).
     max_rows : int, default 10
-        Panels per column of the grid; further channels go into more columns.
+        Panels per column of the grid; further channels go into more columns,
+        at most ``max_columns`` (then the columns grow longer, so that 100
+        channels stay legible: 4 columns of 25 panels).
+    max_columns : int, default 4
     dpi : int, default 100
         Resolution.
 
@@ -109,8 +113,8 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, dpi: int = 100)
         The file written.
     """
     n = max(len(data.channels), 1)
-    ncols = math.ceil(n / max_rows)
-    nrows = min(n, max_rows)
+    ncols = min(math.ceil(n / max_rows), max_columns)
+    nrows = math.ceil(n / ncols)
     fig = _panel_figure(4.5 * ncols + 0.6, 1.4 * nrows + 0.8)
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
     for k, ax in enumerate(axes.T.flat):
