@@ -61,3 +61,41 @@ def test_a_users_kinematic_model_is_accepted(lateral_flight, lateral_check):
                 f=lambda t, x, u, p: u, h=lambda t, x, u, p: x, name="odd")
     with pytest.raises(EstimationError, match="accel_y"):
         compatibility_check(lateral_flight, model=odd, estimate=["k"])
+
+
+MODEL_PY = '''
+from aerosid import Model, model_factory
+from aerosid.models.kinematics import flight_path_reconstruction
+
+
+@model_factory
+def my_lateral_kinematics():
+    lib = flight_path_reconstruction(lateral=True)
+    return Model(states=lib.states, inputs=lib.inputs, outputs=lib.outputs,
+                 parameters=lib.parameters, f=lib.f, h=lib.h, name="my_lateral_kinematics")
+'''
+
+
+def test_a_users_kinematic_model_in_a_case_file(tmp_path, lateral_flight, lateral_check,
+                                                capsys):
+    import json
+
+    from aerosid.cli import main
+    from aerosid.io.writers import write_csv
+
+    write_csv(tmp_path / "flight.csv", lateral_flight)
+    (tmp_path / "model.py").write_text(MODEL_PY, encoding="utf-8")
+    estimate = ", ".join(f'"{n}"' for n in LATERAL)
+    case = tmp_path / "case.toml"
+    case.write_text('[data]\nfiles = ["flight.csv"]\n[model]\n'
+                    'source = "model.py:my_lateral_kinematics"\n[initial_state]\n'
+                    'values = "measured"\n[method]\nname = "compatibility"\n'
+                    f"estimate = [{estimate}]\n", encoding="utf-8")
+    assert main(["run", str(case), "--json", "--no-report", "--output", str(tmp_path / "o")]) == 0
+    params = json.loads(capsys.readouterr().out)["parameters"]
+    for name in LATERAL:
+        assert params[name]["value"] == pytest.approx(lateral_check.errors[name], rel=1e-7,
+                                                      abs=1e-10)
+    case.write_text(case.read_text().replace(f"estimate = [{estimate}]\n", ""))
+    assert main(["run", str(case), "--no-report", "--output", str(tmp_path / "o")]) == 2
+    assert "estimate = [...]" in capsys.readouterr().err

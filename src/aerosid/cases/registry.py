@@ -53,6 +53,9 @@ class MethodEntry:
         Extra top-level tables this method reads.
     description : str
         One line for listings.
+    own_channels : bool
+        The adapter maps (and derives) the data channels of the model's signals
+        itself, so the runner does not require a channel per model input/output.
     """
 
     name: str
@@ -60,6 +63,7 @@ class MethodEntry:
     needs_model: bool = True
     tables: tuple[str, ...] = ()
     description: str = ""
+    own_channels: bool = False
 
     def function(self) -> Callable:
         """The adapter function (importing its module when given as a string)."""
@@ -70,10 +74,11 @@ _METHODS: dict[str, MethodEntry] = {}
 
 
 def register_method(name: str, adapter: str | Callable, *, needs_model: bool = True,
-                    tables: Iterable[str] = (), description: str = "") -> MethodEntry:
+                    tables: Iterable[str] = (), description: str = "",
+                    own_channels: bool = False) -> MethodEntry:
     """Register (or replace) the adapter of method ``name``; returns the entry."""
     check_registration("method", name, adapter)
-    entry = MethodEntry(name, adapter, needs_model, tuple(tables), description)
+    entry = MethodEntry(name, adapter, needs_model, tuple(tables), description, own_channels)
     _METHODS[name] = entry
     return entry
 
@@ -108,7 +113,8 @@ register_method("ukf", f"{_M}.time_domain:run_ukf", description="unscented Kalma
 register_method("rls", f"{_M}.time_domain:run_rls", needs_model=False,
                 description="recursive least squares")
 register_method("compatibility", f"{_M}.compatibility:run_compatibility",
-                description="data compatibility check (flight-path reconstruction)")
+                description="data compatibility check (flight-path reconstruction)",
+                own_channels=True)
 register_method("least_squares", f"{_M}.equation_error:run_least_squares", needs_model=False,
                 tables=("regression",), description="equation-error least squares")
 register_method("stepwise", f"{_M}.equation_error:run_stepwise", needs_model=False,

@@ -278,7 +278,8 @@ def _check_names(case: Case, model, data) -> None:
             if name not in names:
                 raise w.error(f"{key}.{name}", f"not an {key[:-1]} of model {model.name}"
                                                f"{did_you_mean(name, names)}")
-    if not method_entry(case.method.name).needs_model:
+    entry = method_entry(case.method.name)
+    if not entry.needs_model or entry.own_channels:
         return
     for label, d in data:
         for key, names in (("inputs", model.inputs), ("outputs", model.outputs)):

@@ -1,6 +1,8 @@
 """Adapter of ``[method] name = "compatibility"``: the data compatibility check.
 
-The model must be ``"aerosid.models.kinematics:flight_path_reconstruction"``;
+The model is ``"aerosid.models.kinematics:flight_path_reconstruction"`` or a
+user's kinematic model (a ``model.py`` factory whose signals carry the standard
+names; then ``[method] estimate = [...]`` names its free instrument errors);
 ``[model] inputs``/``outputs`` and ``[method] channels`` map the standard names
 (ax, q, V, alpha, ...) to data channels; ``[parameters]`` gives fixed values of
 instrument errors; ``[initial_state] values`` ("smoothed" by default) and
@@ -25,11 +27,13 @@ def check(job: Job, **overrides):
     from aerosid.estimation.compatibility import compatibility_check
 
     model = job.model
-    if model.metadata.get("kind") != "flight_path_reconstruction":
-        raise Where(job.case.path, "model").error(
-            "source", "[method] compatibility needs source = "
-                      "\"aerosid.models.kinematics:flight_path_reconstruction\"")
     options = dict(job.method.options)
+    if model.metadata.get("kind") != "flight_path_reconstruction" and "estimate" not in options:
+        raise Where(job.case.path, "model").error(
+            "source", "[method] compatibility needs the library kinematic model source = "
+                      "\"aerosid.models.kinematics:flight_path_reconstruction\", or a user's "
+                      "kinematic model (standard signal names) with [method] estimate = [...] "
+                      "naming its instrument errors")
     check_signature_options(job.at, "", compatibility_check, options, skip=_FROM_TABLES)
     channels = {**dict(job.inputs), **dict(job.outputs)}
     if "channels" in options:
