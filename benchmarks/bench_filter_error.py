@@ -10,10 +10,11 @@ Peer (FVSysID, single-threaded Octave): about 77-79 s CPU for the filter error, 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
+
+from peers import limit_threads
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "fvsysid" / "hfb320_1_10.asc"
@@ -27,11 +28,7 @@ def main() -> int:
     ap.add_argument("--threads", type=int, default=2, help="CPU threads for XLA (default 2)")
     ap.add_argument("--repeat", type=int, default=5, help="warm repetitions (best of)")
     args = ap.parse_args()
-    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") +
-                               " --xla_cpu_multi_thread_eigen=false"
-                               f" intra_op_parallelism_threads={args.threads}")
-    if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, set(list(os.sched_getaffinity(0))[:args.threads]))
+    limit_threads(args.threads)
     if not DATA.is_file():
         print(f"reference data {DATA} not found; nothing to benchmark", file=sys.stderr)
         return 0

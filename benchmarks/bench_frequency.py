@@ -13,12 +13,11 @@ single-threaded ``octave-cli`` when ``AEROSID_SIDPAC`` names a SIDPAC folder (wi
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
 
-from peers import run_octave
+from peers import limit_threads, run_octave
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "sidpac" / "totter_f1_017_data.mat"
@@ -73,11 +72,7 @@ def main() -> int:
     ap.add_argument("--threads", type=int, default=2, help="CPU threads for XLA (default 2)")
     ap.add_argument("--repeat", type=int, default=10, help="warm repetitions (best of)")
     args = ap.parse_args()
-    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") +
-                               " --xla_cpu_multi_thread_eigen=false"
-                               f" intra_op_parallelism_threads={args.threads}")
-    if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, set(list(os.sched_getaffinity(0))[:args.threads]))
+    limit_threads(args.threads)
     if not DATA.is_file():
         print(f"reference data {DATA} not found; nothing to benchmark", file=sys.stderr)
         return 0

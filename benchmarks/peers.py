@@ -97,3 +97,13 @@ def run_octave(env_var: str, files: dict[str, str], main: str,
         return None, f"octave-cli failed (exit {proc.returncode}): {tail}"
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return PeerRun(values, cpu, octave), ""
+
+
+def limit_threads(threads: int) -> None:
+    """Run XLA on ``threads`` CPU threads (and pin the process to as many cores), before
+    JAX is imported, so that timings compare with single- or few-threaded peers."""
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") +
+                               " --xla_cpu_multi_thread_eigen=false"
+                               f" intra_op_parallelism_threads={threads}")
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, set(list(os.sched_getaffinity(0))[:threads]))
