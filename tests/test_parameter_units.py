@@ -139,3 +139,31 @@ def test_corrected_bounds_round_trip_keeps_the_whiteness_verdict():
     np.testing.assert_array_equal(back.std_corrected, b.std_corrected)
     old = {k: v for k, v in b.to_dict().items() if k not in ("whiteness", "alpha")}
     assert CorrectedBounds.from_dict(old).coloured_outputs == ()
+
+
+def test_us_customary_display_converts_lengths_masses_and_forces():
+    from aerosid.units import FT, LBF, SLUG, angle_display
+
+    assert angle_display(0.05, "m/s^2", system="us") == pytest.approx((0.05 / FT, "ft/s^2"))
+    v, u = angle_display(2.0, "kg*m^2", system="us")
+    assert u == "slug*ft^2" and v == pytest.approx(2.0 / (SLUG * FT ** 2))
+    v, u = angle_display(100.0, "Pa", system="us")
+    assert u == "lbf/ft^2" and v == pytest.approx(100.0 * FT ** 2 / LBF)
+    v, u = angle_display(1.0, "rad/s^2", "deg", system="us")
+    assert u == "deg/s^2" and v == pytest.approx(180 / np.pi)
+    assert angle_display(1.5, "1/s", system="us") == (1.5, "1/s")
+
+
+def test_run_units_us_shows_sidpac_units(tmp_path, capsys):
+    from aerosid.cli import main
+    from conftest import ROOT, shared_file
+
+    shared_file("sidpac/dca_lon_demo_data.mat")
+    case = ROOT / "examples" / "dca_lon_compatibility.toml"
+    assert main(["run", str(case), "--quiet", "--no-report", "--units", "us",
+                 "--output", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if line.startswith("ax_bias"))
+    assert row.split()[-1] == "ft/s^2"
+    assert float(row.split()[1]) == pytest.approx(0.168569, abs=2e-6)   # SIDPAC: -0.1686 ft/s²
+    assert "units: US customary" in out

@@ -230,18 +230,50 @@ def unit_quotient(numerator: str, denominator: str) -> str:
     return format_unit({s: a.get(s, 0) - b.get(s, 0) for s in {*a, *b}})
 
 
-def angle_display(value, unit: str, angles: str = "rad"):
-    """``(value, unit)`` with every ``rad`` of an SI ``unit`` shown in ``angles`` ('rad'/'deg').
+#: US customary display of SI symbols: symbol -> (SI size of the US unit, its US symbols)
+_US_UNITS = {"m": (FT, {"ft": 1}), "kg": (SLUG, {"slug": 1}), "N": (LBF, {"lbf": 1}),
+             "Pa": (LBF / FT ** 2, {"lbf": 1, "ft": -2})}
+_DISPLAY_ORDER = ("slug", "kg", "ft", "m", "lbf", "N", "Pa", "W", "V", "A", "K", "Hz", "s",
+                  "rad", "deg")
+
+
+def angle_display(value, unit: str, angles: str = "rad", *, system: str = "si"):
+    """``(value, unit)`` of an SI ``unit`` shown with angles in ``angles`` ('rad'/'deg')
+    and lengths, masses, forces in ``system`` ('si', or 'us': ft, slug, lbf).
 
     ``angle_display(0.1, 'rad/s', 'deg')`` -> ``(5.73, 'deg/s')``;
-    ``angle_display(-1.0, '1/rad', 'deg')`` -> ``(-0.01745, '1/deg')``.
+    ``angle_display(-1.0, '1/rad', 'deg')`` -> ``(-0.01745, '1/deg')``;
+    ``angle_display(0.05, 'm/s^2', system='us')`` -> ``(0.164, 'ft/s^2')``.
     """
     if angles not in ("rad", "deg"):
         raise UnitError(f"angles must be 'rad' or 'deg', got {angles!r}")
+    if system not in ("si", "us"):
+        raise UnitError(f"system must be 'si' or 'us', got {system!r}")
     powers = unit_powers(unit)
-    n = powers.get("rad", 0)
-    if angles == "rad" or n == 0:
+    scale, shown = 1.0, dict(powers)
+    if system == "us" and any(sym in _US_UNITS for sym in powers):
+        shown = {}
+        for sym, n in powers.items():
+            size, us = _US_UNITS.get(sym, (1.0, {sym: 1}))
+            scale /= size ** n
+            for u, m in us.items():
+                shown[u] = shown.get(u, 0) + m * n
+        shown = {u: n for u, n in shown.items() if n}
+    n = shown.get("rad", 0)
+    if angles == "deg" and n:
+        scale *= (180.0 / math.pi) ** n
+        shown["deg"] = shown.pop("rad")
+    if shown == powers:
         return value, unit
-    scale = (180.0 / math.pi) ** n
-    out = format_unit(powers).replace("rad", "deg")
-    return (None if value is None else value * scale), out
+    return (None if value is None else value * scale), _format_display(shown)
+
+
+def _format_display(powers: dict[str, int]) -> str:
+    """:func:`format_unit` for display symbols (SI, deg, ft, slug, lbf)."""
+    def term(sym, n):
+        return sym if n == 1 else f"{sym}^{n}"
+
+    order = sorted(powers, key=_DISPLAY_ORDER.index)
+    num = "*".join(term(s, powers[s]) for s in order if powers[s] > 0)
+    den = "/".join(term(s, -powers[s]) for s in order if powers[s] < 0)
+    return f"{num or '1'}/{den}" if den else num

@@ -152,19 +152,21 @@ class CaseRun:
 
         return jsonable(record)           # strict JSON: non-finite values as null
 
-    def summary(self, *, angles: str = "rad") -> str:
+    def summary(self, *, angles: str = "rad", system: str = "si") -> str:
         """The case name, each stage's table, the fit table and the reference comparison.
 
-        ``angles="deg"`` shows angles, rates and derivatives per angle in degrees
-        (where the result's table supports it); the coloured-residual std stand next
+        ``angles="deg"`` shows angles, rates and derivatives per angle in degrees,
+        ``system="us"`` lengths, masses and forces in ft, slug, lbf (where the
+        result's table supports it); the coloured-residual std stand next
         to the Cramér–Rao std (with the whiteness verdict) when the bounds were computed.
         """
         lines = [f"case: {self.case.name}"]
         for k, st in enumerate(self.stages):
             lines += ["", f"stage {k + 1}: {st.name} ({st.method})",
-                      _table(st.result, angles=angles)]
+                      _table(st.result, angles=angles, system=system)]
         if not self.stages and self.result is not None:
-            lines.append(_table(self.result, angles=angles, corrected=self.colored_bounds))
+            lines.append(_table(self.result, angles=angles, system=system,
+                                corrected=self.colored_bounds))
         if self.stages:
             lines += ["", "final parameters (stage that estimated each):"]
             lines += [f"  {n:<16} {e['value']:>14.6g}  {_std(e['std'])}  {e['stage']}"

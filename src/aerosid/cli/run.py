@@ -8,6 +8,11 @@ import sys
 _BULKY = ("maneuvers", "parameter_history", "covariance", "validation", "stages")
 
 
+#: --units -> (angles, system) of the console tables
+_UNITS = {"rad": ("rad", "si"), "deg": ("deg", "si"), "us": ("rad", "us"),
+          "us-deg": ("deg", "us")}
+
+
 def register(sub) -> None:
     p = sub.add_parser("run", help="run the identification described by a TOML case file")
     p.add_argument("case", help="case file (TOML)")
@@ -16,9 +21,9 @@ def register(sub) -> None:
     p.add_argument("--output", help="output folder (default: the case file's 'output')")
     p.add_argument("--no-report", action="store_true",
                    help="do not write report.html (the HTML report) next to result.json")
-    p.add_argument("--units", choices=("rad", "deg"), default="rad",
-                   help="console table: angles, rates and derivatives per angle in radians "
-                        "(SI, default) or degrees")
+    p.add_argument("--units", choices=tuple(_UNITS), default="rad",
+                   help="console table: SI with radians (default) or degrees; 'us', "
+                        "'us-deg': lengths, masses, forces in ft, slug, lbf")
     p.add_argument("--allow-external-model", action="store_true",
                    help="allow [model] source to name a model.py outside the case folder")
     p.set_defaults(func=run)
@@ -79,6 +84,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(compact(record)))
     else:
-        print(outcome.summary(angles=args.units))
+        angles, system = _UNITS[args.units]
+        print(outcome.summary(angles=angles, system=system))
         print(f"\nresult written to {written['result.json']}", file=sys.stderr)
     return 0

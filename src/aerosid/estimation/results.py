@@ -200,7 +200,7 @@ class EstimationResult:
                 for i, o in enumerate(self.outputs)}
 
     # ------------------------------------------------------------------ presentation
-    def summary(self, *, angles: str = "rad", corrected=None) -> str:
+    def summary(self, *, angles: str = "rad", system: str = "si", corrected=None) -> str:
         """The familiar parameter table (name, value, std, std %, unit), status, R and fit.
 
         Parameters
@@ -208,6 +208,9 @@ class EstimationResult:
         angles : {'rad', 'deg'}
             Display unit of angles in values, std and units (SI radians by default;
             ``'deg'`` shows ``Cm_alpha`` per degree, rates in deg/s, ...).
+        system : {'si', 'us'}
+            Lengths, masses and forces of the parameter table in SI (default) or US
+            customary units (ft, slug, lbf; a SIDPAC ``ax_bias`` in ft/s²).
         corrected : CorrectedBounds, optional
             Coloured-residual bounds (:func:`aerosid.validation.corrected_bounds`):
             adds their std next to the Cramér–Rao std and says when the residuals
@@ -218,12 +221,12 @@ class EstimationResult:
                          strict=True)) if corrected is not None else {})
         lines = [f"{self.method} — {self.model}: {self.status.value} after {self.iterations} "
                  f"iterations ({self.message})", f"cost = {self.cost:.6e}", ""]
-        lines += table_notes(self.parameters, corrected)
+        lines += table_notes(self.parameters, corrected, system=system)
         head = f"{'parameter':<18}{'value':>14}{'std':>12}{'std %':>9}"
         head += f"{'std (coloured)':>16}" if corrected is not None else ""
         lines.append(head + f"  {'unit':<12}note")
         for p in self.parameters:
-            scale, shown = angle_display(1.0, p.unit or "", angles)
+            scale, shown = angle_display(1.0, p.unit or "", angles, system=system)
             shown = "?" if p.unit is None else (shown or "-")
             if p.free:
                 note = "at bound" if p.name in self.at_bound else ""
@@ -303,12 +306,14 @@ BIAS_CONVENTION = ("biases are measurement errors: measured = true + bias "
                    "(SIDPAC's dcmp adds instrument biases with the opposite sign)")
 
 
-def table_notes(parameters, corrected=None) -> list[str]:
+def table_notes(parameters, corrected=None, *, system: str = "si") -> list[str]:
     """Lines above a parameter table: unit convention, bias sign, coloured residuals.
 
     Shared by :meth:`EstimationResult.summary` and the HTML report; the last line is empty.
     """
-    notes = ["units: SI, angles as shown ('-': dimensionless, '?': not declared by the model)"]
+    kind = "US customary (ft, slug, lbf)" if system == "us" else "SI"
+    notes = [f"units: {kind}, angles as shown ('-': dimensionless, '?': not declared by the "
+             "model)"]
     if any(p.role == "output_bias" or p.name.endswith("_bias") for p in parameters):
         notes.append(BIAS_CONVENTION)
     coloured = getattr(corrected, "coloured_outputs", ())
