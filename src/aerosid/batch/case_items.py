@@ -158,12 +158,13 @@ def _write_summary(result: BatchResult) -> None:
     frame = pd.DataFrame(rows)
     out = result.output
     write_text(out / "summary.csv", frame.to_csv(index=False, float_format="%.10g"))
-    buf = io.BytesIO()
     try:
-        frame.to_parquet(buf, index=False)
+        import pyarrow  # noqa: F401  (pandas' Parquet engine)
     except ImportError:
         raise BatchError("the Parquet summary needs pyarrow: pip install 'aerosid[dask]'"
                          ) from None
+    buf = io.BytesIO()
+    frame.to_parquet(buf, index=False, engine="pyarrow")
     write_bytes(out / "summary.parquet", buf.getvalue())
     write_json(out / "summary.json", result.to_dict())
 

@@ -82,13 +82,7 @@ def run(args) -> int:
         from aerosid.report.figures import plot_channels
 
         plot_channels(data.select(_plot_channels(args, data)), args.plot)
-    if args.json:
-        print(json.dumps(summary, allow_nan=False))
-    else:
-        _print_table(summary)
-        if args.plot:
-            print(f"plot written to {args.plot}")
-    return 0
+    return _report(args, summary, _print_table)
 
 
 def _run_log(args, log) -> int:
@@ -100,10 +94,15 @@ def _run_log(args, log) -> int:
 
         plot_log(data, segments, args.plot,
                  channels=_plot_channels(args, data) if args.channels else None)
+    return _report(args, summary, print_log_summary)
+
+
+def _report(args, summary: dict, print_table) -> int:
+    """Print ``summary`` as JSON (``--json``) or with ``print_table``; exit status 0."""
     if args.json:
         print(json.dumps(summary, allow_nan=False))
     else:
-        print_log_summary(summary)
+        print_table(summary)
         if args.plot:
             print(f"plot written to {args.plot}")
     return 0

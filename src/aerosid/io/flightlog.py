@@ -50,13 +50,23 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _mean_rate(time: np.ndarray) -> float:
-    """Mean sample rate [Hz] of a time vector: (n − 1) / duration (0 below 2 samples)."""
-    span = float(time[-1] - time[0]) if time.size > 1 else 0.0
-    return (time.size - 1) / span if span > 0 else 0.0
+class _Sampled:
+    """Sample count and mean rate of a record with a ``time`` vector [s]."""
+
+    time: np.ndarray
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.time.size)
+
+    @property
+    def rate(self) -> float:
+        """Mean sample rate [Hz] ((n − 1) / duration; 0 for fewer than 2 samples)."""
+        span = float(self.time[-1] - self.time[0]) if self.time.size > 1 else 0.0
+        return (self.time.size - 1) / span if span > 0 else 0.0
 
 @dataclass(frozen=True, eq=False)
-class Topic:
+class Topic(_Sampled):
     """One topic instance: time stamps [s] and raw field arrays, as logged.
 
     Attributes
@@ -87,18 +97,9 @@ class Topic:
         """``name`` for instance 0, else ``name[instance]``."""
         return self.name if self.instance == 0 else f"{self.name}[{self.instance}]"
 
-    @property
-    def n_samples(self) -> int:
-        return int(self.time.size)
-
-    @property
-    def rate(self) -> float:
-        """Mean sample rate [Hz] ((n − 1) / duration; 0 for fewer than 2 samples)."""
-        return _mean_rate(self.time)
-
 
 @dataclass(frozen=True, eq=False)
-class Series:
+class Series(_Sampled):
     """One signal on its own time stamps.
 
     Attributes
@@ -125,15 +126,6 @@ class Series:
     source: str
     source_unit: str = ""
     description: str = ""
-
-    @property
-    def n_samples(self) -> int:
-        return int(self.time.size)
-
-    @property
-    def rate(self) -> float:
-        """Mean sample rate [Hz] ((n − 1) / duration; 0 for fewer than 2 samples)."""
-        return _mean_rate(self.time)
 
 
 def _combine(src: Source, topic: Topic) -> np.ndarray:

@@ -260,38 +260,42 @@ def _ardupilot() -> tuple[StandardChannel, ...]:
     return tuple(ch) + _DERIVED
 
 
+_QUATERNION = ("q0", "q1", "q2", "q3")
+_AIR = ("vn", "ve", "vd", *_QUATERNION)          # air data: ground velocity and attitude
+_ACCEL = ("ax", "ay", "az", *_QUATERNION)        # inertial acceleration: specific force, attitude
+
 #: channels computed after alignment (aerosid.preprocess.align) from other standard channels
 _DERIVED = (
     StandardChannel("phi", "rad", "continuous", "roll angle (ZYX) from the quaternion",
-                    derived=("q0", "q1", "q2", "q3")),
+                    derived=_QUATERNION),
     StandardChannel("theta", "rad", "continuous", "pitch angle (ZYX) from the quaternion",
-                    derived=("q0", "q1", "q2", "q3")),
+                    derived=_QUATERNION),
     StandardChannel("psi", "rad", "continuous", "yaw angle (ZYX) from the quaternion",
-                    derived=("q0", "q1", "q2", "q3")),
+                    derived=_QUATERNION),
     StandardChannel("V_a", "m/s", "continuous",
                     "airspeed from ground velocity minus wind (eq. 2)",
-                    derived=("vn", "ve", "vd", "q0", "q1", "q2", "q3")),
+                    derived=_AIR),
     StandardChannel("alpha", "rad", "continuous",
                     "angle of attack from ground velocity minus wind (eq. 3)",
-                    derived=("vn", "ve", "vd", "q0", "q1", "q2", "q3")),
+                    derived=_AIR),
     StandardChannel("beta", "rad", "continuous",
                     "sideslip from ground velocity minus wind (eq. 4)",
-                    derived=("vn", "ve", "vd", "q0", "q1", "q2", "q3")),
+                    derived=_AIR),
     StandardChannel("u", "m/s", "continuous", "body velocity relative to the air along x",
-                    derived=("vn", "ve", "vd", "q0", "q1", "q2", "q3")),
+                    derived=_AIR),
     StandardChannel("v", "m/s", "continuous", "body velocity relative to the air along y",
-                    derived=("vn", "ve", "vd", "q0", "q1", "q2", "q3")),
+                    derived=_AIR),
     StandardChannel("w", "m/s", "continuous", "body velocity relative to the air along z",
-                    derived=("vn", "ve", "vd", "q0", "q1", "q2", "q3")),
+                    derived=_AIR),
     StandardChannel("ax_i", "m/s^2", "continuous",
                     "body inertial acceleration along x (specific force + gravity)",
-                    derived=("ax", "ay", "az", "q0", "q1", "q2", "q3")),
+                    derived=_ACCEL),
     StandardChannel("ay_i", "m/s^2", "continuous",
                     "body inertial acceleration along y (specific force + gravity)",
-                    derived=("ax", "ay", "az", "q0", "q1", "q2", "q3")),
+                    derived=_ACCEL),
     StandardChannel("az_i", "m/s^2", "continuous",
                     "body inertial acceleration along z (specific force + gravity)",
-                    derived=("ax", "ay", "az", "q0", "q1", "q2", "q3")),
+                    derived=_ACCEL),
 )
 
 PX4_CHANNELS: tuple[StandardChannel, ...] = _px4()
