@@ -37,13 +37,6 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _function(source: str):
-    import importlib
-
-    module, _, name = source.partition(":")
-    return getattr(importlib.import_module(module), name)
-
-
 def _options(fn) -> dict[str, object]:
     out = {}
     for n, par in inspect.signature(fn).parameters.items():
@@ -56,7 +49,9 @@ def _options(fn) -> dict[str, object]:
 
 def describe(source: str) -> dict:
     """JSON-ready description of the model built by ``source`` with default options."""
-    fn = _function(source)
+    from aerosid.cases._check import resolve_target
+
+    fn = resolve_target(source)
     model = fn()
 
     def signals(names):
