@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from aerosid.estimation.regression import RegressionResult
-from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
+from aerosid.estimation.results import EstimationResult, ManeuverFit, Status, jsonable
 from aerosid.estimation.stepwise import StepwiseResult
 from aerosid.models.parameters import Parameter
 
@@ -69,24 +69,13 @@ class EquationErrorResult(EstimationResult):
         else:
             out["steps"] = []
             out["equation_error"] = None if reg is None else reg.to_dict(include_series=False)
-        return _json_ready(out)
+        return jsonable(out)
 
     def summary(self) -> str:
         """The regression's own table (stepwise: selection steps first)."""
         if self.regression is None:
             return super().summary()
         return self.regression.summary()
-
-
-def _json_ready(obj):
-    """``obj`` with NaN/inf floats replaced by None (strict JSON), recursively."""
-    if isinstance(obj, dict):
-        return {k: _json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_ready(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        return float(obj) if np.isfinite(obj) else None
-    return obj
 
 
 def _finite(x) -> float | None:
