@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.frequency import fd_equation_error, fd_output_error
+from aerosid.estimation.frequency._statespace import matrices_function
+from aerosid.estimation.frequency.output_error import (
+    response_and_sensitivities,
+    transfer_response,
+)
 from aerosid.estimation.output_error import output_error
 from aerosid.models import LinearModel, Model
 from aerosid.testing import short_period_problem
@@ -42,19 +48,46 @@ def test_time_and_frequency_domain_output_error_agree(problem, fd_fit):
         assert abs(fd_fit[n] - td.values[n]) < 3 * both, n
 
 
-def test_fd_output_error_of_a_nonlinear_model_linearised(problem, fd_fit):
-    """The same short period written as a Model (f, h) linearised exactly about zero."""
+def _nonlinear_short_period(problem):
+    """The same short period written as a Model (f, h), to be linearised about zero."""
     def f(t, x, u, p):
         a, q = x
         return jnp.stack([p["Z_alpha"] * a + (1 + p["Z_q"]) * q + p["Z_de"] * u[0],
                           p["M_alpha"] * jnp.sin(a) + p["M_q"] * q + p["M_de"] * u[0]])
 
-    model = Model(states=["alpha", "q"], inputs=["de"], outputs=["alpha", "q"],
-                  parameters={n: problem.model.parameters[n] for n in FREE},
-                  f=f, h=lambda t, x, u, p: x)
+    return Model(states=["alpha", "q"], inputs=["de"], outputs=["alpha", "q"],
+                 parameters={n: problem.model.parameters[n] for n in FREE},
+                 f=f, h=lambda t, x, u, p: x)
+
+
+def test_fd_output_error_of_a_nonlinear_model_linearised(problem, fd_fit):
+    model = _nonlinear_short_period(problem)
     res = fd_output_error(model, problem.data, **BAND, x0={"alpha": 0.0, "q": 0.0}, u0=[0.0])
     np.testing.assert_allclose(res.estimates, fd_fit.estimates, rtol=1e-6)
     np.testing.assert_allclose(res.std, fd_fit.std, rtol=1e-6)
+
+
+@pytest.mark.parametrize("nonlinear", [False, True])
+def test_analytic_sensitivities_are_jacfwd_of_the_transfer_response(problem, nonlinear):
+    """C(sI-A)⁻¹∂A(sI-A)⁻¹B + ... equals forward-mode AD through the per-frequency solve."""
+    model = _nonlinear_short_period(problem) if nonlinear else problem.model
+    point = {"x0": [0.0, 0.0], "u0": [0.0]} if nonlinear else {}
+    matrices = matrices_function(model, FREE, where="test", **point)
+    rng = np.random.default_rng(4)
+    theta = jnp.asarray([problem.truth[n] for n in FREE]) * (1 + 0.3 * rng.standard_normal(6))
+    U = jnp.asarray(rng.standard_normal((40, 1)) + 1j * rng.standard_normal((40, 1)))
+    jw = jnp.asarray(2j * np.pi * np.linspace(0.05, 3.0, 40))
+    Y, S = response_and_sensitivities(matrices, theta, U, jw)
+    assert S.shape == (40, 2, 6)
+    np.testing.assert_allclose(Y, transfer_response(matrices, theta, U, jw), rtol=1e-12)
+    exact = jax.jacfwd(lambda t: transfer_response(matrices, t, U, jw))
+    np.testing.assert_allclose(S, exact(theta), rtol=1e-11, atol=1e-13 * np.abs(S).max())
+
+
+def test_fd_output_error_start_not_finite(problem):
+    with pytest.raises(EstimationError, match="not finite"):
+        fd_output_error(problem.model, problem.data, free=FREE, **BAND,
+                        parameters={"M_q": np.nan})
 
 
 def test_fd_equation_error_state_space_recovers_truth():
@@ -95,5 +128,6 @@ def test_two_maneuvers_channel_map_status_and_json():
     short = fd_output_error(two.model, renamed, free=FREE, **BAND, outputs={"alpha": "ALFA"},
                             max_iterations=1)
     assert not short.converged and "without convergence" in short.message
+    assert short.iterations == 1 and short.cost_history.size == 2
     with pytest.raises(OptionError, match="unknown model names"):
         fd_output_error(two.model, renamed, free=FREE, **BAND, outputs={"AoA": "ALFA"})

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import weakref
 from collections.abc import Mapping, Sequence
+from functools import partial
 
 import numpy as np
 
@@ -56,13 +57,20 @@ from aerosid.estimation.frequency.results import FrequencyDomainResult
 from aerosid.estimation.results import Status
 from aerosid.models._jax import jax, jnp
 
-__all__ = ["fd_output_error", "transfer_response"]
+__all__ = ["fd_output_error", "response_and_sensitivities", "transfer_response"]
 
-_KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# how the compiled iteration ended
+_RUNNING, _CONVERGED, _STALLED, _START_NOT_FINITE = 0, 1, 2, 3
+_HALVINGS = 12
 
 
 def transfer_response(matrices, theta, U, jw):
-    """Model output transforms ``(N, ny)`` of input transforms ``U`` (N, nu) at ``jw`` (N,)."""
+    """Model output transforms ``(N, ny)`` of input transforms ``U`` (N, nu) at ``jw`` (N,).
+
+    The plain definition (one linear solve per frequency); the estimation uses
+    :func:`response_and_sensitivities`, which gives the same numbers and their derivatives.
+    """
     A, B, C, D = matrices(theta)
     n = A.shape[0]
     M = jw[:, None, None] * jnp.eye(n) - A
@@ -70,43 +78,167 @@ def transfer_response(matrices, theta, U, jw):
     return X @ C.T.astype(U.dtype) + U @ D.T.astype(U.dtype)
 
 
-def _kernel(model, names: tuple[str, ...], x0, u0, values: dict[str, float]):
-    """One compiled ``(theta, U, jw) -> (Y, dY/dtheta)`` per model, parameter set and point."""
-    per_model = _KERNELS.setdefault(model, {})
+def _contract(a, b, axis):
+    """``Σ_axis a·b`` (broadcast): the tiny contractions as fused multiply-adds, which
+    XLA runs faster on CPU than complex matrix products of a few rows."""
+    return (a * b).sum(axis)
+
+
+def response_and_sensitivities(matrices, theta, U, jw):
+    r"""Model output transforms and their exact derivatives with respect to θ.
+
+    With :math:`G_k = (s_kI - A)^{-1}`, :math:`x_k = G_kBu_k` and :math:`W_k = CG_k`,
+    :math:`y_k = Cx_k + Du_k` and
+
+    .. math:: \frac{\partial y_k}{\partial\theta_j} = [W_k\;\; I]
+              \begin{bmatrix}\partial_jA & \partial_jB\\ \partial_jC & \partial_jD
+              \end{bmatrix}\begin{bmatrix}x_k\\ u_k\end{bmatrix},
+
+    the matrix derivatives by ``jax.jacfwd`` of the (small) matrix function: one batched
+    inverse per evaluation, exact to rounding (the numbers of ``jax.jacfwd`` of
+    :func:`transfer_response`).
+
+    Parameters
+    ----------
+    matrices : callable
+        ``theta (np,) -> (A, B, C, D)`` in JAX.
+    theta : (np,) array
+    U : (N, nu) complex array
+        Input transforms.
+    jw : (N,) complex array
+        :math:`s_k = i\omega_k` [rad/s].
+
+    Returns
+    -------
+    Y : (N, ny) complex array
+    S : (N, ny, np) complex array
+    """
+    A, B, C, D = matrices(theta)
+    dA, dB, dC, dD = jax.jacfwd(matrices)(theta)                # (rows, cols, np) each
+    n, ny, N = A.shape[0], C.shape[0], U.shape[0]
+    G = jnp.linalg.inv(jw[:, None, None] * jnp.eye(n) - A)     # (N, n, n)
+    x = _contract(G, _contract(B, U[:, None, :], 2)[:, None, :], 2)           # (N, n)
+    W = _contract(C[None, :, :, None], G[:, None], 2)                         # (N, ny, n)
+    Y = _contract(C, x[:, None, :], 2) + _contract(D, U[:, None, :], 2)
+    dM = jnp.concatenate([jnp.concatenate([dA, dB], 1), jnp.concatenate([dC, dD], 1)], 0)
+    T = _contract(dM, jnp.concatenate([x, U], 1)[:, None, :, None], 2)        # (N, n+ny, np)
+    WI = jnp.concatenate([W, jnp.broadcast_to(jnp.eye(ny), (N, ny, ny))], 2)  # (N, ny, n+ny)
+    return Y, _contract(WI[..., None], T[:, None], 2)
+
+
+def _real_stack(a):
+    """Complex ``(N, ny, ...)`` as real ``(2 N ny, ...)`` (real parts over imaginary)."""
+    a = a.reshape((-1,) + a.shape[2:])
+    return jnp.concatenate([a.real, a.imag], 0)
+
+
+def _normal_equations(S, V, Rinv):
+    """``M = Re Σ_k S_kᴴ R⁻¹ S_k`` and ``g = Re Σ_k S_kᴴ R⁻¹ v_k`` (S: (N, ny, np))."""
+    RS = _contract(Rinv[None, :, :, None], S[:, None], 2)
+    RV = _contract(Rinv, V[:, None, :], 2)
+    Sr = _real_stack(S)
+    return Sr.T @ _real_stack(RS), Sr.T @ _real_stack(RV)
+
+
+def _cost(V, Rinv):
+    """``½ Σ_k v_kᴴ R⁻¹ v_k``."""
+    return 0.5 * jnp.real(jnp.vdot(V, _contract(Rinv, V[:, None, :], 2)))
+
+
+def _covariance(V):
+    return (V.conj().T @ V) / V.shape[0]
+
+
+def _iterate(response, theta0, U, Z, jw, tol, r_tolerance, *, max_iterations):
+    """The whole estimation as one compiled loop, one model evaluation per pass.
+
+    The first pass evaluates the start values and estimates R from their residuals.
+    Every later pass evaluates the proposed step: accepted if the cost (for the current
+    R) does not rise, else halved (12 halvings at most). After an accepted step, once
+    Gauss–Newton has converged for this R, R is re-estimated; the estimation has
+    converged when R's previous update changed its diagonal by at most ``r_tolerance``.
+    The next step solves the normal equations with the pseudo-inverse (singular values
+    below ``N·eps`` of the largest dropped).
+
+    Returns
+    -------
+    tuple
+        Estimate, fitted transforms, residual covariance and information matrix at the
+        estimate, the cost history (``hist[:n_hist]``), Gauss–Newton iterations started
+        (one more than ``max_iterations`` when the limit stopped them) and how it ended.
+    """
+    rcond = Z.shape[0] * np.finfo(float).eps
+    ny, n_par = Z.shape[1], theta0.shape[0]
+    eye = jnp.eye(ny, dtype=Z.dtype)
+
+    def running(st):
+        return (st["status"] == _RUNNING) & (st["it"] <= max_iterations)
+
+    def step(st):
+        init = st["it"] == 0
+        Y, S = response(st["theta"] + st["step"], U, jw)
+        V = Z - Y
+        finite = jnp.all(jnp.isfinite(V))
+        cost = _cost(V, st["Rinv"])
+        cost0 = st["hist"][st["n_hist"] - 1]
+        ok = init | (finite & (cost <= cost0 * (1 + 1e-12)))
+        rel_step = jnp.abs(st["step"]) / jnp.sqrt(st["step_var"])
+        converged = (ok & ~init & (jnp.abs(cost0 - cost) <= tol * cost0)
+                     & jnp.all(rel_step < 1e-3))
+        done = converged & st["final"]
+        relax = init | (converged & ~st["final"])
+        hist = st["hist"].at[st["n_hist"]].set(cost)     # entries past n_hist are unused
+        n_hist = st["n_hist"] + (ok & ~init)
+        new = {"theta": st["theta"] + st["step"], "Y": Y, "S": S, "V": V}
+        acc = {k: jnp.where(ok, new[k], st[k]) for k in new}
+        Rn = _covariance(acc["V"])
+        change = jnp.max(jnp.abs(jnp.diag(Rn - st["R"]).real) / jnp.diag(st["R"]).real)
+        R = jnp.where(relax, Rn, st["R"])
+        Rinv = jnp.where(relax, jnp.linalg.inv(Rn), st["Rinv"])
+        hist = hist.at[n_hist].set(_cost(acc["V"], Rinv))
+        n_hist = n_hist + relax
+        M, g = _normal_equations(acc["S"], acc["V"], Rinv)
+        Minv = jnp.linalg.pinv(M, rtol=rcond, hermitian=True)
+        halvings = jnp.where(ok, 0, st["halvings"] + 1)
+        status = jnp.where(init & ~finite, _START_NOT_FINITE,
+                           jnp.where(done, _CONVERGED,
+                                     jnp.where(halvings == _HALVINGS, _STALLED, _RUNNING)))
+        return acc | {
+            "it": st["it"] + (ok & ~done), "status": status, "halvings": halvings,
+            "final": jnp.where(relax, ~init & (change <= r_tolerance), st["final"]),
+            "R": R, "Rinv": Rinv, "hist": hist, "n_hist": n_hist,
+            "step": jnp.where(ok, Minv @ g, st["step"] / 2),
+            "step_var": jnp.where(ok, jnp.abs(jnp.diag(Minv)), st["step_var"])}
+
+    zero = jnp.zeros_like(theta0)
+    state = {"it": 0, "status": _RUNNING, "halvings": 0, "final": False, "theta": theta0,
+             "Y": jnp.zeros_like(Z), "S": jnp.zeros(Z.shape + (n_par,), Z.dtype),
+             "V": jnp.zeros_like(Z), "R": eye, "Rinv": eye,
+             "hist": jnp.full(2 * max_iterations + 2, jnp.nan), "n_hist": 0,
+             "step": zero, "step_var": jnp.ones_like(theta0)}
+    st = jax.lax.while_loop(running, step, state)
+    R = _covariance(st["V"])
+    M, _ = _normal_equations(st["S"], st["V"], jnp.linalg.inv(R))
+    return (st["theta"], st["Y"], R, M, st["hist"], st["n_hist"], st["it"], st["status"])
+
+
+def _solver(model, names: tuple[str, ...], x0, u0, values: dict[str, float],
+            max_iterations: int):
+    """The compiled estimation loop, one per model, parameter set, point and iteration limit."""
+    per_model = _SOLVERS.setdefault(model, {})
     point = tuple(None if v is None else tuple(np.ravel(
         list(v.values()) if isinstance(v, Mapping) else v)) for v in (x0, u0))
     fixed = tuple(sorted((k, v) for k, v in values.items() if k not in names))
-    key = (names, point, fixed)
+    key = (names, point, fixed, max_iterations)
     if key not in per_model:
         matrices = matrices_function(model, names, x0=x0, u0=u0, where="fd_output_error",
                                      values=values)
 
         def response(theta, U, jw):
-            return transfer_response(matrices, theta, U, jw)
+            return response_and_sensitivities(matrices, theta, U, jw)
 
-        def both(theta, U, jw):
-            return response(theta, U, jw), jax.jacfwd(response)(theta, U, jw)
-
-        per_model[key] = jax.jit(both)
+        per_model[key] = jax.jit(partial(_iterate, response, max_iterations=max_iterations))
     return per_model[key]
-
-
-def _normal_equations(S, V, Rinv):
-    """``M = Re Σ_k S_kᴴ R⁻¹ S_k`` and ``g = Re Σ_k S_kᴴ R⁻¹ v_k`` (S: (N, ny, np))."""
-    n = S.shape[-1]
-    Sh = S.conj().reshape(-1, n).T                       # (np, N·ny)
-    M = np.real(Sh @ (Rinv @ S).reshape(-1, n))
-    g = np.real(Sh @ (V @ Rinv.T).reshape(-1))
-    return M, g
-
-
-def _cost(V, Rinv) -> float:
-    """``½ Σ_k v_kᴴ R⁻¹ v_k``."""
-    return 0.5 * float(np.real(np.vdot(V, V @ Rinv.T)))
-
-
-def _covariance(V) -> np.ndarray:
-    return (V.conj().T @ V) / V.shape[0]
 
 
 def fd_output_error(
@@ -187,67 +319,23 @@ def fd_output_error(
     names = free_names(model, free, where)
     if model.n_states == 0:
         raise EstimationError(f"{where}: the model has no states")
-    U = transforms(items, channel_names(model.inputs, inputs, where), f, detrend=detrend,
-                   where=where)
-    Z = transforms(items, channel_names(model.outputs, outputs, where), f, detrend=detrend,
-                   where=where)
-    jw = jnp.asarray(2j * np.pi * np.tile(f, len(items)))
+    in_names = channel_names(model.inputs, inputs, where)
+    UZ = transforms(items, in_names + channel_names(model.outputs, outputs, where), f,
+                    detrend=detrend, where=where)
+    U, Z = UZ[:, :len(in_names)], UZ[:, len(in_names):]
     values = start_values(model, parameters, where)
-    kernel = _kernel(model, names, x0, u0, values)
-    Uj = jnp.asarray(U)
-
-    def evaluate(theta):
-        Y, S = kernel(jnp.asarray(theta), Uj, jw)
-        return np.asarray(Y), np.asarray(S)
-
-    theta = np.array([values[n] for n in names], dtype=np.float64)
-    Y, S = evaluate(theta)
-    V = Z - Y
-    if not np.all(np.isfinite(V)):
+    solve = _solver(model, names, x0, u0, values, max_iterations)
+    theta0 = np.array([values[n] for n in names], dtype=np.float64)
+    theta, Y, R, M, hist, n_hist, it, code = jax.device_get(solve(
+        theta0, U, Z, 2j * np.pi * np.tile(f, len(items)), tol, r_tolerance))
+    if code == _START_NOT_FINITE:
         raise EstimationError(f"{where}: the start model's response is not finite")
-    R = _covariance(V)
-    history = [_cost(V, np.linalg.inv(R))]
-    status, message, it, final = Status.MAX_ITERATIONS, "", 0, False
-    while status is Status.MAX_ITERATIONS and it < max_iterations:
-        Rinv = np.linalg.inv(R)
-        inner_done = False
-        while it < max_iterations:                       # Gauss-Newton with R fixed
-            it += 1
-            M, g = _normal_equations(S, V, Rinv)
-            # directions without information (e.g. every derivative zero at the start)
-            # are not moved: singular values below N * eps of the largest are dropped
-            Minv = np.linalg.pinv(M, rcond=Z.shape[0] * np.finfo(float).eps, hermitian=True)
-            step = Minv @ g
-            cost0 = history[-1]
-            for _ in range(12):
-                Yn, Sn = evaluate(theta + step)
-                Vn = Z - Yn
-                if np.all(np.isfinite(Vn)) and _cost(Vn, Rinv) <= cost0 * (1 + 1e-12):
-                    break
-                step = step / 2
-            else:
-                status, message = Status.STALLED, "no cost decrease after 12 step halvings"
-                break
-            theta, Y, S, V = theta + step, Yn, Sn, Vn
-            history.append(_cost(V, Rinv))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                rel_step = np.abs(step) / np.sqrt(np.abs(np.diag(Minv)))
-            if abs(cost0 - history[-1]) <= tol * cost0 and np.all(rel_step < 1e-3):
-                inner_done = True
-                break
-        if not inner_done or status is not Status.MAX_ITERATIONS:
-            break
-        if final:
-            status = Status.CONVERGED
-            break
-        Rn = _covariance(V)
-        change = np.max(np.abs(np.diag(Rn - R).real) / np.diag(R).real)
-        R, final = Rn, change <= r_tolerance
-        history.append(_cost(V, np.linalg.inv(R)))
-    if status is Status.MAX_ITERATIONS:
-        message = f"{max_iterations} Gauss-Newton iterations without convergence"
-    R = _covariance(V)
-    M, _ = _normal_equations(S, V, np.linalg.inv(R))
+    it = min(int(it), max_iterations)
+    status, message = {
+        _CONVERGED: (Status.CONVERGED, ""),
+        _STALLED: (Status.STALLED, f"no cost decrease after {_HALVINGS} step halvings"),
+    }.get(int(code), (Status.MAX_ITERATIONS,
+                      f"{max_iterations} Gauss-Newton iterations without convergence"))
     try:
         cov = np.linalg.inv(M)
     except np.linalg.LinAlgError:
@@ -259,7 +347,7 @@ def fd_output_error(
     return FrequencyDomainResult(
         names=names, estimates=theta, std=std, covariance=cov, correlation=corr,
         residual_covariance=R, frequency=f, measured=Z, fitted=Y, outputs=model.outputs,
-        inputs=model.inputs, cost_history=np.array(history), iterations=it, status=status,
+        inputs=model.inputs, cost_history=hist[:int(n_hist)], iterations=it, status=status,
         message=message, options={"detrend": detrend, "max_iterations": int(max_iterations),
                                   "tol": float(tol),
                                   "r_tolerance": float(r_tolerance), "n_maneuvers": len(items)})
