@@ -1,18 +1,24 @@
 """Frequency-domain output error on SIDPAC example 7.1 (Twin Otter, 13 lateral derivatives).
 
-Run: ``.venv/bin/python benchmarks/bench_frequency.py [--threads 2] [--repeat 10]``. Cold
-includes the Fourier transforms, JAX tracing and compilation of the transfer matrix and its
-exact sensitivities; warm repeats the estimation with the compiled kernel (start values from
-the frequency-domain equation error, also timed). Target: warm < 50 ms. Peer: SIDPAC
-``fdoe`` on the same data (Fourier transforms by SIDPAC ``fint``, start values by ``lesq``,
-aerosid's lateral model written as an Octave model file), measured in the same run under
-single-threaded ``octave-cli`` when ``AEROSID_SIDPAC`` names a SIDPAC folder (with the Octave
-``signal`` package for ``czt``); otherwise the benchmark says why it was not measured.
+Run: ``.venv/bin/python benchmarks/bench_frequency.py [--threads 1] [--repeat 20]``. aerosid
+runs single-threaded by default, as the peer does: XLA on one thread and core
+(``limit_threads``), and numpy's BLAS on one thread (``OPENBLAS_NUM_THREADS`` etc. set before
+numpy is imported). Cold includes the Fourier transforms, JAX tracing and compilation of the
+whole Gauss–Newton loop with its exact sensitivities; warm repeats the estimation with the
+compiled loop (start values from the frequency-domain equation error, also timed); both
+minimum and median of the warm runs are printed. Targets: warm < 50 ms wall and at least
+100x less CPU than the peer. Peer: SIDPAC ``fdoe`` on the same data (Fourier transforms by
+SIDPAC ``fint``, start values by ``lesq``, aerosid's lateral model written as an Octave model
+file), measured in the same run under single-threaded ``octave-cli`` when ``AEROSID_SIDPAC``
+names a SIDPAC folder (with the Octave ``signal`` package for ``czt``); otherwise the
+benchmark says why it was not measured.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -69,10 +75,13 @@ def _timed(fn):
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--threads", type=int, default=2, help="CPU threads for XLA (default 2)")
-    ap.add_argument("--repeat", type=int, default=10, help="warm repetitions (best of)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="CPU threads for XLA and numpy's BLAS (default 1, as the peer)")
+    ap.add_argument("--repeat", type=int, default=20, help="warm repetitions (min, median)")
     args = ap.parse_args()
     limit_threads(args.threads)
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = str(args.threads)                 # before numpy is imported
     if not DATA.is_file():
         print(f"reference data {DATA} not found; nothing to benchmark", file=sys.stderr)
         return 0
@@ -100,30 +109,35 @@ def main() -> int:
         return fd_output_error(model, data, frequency=f, parameters=start)
 
     res, cold_wall, cold_cpu = _timed(run)
-    warm = [_timed(run) for _ in range(args.repeat)]
-    best_wall = min(w for _, w, _ in warm)
-    best_cpu = min(c for _, _, c in warm)
+    warm = [_timed(run)[1:] for _ in range(args.repeat)]
+    wall = (min(w for w, _ in warm), statistics.median(w for w, _ in warm))
+    cpu = (min(c for _, c in warm), statistics.median(c for _, c in warm))
     print(f"SIDPAC example 7.1, frequency-domain output error: {len(res.names)} parameters, "
-          f"{f.size} frequencies, {res.iterations} iterations, {res.status.value}")
-    print(f"  equation error (3 regressions, cold) {1e3 * ee_wall:8.1f} ms wall")
-    print(f"  output error cold                    {1e3 * cold_wall:8.1f} ms wall "
+          f"{f.size} frequencies, {res.iterations} iterations, {res.status.value}; aerosid on "
+          f"{args.threads} thread(s) (XLA and BLAS), {os.cpu_count()} CPUs in the machine")
+    print(f"  equation error (3 regressions, cold)   {1e3 * ee_wall:8.1f} ms wall")
+    print(f"  output error cold (with compilation)   {1e3 * cold_wall:8.1f} ms wall "
           f"{1e3 * cold_cpu:8.1f} ms CPU")
-    print(f"  output error warm (best of {args.repeat:2d})        {1e3 * best_wall:8.1f} ms wall "
-          f"{1e3 * best_cpu:8.1f} ms CPU   target < 50 ms: "
-          f"{'met' if best_wall < 0.05 else 'NOT met'}")
+    print(f"  output error warm, min / median of {args.repeat:2d}  "
+          f"{1e3 * wall[0]:6.1f} / {1e3 * wall[1]:6.1f} ms wall "
+          f"{1e3 * cpu[0]:6.1f} / {1e3 * cpu[1]:6.1f} ms CPU   target < 50 ms wall: "
+          f"{'met' if wall[1] < 0.05 else 'NOT met'}")
     peer, why = run_octave("AEROSID_SIDPAC", {"aerosid_lat_fd.m": PEER_MODEL,
                                               "driver.m": PEER_DRIVER}, "driver.m",
                            env={"AEROSID_DATA": str(DATA)})
     if peer is None:
         print(f"  peer SIDPAC fdoe not measured: {why}")
         return 0
-    cpu = peer.values["cpu"][0]
+    peer_cpu = peer.values["cpu"][0]
     z = [abs(v - res.estimates[res.names.index(n)]) / s for n, v, s in
          zip(NAMES, peer.values["p"], peer.values["std"], strict=True)]
-    print(f"  peer SIDPAC fdoe (octave-cli {peer.octave}, side by side) {1e3 * cpu:8.1f} ms CPU "
+    print(f"  peer SIDPAC fdoe (octave-cli {peer.octave}, side by side)  {peer_cpu:8.3f} s CPU "
           f"({peer.process_cpu_s:.1f} s CPU for the whole Octave process); max |aerosid - "
           f"SIDPAC| = {max(z):.2g} std")
-    print(f"  peer CPU / aerosid CPU: {cpu / best_cpu:,.0f}x warm, {cpu / cold_cpu:,.1f}x cold")
+    ratio = peer_cpu / cpu[1]
+    print(f"  peer CPU / aerosid CPU: {peer_cpu / cpu[0]:,.0f}x warm (min), {ratio:,.0f}x warm "
+          f"(median), {peer_cpu / cold_cpu:,.1f}x cold   target >= 100x: "
+          f"{'met' if ratio >= 100 else 'NOT met'}")
     return 0
 
 

@@ -13,15 +13,19 @@ estimated,
 .. math:: J(\theta) = \tfrac12\sum_k v_k^H R^{-1} v_k,\qquad
           R = \frac1N\sum_k v_k v_k^H .
 
-Gauss–Newton steps use the exact sensitivities :math:`S_k=\partial\hat y_k/\partial\theta`
-(``jax.jacfwd`` of the complex transfer matrix, compiled once per model and data
-shape): :math:`M = \mathrm{Re}\sum_k S_k^H R^{-1} S_k`,
+Gauss–Newton steps use the exact sensitivities :math:`S_k=\partial\hat y_k/\partial\theta`,
+computed analytically from one batched inverse :math:`G_k=(i\omega_kI-A)^{-1}` per
+evaluation (:func:`response_and_sensitivities`; the derivatives of A, B, C, D by
+``jax.jacfwd`` of the matrix function, so linearised models are exact too):
+:math:`M = \mathrm{Re}\sum_k S_k^H R^{-1} S_k`,
 :math:`g = \mathrm{Re}\sum_k S_k^H R^{-1} v_k`, :math:`\Delta\theta = M^{-1}g`,
 with step halving when the cost rises (singular values of M below ``N·eps`` of the
 largest are dropped from the step, as SIDPAC does). R is relaxed as SIDPAC's ``fdoe`` does it:
 held fixed while Gauss–Newton converges, then re-estimated; the iteration stops
 once R's diagonal changed by at most ``r_tolerance`` (5 %) and θ has converged
-again for the new R. The Cramér–Rao bounds are
+again for the new R. The whole iteration (steps, halvings, relaxation) is one compiled
+``lax.while_loop``, one model evaluation per pass, compiled once per model, parameter
+set, iteration limit and data shape. The Cramér–Rao bounds are
 :math:`\sqrt{\mathrm{diag}\,M^{-1}}` at the estimate, SIDPAC's normalisation (for
 circular residuals :math:`\sqrt2` above the scatter of the estimates, see
 :mod:`aerosid.estimation.regression`), with R re-estimated at the estimate.
@@ -140,6 +144,14 @@ def _normal_equations(S, V, Rinv):
     return Sr.T @ _real_stack(RS), Sr.T @ _real_stack(RV)
 
 
+def _pseudo_inverse(M, rcond):
+    """Pseudo-inverse of the symmetric ``M``: eigenvalues of magnitude up to ``rcond``
+    times the largest dropped (``numpy.linalg.pinv(M, rcond, hermitian=True)``)."""
+    w, v = jnp.linalg.eigh(M)
+    keep = jnp.abs(w) > rcond * jnp.max(jnp.abs(w))
+    return (v * jnp.where(keep, 1 / jnp.where(keep, w, 1), 0)) @ v.T
+
+
 def _cost(V, Rinv):
     """``½ Σ_k v_kᴴ R⁻¹ v_k``."""
     return 0.5 * jnp.real(jnp.vdot(V, _contract(Rinv, V[:, None, :], 2)))
@@ -192,34 +204,35 @@ def _iterate(response, theta0, U, Z, jw, tol, r_tolerance, *, max_iterations):
         new = {"theta": st["theta"] + st["step"], "Y": Y, "S": S, "V": V}
         acc = {k: jnp.where(ok, new[k], st[k]) for k in new}
         Rn = _covariance(acc["V"])
+        Rn_inv = jnp.linalg.inv(Rn)
         change = jnp.max(jnp.abs(jnp.diag(Rn - st["R"]).real) / jnp.diag(st["R"]).real)
-        R = jnp.where(relax, Rn, st["R"])
-        Rinv = jnp.where(relax, jnp.linalg.inv(Rn), st["Rinv"])
+        Rinv = jnp.where(relax, Rn_inv, st["Rinv"])
         hist = hist.at[n_hist].set(_cost(acc["V"], Rinv))
         n_hist = n_hist + relax
-        M, g = _normal_equations(acc["S"], acc["V"], Rinv)
-        Minv = jnp.linalg.pinv(M, rtol=rcond, hermitian=True)
         halvings = jnp.where(ok, 0, st["halvings"] + 1)
         status = jnp.where(init & ~finite, _START_NOT_FINITE,
                            jnp.where(done, _CONVERGED,
                                      jnp.where(halvings == _HALVINGS, _STALLED, _RUNNING)))
+        it = st["it"] + (ok & ~done)
+        last = (status != _RUNNING) | (it > max_iterations)
+        # the last pass's information matrix is the one at the estimate, R re-estimated
+        M, g = _normal_equations(acc["S"], acc["V"], jnp.where(last, Rn_inv, Rinv))
+        Minv = _pseudo_inverse(M, rcond)
         return acc | {
-            "it": st["it"] + (ok & ~done), "status": status, "halvings": halvings,
+            "it": it, "status": status, "halvings": halvings,
             "final": jnp.where(relax, ~init & (change <= r_tolerance), st["final"]),
-            "R": R, "Rinv": Rinv, "hist": hist, "n_hist": n_hist,
-            "step": jnp.where(ok, Minv @ g, st["step"] / 2),
+            "R": jnp.where(relax | last, Rn, st["R"]), "Rinv": Rinv, "M": M, "hist": hist,
+            "n_hist": n_hist, "step": jnp.where(ok, Minv @ g, st["step"] / 2),
             "step_var": jnp.where(ok, jnp.abs(jnp.diag(Minv)), st["step_var"])}
 
     zero = jnp.zeros_like(theta0)
     state = {"it": 0, "status": _RUNNING, "halvings": 0, "final": False, "theta": theta0,
              "Y": jnp.zeros_like(Z), "S": jnp.zeros(Z.shape + (n_par,), Z.dtype),
-             "V": jnp.zeros_like(Z), "R": eye, "Rinv": eye,
+             "V": jnp.zeros_like(Z), "R": eye, "Rinv": eye, "M": jnp.eye(n_par),
              "hist": jnp.full(2 * max_iterations + 2, jnp.nan), "n_hist": 0,
              "step": zero, "step_var": jnp.ones_like(theta0)}
     st = jax.lax.while_loop(running, step, state)
-    R = _covariance(st["V"])
-    M, _ = _normal_equations(st["S"], st["V"], jnp.linalg.inv(R))
-    return (st["theta"], st["Y"], R, M, st["hist"], st["n_hist"], st["it"], st["status"])
+    return tuple(st[k] for k in ("theta", "Y", "R", "M", "hist", "n_hist", "it", "status"))
 
 
 def _solver(model, names: tuple[str, ...], x0, u0, values: dict[str, float],
