@@ -15,6 +15,7 @@ from aerosid.estimation.frequency.output_error import (
     transfer_response,
 )
 from aerosid.estimation.output_error import output_error
+from aerosid.estimation.results import Status
 from aerosid.models import LinearModel, Model
 from aerosid.testing import short_period_problem
 
@@ -84,10 +85,16 @@ def test_analytic_sensitivities_are_jacfwd_of_the_transfer_response(problem, non
     np.testing.assert_allclose(S, exact(theta), rtol=1e-11, atol=1e-13 * np.abs(S).max())
 
 
-def test_fd_output_error_start_not_finite(problem):
+def test_fd_output_error_start_not_finite_raises_and_a_stall_is_reported(problem):
     with pytest.raises(EstimationError, match="not finite"):
         fd_output_error(problem.model, problem.data, free=FREE, **BAND,
                         parameters={"M_q": np.nan})
+    # from all-zero derivatives (no short-period mode) the steps stop decreasing the cost
+    res = fd_output_error(problem.model, problem.data, free=FREE, **BAND,
+                          parameters=dict.fromkeys(FREE, 0.0))
+    assert res.status is Status.STALLED and "12 step halvings" in res.message
+    assert 1 < res.iterations < 200 and res.cost_history.size == res.iterations
+    assert np.all(np.isfinite(res.estimates)) and res.cost_history[-1] < res.cost_history[0]
 
 
 def test_fd_equation_error_state_space_recovers_truth():
