@@ -94,9 +94,8 @@ def response_and_sensitivities(matrices, theta, U, jw):
     With :math:`G_k = (s_kI - A)^{-1}`, :math:`x_k = G_kBu_k` and :math:`W_k = CG_k`,
     :math:`y_k = Cx_k + Du_k` and
 
-    .. math:: \frac{\partial y_k}{\partial\theta_j} = [W_k\;\; I]
-              \begin{bmatrix}\partial_jA & \partial_jB\\ \partial_jC & \partial_jD
-              \end{bmatrix}\begin{bmatrix}x_k\\ u_k\end{bmatrix},
+    .. math:: \frac{\partial y_k}{\partial\theta_j}
+              = W_k(\partial_jA\,x_k + \partial_jB\,u_k) + \partial_jC\,x_k + \partial_jD\,u_k,
 
     the matrix derivatives by ``jax.jacfwd`` of the (small) matrix function: one batched
     inverse per evaluation, exact to rounding (the numbers of ``jax.jacfwd`` of
@@ -119,15 +118,14 @@ def response_and_sensitivities(matrices, theta, U, jw):
     """
     A, B, C, D = matrices(theta)
     dA, dB, dC, dD = jax.jacfwd(matrices)(theta)                # (rows, cols, np) each
-    n, ny, N = A.shape[0], C.shape[0], U.shape[0]
-    G = jnp.linalg.inv(jw[:, None, None] * jnp.eye(n) - A)     # (N, n, n)
+    G = jnp.linalg.inv(jw[:, None, None] * jnp.eye(A.shape[0]) - A)          # (N, n, n)
     x = _contract(G, _contract(B, U[:, None, :], 2)[:, None, :], 2)           # (N, n)
     W = _contract(C[None, :, :, None], G[:, None], 2)                         # (N, ny, n)
     Y = _contract(C, x[:, None, :], 2) + _contract(D, U[:, None, :], 2)
-    dM = jnp.concatenate([jnp.concatenate([dA, dB], 1), jnp.concatenate([dC, dD], 1)], 0)
-    T = _contract(dM, jnp.concatenate([x, U], 1)[:, None, :, None], 2)        # (N, n+ny, np)
-    WI = jnp.concatenate([W, jnp.broadcast_to(jnp.eye(ny), (N, ny, ny))], 2)  # (N, ny, n+ny)
-    return Y, _contract(WI[..., None], T[:, None], 2)
+    xu = jnp.concatenate([x, U], 1)[:, None, :, None]                         # (N, 1, n+nu, 1)
+    dx = _contract(jnp.concatenate([dA, dB], 1), xu, 2)                       # (N, n, np)
+    dy = _contract(jnp.concatenate([dC, dD], 1), xu, 2)                       # (N, ny, np)
+    return Y, _contract(W[..., None], dx[:, None], 2) + dy
 
 
 def _real_stack(a):
