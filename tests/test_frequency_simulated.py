@@ -138,3 +138,15 @@ def test_two_maneuvers_channel_map_status_and_json():
     assert short.iterations == 1 and short.cost_history.size == 2
     with pytest.raises(OptionError, match="unknown model names"):
         fd_output_error(two.model, renamed, free=FREE, **BAND, outputs={"AoA": "ALFA"})
+
+
+def test_compile_options_fall_back_where_xla_lacks_them(monkeypatch):
+    from aerosid.estimation.frequency import output_error as oe
+
+    assert oe._compiler_options() in (None, oe._CPU_COMPILE)
+    monkeypatch.setattr(oe, "_CPU_COMPILE", {"xla_no_such_option_in_any_version": 1})
+    oe._compiler_options.cache_clear()
+    try:
+        assert oe._compiler_options() is None
+    finally:
+        oe._compiler_options.cache_clear()

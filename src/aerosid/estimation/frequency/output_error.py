@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import weakref
 from collections.abc import Mapping, Sequence
-from functools import partial
+from functools import cache, partial
 
 import numpy as np
 
@@ -233,6 +233,23 @@ def _iterate(response, theta0, U, Z, jw, tol, r_tolerance, *, max_iterations):
     return tuple(st[k] for k in ("theta", "Y", "R", "M", "hist", "n_hist", "it", "status"))
 
 
+# XLA's CPU options that halve this loop's compilation (about 1.9 s -> 1.0 s CPU for
+# example 7.1) at equal run time: LLVM's level-1 optimisation, the classic loop emitters
+_CPU_COMPILE = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False}
+
+
+@cache
+def _compiler_options() -> dict | None:
+    """``_CPU_COMPILE`` on the CPU backend where this jax/XLA knows them, else None."""
+    if jax.default_backend() != "cpu":
+        return None
+    try:
+        jax.jit(lambda v: v + 1, compiler_options=_CPU_COMPILE).lower(0.0).compile()
+    except (TypeError, jax.errors.JaxRuntimeError):
+        return None
+    return _CPU_COMPILE
+
+
 def _solver(model, names: tuple[str, ...], x0, u0, values: dict[str, float],
             max_iterations: int):
     """The compiled estimation loop, one per model, parameter set, point and iteration limit."""
@@ -248,7 +265,8 @@ def _solver(model, names: tuple[str, ...], x0, u0, values: dict[str, float],
         def response(theta, U, jw):
             return response_and_sensitivities(matrices, theta, U, jw)
 
-        per_model[key] = jax.jit(partial(_iterate, response, max_iterations=max_iterations))
+        per_model[key] = jax.jit(partial(_iterate, response, max_iterations=max_iterations),
+                                 compiler_options=_compiler_options())
     return per_model[key]
 
 
