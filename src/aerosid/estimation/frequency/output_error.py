@@ -312,7 +312,8 @@ def fd_output_error(
     detrend : {'endpoints', 'none'}
         Perturbation signals (default): the line through the end points removed.
     max_iterations : int
-        Gauss–Newton iterations at most (all relaxation rounds together).
+        Gauss–Newton iterations at most (all relaxation rounds together); the
+        compiled loop is specialised on it (a new limit compiles once more).
     tol : float
         Relative cost change below which Gauss–Newton has converged for one R
         (together with every step below 1e-3 of its std).
