@@ -79,9 +79,7 @@ def main() -> int:
                     help="CPU threads for XLA and numpy's BLAS (default 1, as the peer)")
     ap.add_argument("--repeat", type=int, default=20, help="warm repetitions (min, median)")
     args = ap.parse_args()
-    limit_threads(args.threads)
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[var] = str(args.threads)                 # before numpy is imported
+    limit_threads(args.threads)                             # before numpy is imported
     if not DATA.is_file():
         print(f"reference data {DATA} not found; nothing to benchmark", file=sys.stderr)
         return 0

@@ -100,8 +100,11 @@ def run_octave(env_var: str, files: dict[str, str], main: str,
 
 
 def limit_threads(threads: int) -> None:
-    """Run XLA on ``threads`` CPU threads (and pin the process to as many cores), before
-    JAX is imported, so that timings compare with single- or few-threaded peers."""
+    """Run XLA and numpy's BLAS on ``threads`` CPU threads (and pin the process to as many
+    cores), before JAX or numpy is imported, so that timings compare with single- or
+    few-threaded peers (an unlimited BLAS on a pinned core makes small products ~10x slower)."""
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = str(threads)
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") +
                                " --xla_cpu_multi_thread_eigen=false"
                                f" intra_op_parallelism_threads={threads}")
