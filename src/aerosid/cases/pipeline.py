@@ -45,7 +45,7 @@ from aerosid.cases._check import (
     resolve_target,
 )
 from aerosid.data import FlightData
-from aerosid.errors import AerosidError, CaseFileError, OptionError
+from aerosid.errors import AerosidError, CaseFileError, OptionError, TimeVectorError
 
 __all__ = ["StepEntry", "apply_pipeline", "clip_step", "filter_step", "inflight_step",
            "register_step", "step_entry", "step_names", "time_slice"]
@@ -53,11 +53,13 @@ __all__ = ["StepEntry", "apply_pipeline", "clip_step", "filter_step", "inflight_
 
 @dataclass(frozen=True)
 class StepEntry:
-    """One registered pipeline step: name, function (or ``"module:function"``), description."""
+    """One registered pipeline step: name, function (or ``"module:function"``), description;
+    ``needs_time=False`` steps (sample by sample) also run on time-less data."""
 
     name: str
     function: str | Callable
     description: str = ""
+    needs_time: bool = True
 
     def resolve(self) -> Callable:
         """The step function (importing its module when given as a string)."""
@@ -67,10 +69,11 @@ class StepEntry:
 _STEPS: dict[str, StepEntry] = {}
 
 
-def register_step(name: str, function: str | Callable, *, description: str = "") -> StepEntry:
+def register_step(name: str, function: str | Callable, *, description: str = "",
+                  needs_time: bool = True) -> StepEntry:
     """Register (or replace) pipeline step ``name``; ``function(data, **options)``."""
     check_registration("step", name, function)
-    entry = StepEntry(name, function, description)
+    entry = StepEntry(name, function, description, needs_time)
     _STEPS[name] = entry
     return entry
 
@@ -126,6 +129,10 @@ def apply_pipeline(maneuvers, steps, *, path, constants=None) -> list[tuple[str,
         options = _call_options(function, step.options, constants or {})
         new = []
         for label, d in out:
+            if d.metadata.get("time_less") and step_entry(step.name).needs_time:
+                raise TimeVectorError(f"{path}: [[pipeline]] step {k + 1} ({step.name}) needs "
+                                      f"a time vector, but {label} has none (a time-less "
+                                      "table); only sample-by-sample steps apply to it")
             try:
                 result = function(d, **options)
             except (AerosidError, TypeError, ValueError) as exc:   # bad option values too
@@ -221,7 +228,7 @@ def regrid_step(data: FlightData, *, dt: float | None = None, method: str = "lin
 
 
 _P = "aerosid.preprocess"
-register_step("derive", f"{_P}.derived:derive_channels",
+register_step("derive", f"{_P}.derived:derive_channels", needs_time=False,
               description="channels from safe expressions of channels and [constants]")
 register_step("slice", time_slice, description="keep a time window")
 register_step("filter", filter_step, description="zero-phase low-pass filter")
@@ -232,13 +239,13 @@ register_step("differentiate", f"{_P}.differentiation:differentiate_channels",
 register_step("resample", f"{_P}.resampling:resample", description="polyphase resampling")
 register_step("decimate", f"{_P}.resampling:decimate", description="anti-aliased decimation")
 register_step("clip", clip_step, description="keep the portions with dynamic content")
-register_step("air_data", f"{_P}.airdata:air_data",
+register_step("air_data", f"{_P}.airdata:air_data", needs_time=False,
               description="V, alpha, beta from body or NED velocities and wind")
-register_step("flow_conditions", f"{_P}.airdata:flow_conditions",
+register_step("flow_conditions", f"{_P}.airdata:flow_conditions", needs_time=False,
               description="rho, Mach, qbar from the ISA or measured p, T")
 register_step("split_at_gaps", split_step, description="cut the record at time gaps")
 register_step("regrid", regrid_step, description="interpolate onto a uniform time step")
 register_step("kinematics", f"{_P}.kinematics:add_kinematics",
               description="Euler angles, V_a, alpha, beta, inertial accelerations from a log")
-register_step("inflight_coefficients", inflight_step,
+register_step("inflight_coefficients", inflight_step, needs_time=False,
               description="force and moment coefficients from accelerations and rates")

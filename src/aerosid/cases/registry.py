@@ -56,6 +56,9 @@ class MethodEntry:
     own_channels : bool
         The adapter maps (and derives) the data channels of the model's signals
         itself, so the runner does not require a channel per model input/output.
+    needs_time : bool
+        The method uses the time vector (False for regression on tables: it then
+        accepts time-less data, ``metadata['time_less']``, such as a MAT table).
     """
 
     name: str
@@ -64,6 +67,7 @@ class MethodEntry:
     tables: tuple[str, ...] = ()
     description: str = ""
     own_channels: bool = False
+    needs_time: bool = True
 
     def function(self) -> Callable:
         """The adapter function (importing its module when given as a string)."""
@@ -75,10 +79,11 @@ _METHODS: dict[str, MethodEntry] = {}
 
 def register_method(name: str, adapter: str | Callable, *, needs_model: bool = True,
                     tables: Iterable[str] = (), description: str = "",
-                    own_channels: bool = False) -> MethodEntry:
+                    own_channels: bool = False, needs_time: bool = True) -> MethodEntry:
     """Register (or replace) the adapter of method ``name``; returns the entry."""
     check_registration("method", name, adapter)
-    entry = MethodEntry(name, adapter, needs_model, tuple(tables), description, own_channels)
+    entry = MethodEntry(name, adapter, needs_model, tuple(tables), description, own_channels,
+                        needs_time)
     _METHODS[name] = entry
     return entry
 
@@ -116,12 +121,17 @@ register_method("compatibility", f"{_M}.compatibility:run_compatibility",
                 description="data compatibility check (flight-path reconstruction)",
                 own_channels=True)
 register_method("least_squares", f"{_M}.equation_error:run_least_squares", needs_model=False,
-                tables=("regression",), description="equation-error least squares")
+                tables=("regression",), description="equation-error least squares",
+                needs_time=False)
 register_method("stepwise", f"{_M}.equation_error:run_stepwise", needs_model=False,
-                tables=("regression",), description="automatic stepwise regression")
+                tables=("regression",), description="automatic stepwise regression",
+                needs_time=False)
 register_method("coefficients", f"{_M}.coefficients:run_coefficients", needs_model=False,
-                tables=("regression",),
+                tables=("regression",), needs_time=False,
                 description="several coefficients in one equation-error run (one table)")
+register_method("orthogonal", f"{_M}.orthogonal:run_orthogonal", needs_model=False,
+                tables=("regression",), needs_time=False,
+                description="multivariate orthogonal function modelling (SIDPAC offit)")
 register_method("fd_equation_error", f"{_M}.frequency:run_fd_equation_error", needs_model=False,
                 tables=("regression",),
                 description="frequency-domain equation error (complex least squares)")

@@ -36,7 +36,7 @@ from aerosid.cases.pipeline import apply_pipeline
 from aerosid.cases.registry import method_entry
 from aerosid.cases.schema import Case
 from aerosid.cases.stages import StageResult, delay_names, run_stages, stage_job
-from aerosid.errors import AerosidError
+from aerosid.errors import AerosidError, TimeVectorError
 
 __all__ = ["CaseRun", "StageFailed", "StageResult", "case_model", "prepare", "run_case"]
 
@@ -306,6 +306,7 @@ def prepare(case: Case, *, allow_external_model: bool = False) -> Job:
         validation = tuple(apply_pipeline(
             read_maneuvers(case.validation, where=Where(case.path, "validation")),
             case.pipeline, path=case.path, constants=case.constants))
+    _check_time(case, [*maneuvers, *validation])
     _check_names(case, model, [*maneuvers, *validation])
     spec = case.model
     return Job(case=case, method=case.method, model=model,
@@ -313,6 +314,18 @@ def prepare(case: Case, *, allow_external_model: bool = False) -> Job:
                parameters=case.parameters, initial_state=case.initial_state,
                biases=case.biases, inputs=dict(spec.inputs) if spec else {},
                outputs=dict(spec.outputs) if spec else {}, validation=validation)
+
+
+def _check_time(case: Case, data) -> None:
+    """Time-less data (a MAT table) only for methods that need no time vector."""
+    methods = [s.method.name for s in case.stages] or [case.method.name]
+    timed = [m for m in methods if method_entry(m).needs_time]
+    untimed = [label for label, d in data if d.metadata.get("time_less")]
+    if timed and untimed:
+        raise TimeVectorError(f"{case.path}: method {timed[0]!r} needs a time vector, but "
+                              f"{untimed[0]} has none (a time-less table); use a regression "
+                              "method (least_squares, stepwise, coefficients, orthogonal) or "
+                              "data with time")
 
 
 # ----------------------------------------------------------------------------- running

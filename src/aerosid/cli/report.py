@@ -59,8 +59,10 @@ def model_of(case: dict):
         return None
 
 
-def write_run_report(record: dict, path, *, result=None, validation=None, model=None) -> Path:
-    """Write the report of a run record (as in result.json) to ``path``."""
+def write_run_report(record: dict, path, *, result=None, validation=None, model=None,
+                     sections=()) -> Path:
+    """Write the report of a run record (as in result.json) to ``path``; ``sections``:
+    further HTML sections (the smoothing figures of the case's pipeline)."""
     from aerosid.estimation.results import EstimationResult
     from aerosid.report.html import write_report
 
@@ -74,7 +76,7 @@ def write_run_report(record: dict, path, *, result=None, validation=None, model=
     return write_report(path, result, case=case, model=model, validation=validation,
                         reference=record.get("reference"),
                         corrected=colored_bounds_of(record), stages=record.get("stages"),
-                        estimates=record.get("estimates"))
+                        estimates=record.get("estimates"), sections=sections)
 
 
 def colored_bounds_of(record: dict):

@@ -68,15 +68,21 @@ def run(args) -> int:
     record = outcome.to_dict()
     result = outcome.result
     report = None
-    if not isinstance(result, EstimationResult):  # recursive results: parameter histories only
+    regression = type(result).__name__ in ("CoefficientsResult", "OrthogonalFitResult")
+    if not isinstance(result, EstimationResult) and not regression:  # recursive results
         print(f"no HTML report for {case.method.name} results (result.json only)",
               file=sys.stderr)
     elif not args.no_report:
         from aerosid.cli.report import write_run_report
+        from aerosid.report.regression import smoothing_section, write_regression_report
 
         def report(path):
-            return write_run_report(record, path, result=result,
-                                    validation=outcome.validation, model=outcome.model)
+            sections = [s for s in (smoothing_section(case),) if s]
+            if regression:
+                return write_regression_report(path, result, case=record.get("case"),
+                                               sections=sections)
+            return write_run_report(record, path, result=result, validation=outcome.validation,
+                                    model=outcome.model, sections=sections)
 
     written = write_outputs(out_dir, record, report=report)
     if "report.html" in written:

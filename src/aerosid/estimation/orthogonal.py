@@ -165,6 +165,8 @@ class OrthogonalFitResult:
         Coefficient of determination (fraction) and ``sqrt(SSE/(N - p))`` of the
         polynomial model.
     fitted, residuals : ndarray, shape (N,)
+    x : ndarray, shape (N, n_var) or None
+        The independent variables of the fit (for figures of the model over its data).
     max_orders : tuple of int
     max_total_order : int
     output : str
@@ -188,12 +190,15 @@ class OrthogonalFitResult:
     max_total_order: int
     output: str = "z"
     options: Mapping[str, Any] = field(default_factory=dict)
+    x: np.ndarray | None = None
 
     _ARRAYS = ("estimates", "std", "pse_history", "fitted", "residuals")
 
     def __post_init__(self):
         for name in self._ARRAYS:
             object.__setattr__(self, name, frozen_array(getattr(self, name)))
+        if self.x is not None:
+            object.__setattr__(self, "x", frozen_array(np.asarray(self.x, dtype=np.float64)))
         object.__setattr__(self, "exponents", tuple(tuple(int(v) for v in e)
                                                     for e in self.exponents))
         for name in ("names", "variables", "function_terms"):
@@ -246,6 +251,8 @@ class OrthogonalFitResult:
             if name in ("fitted", "residuals") and not include_series:
                 continue
             out[name] = getattr(self, name).tolist()
+        if include_series and self.x is not None:
+            out["x"] = self.x.tolist()
         out.update(names=list(self.names), exponents=[list(e) for e in self.exponents],
                    codes=list(self.codes), variables=list(self.variables), pse=self.pse,
                    n_functions=self.n_functions, function_terms=list(self.function_terms),
@@ -401,7 +408,7 @@ def orthogonal_fit(
         noise_bound=bound, r2=float(1.0 - (res @ res) / (zc @ zc)),
         fit_error=float(np.sqrt(res @ res / max(n - p, 1))), fitted=fitted, residuals=res,
         max_orders=orders, max_total_order=int(max_total_order), output=output,
-        options={"noise_variance": noise_variance},
+        options={"noise_variance": noise_variance}, x=x,
     )
 
 

@@ -13,7 +13,12 @@ Three layouts:
 * **named arrays** (no preset, a ``t`` vector present, e.g. SIDPAC demo files):
   every numeric array with ``len(t)`` rows becomes channels ``name`` (vector) or
   ``name_1 .. name_k`` (matrix), **unconverted** unless ``units`` says what they
-  are; numeric scalars go to ``metadata['constants']`` as stored.
+  are; numeric scalars go to ``metadata['constants']`` as stored;
+* **time-less named arrays** (no preset, channel map or variable, no ``t``, and not
+  exactly one matrix: tables such as SIDPAC's ``offit_demo_data.mat``): as named
+  arrays, with the samples the rows of the arrays of the most common row count; the
+  time vector is the sample index and ``metadata['time_less']`` is True, so that
+  only methods that need no time (regression) accept the data.
 
 MATLAB v7.3 (HDF5) files are not supported (save with ``-v7``).
 """
@@ -232,8 +237,24 @@ def _read_sidpac(path, variables, preset, channel_map, units, allow_nonfinite):
     )
 
 
+def _sample_count(path: Path, variables: dict) -> int:
+    """The most common row count of the numeric arrays (a time-less file's samples)."""
+    rows = [v.shape[0] for v in variables.values()
+            if _is_numeric(v) and v.ndim in (1, 2) and v.shape[0] > 1]
+    counts = {n: rows.count(n) for n in set(rows)}
+    best = sorted(counts, key=lambda n: -counts[n])
+    if not best or (len(best) > 1 and counts[best[0]] == counts[best[1]]):
+        sizes = ", ".join(f"{n} rows: {c} arrays" for n, c in counts.items()) or "no arrays"
+        raise DataFileError(f"{path}: no time vector 't' and no most common row count of the "
+                            f"arrays to take as the samples ({sizes}); pass variable=... or a "
+                            "channel map")
+    return best[0]
+
+
 def _read_named(path, variables, units, allow_nonfinite):
-    t = _time_vector(path, variables, "t")
+    time_less = "t" not in variables
+    t = np.arange(float(_sample_count(path, variables))) if time_less \
+        else _time_vector(path, variables, "t")
     raw: list[RawColumn] = []
     skipped = []
     for key, v in variables.items():
@@ -262,7 +283,7 @@ def _read_named(path, variables, units, allow_nonfinite):
         str(path), t, "s", raw, units=units, allow_nonfinite=allow_nonfinite,
         row_label=lambda i: f"row {i + 1}",
         metadata={"reader": "mat", "preset": None, "constants": _scalars(variables),
-                  "skipped_variables": skipped},
+                  "skipped_variables": skipped, **({"time_less": True} if time_less else {})},
     )
 
 
@@ -322,4 +343,7 @@ def read_mat(
     if preset is None and channel_map is None and variable is None and "t" in variables \
             and path.stem not in variables:
         return _read_named(path, variables, units, allow_nonfinite)
+    if preset is None and channel_map is None and variable is None and "t" not in variables \
+            and path.stem not in variables and len(_matrices(variables)) != 1:
+        return _read_named(path, variables, units, allow_nonfinite)   # time-less table
     return _read_table(path, variables, preset, variable, channel_map, units, allow_nonfinite)

@@ -234,7 +234,7 @@ def _stages_html(stages, estimates) -> str:
 def render_report(result, *, case: Mapping | None = None, model=None,
                   validation: Mapping | None = None, reference: Mapping | None = None,
                   corrected=None, title: str | None = None, dpi: int = 80,
-                  stages=None, estimates: Mapping | None = None) -> str:
+                  stages=None, estimates: Mapping | None = None, sections=()) -> str:
     """The self-contained HTML report of ``result``.
 
     Parameters
@@ -258,6 +258,9 @@ def render_report(result, *, case: Mapping | None = None, model=None,
         The ``stages`` records of a staged run (result.json): one section each.
     estimates : mapping, optional
         The final parameter table of a staged run (name -> value, std, stage).
+    sections : sequence of str, optional
+        Further HTML sections after the figures (e.g. the smoothing figures of
+        :func:`aerosid.report.regression.smoothing_section`).
 
     Returns
     -------
@@ -319,6 +322,7 @@ def render_report(result, *, case: Mapping | None = None, model=None,
                  "bias in SI units.</p>")
     parts.append("<h2>Figures</h2><p class='note'>angles, rates and control deflections in "
                  "degrees.</p>" + figures)
+    parts.extend(sections)
     if notes:
         parts.append("<h2>Notes</h2>" + "".join(f"<p class='note'>{_e(n)}</p>" for n in notes))
     stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")

@@ -16,6 +16,13 @@ orthogonal-function modelling:
 
 All return a matplotlib :class:`~matplotlib.figure.Figure` (Agg canvas, pyplot never
 imported); write them with :func:`aerosid.report.figures.save_figure`.
+
+The HTML side: :func:`render_regression_report` is the self-contained report of a
+case run whose result is not a model estimate (``coefficients``: the study's
+Tables 3–8 with R², fit error, PRESS, prediction intervals, the notes on skipped,
+excluded and stand-in terms, and the fits of figs. 10–15; ``orthogonal``: the term
+table and the fitted surface over the data), and :func:`smoothing_section` the
+figs. 6 and 7 of every ``smooth`` step of a case's pipeline, shown in any report.
 """
 
 from __future__ import annotations
@@ -34,6 +41,9 @@ __all__ = [
     "plot_sine_coefficients",
     "plot_smoothed",
     "plot_smoothing",
+    "render_regression_report",
+    "smoothing_section",
+    "write_regression_report",
 ]
 
 
@@ -195,19 +205,21 @@ def plot_coefficient_fits(result) -> Figure:
     return fig
 
 
-def plot_orthogonal_fit(result, x, z, *, grid: int = 30) -> Figure:
+def plot_orthogonal_fit(result, x=None, z=None, *, grid: int = 30) -> Figure:
     """An orthogonal-function model over its data: surface (2 variables) or curves (1).
 
     Parameters
     ----------
     result : OrthogonalFitResult
-    x : array_like, shape (N, n_var)
-        The independent variables of the fit.
-    z : array_like, shape (N,)
-        The dependent variable.
+    x : array_like, shape (N, n_var), optional
+        The independent variables of the fit (default: the result's ``x``).
+    z : array_like, shape (N,), optional
+        The dependent variable (default: the result's fitted values plus residuals).
     grid : int
         Points per axis of the model surface.
     """
+    x = result.x if x is None else x
+    z = np.asarray(result.fitted) + np.asarray(result.residuals) if z is None else z
     x = np.asarray(x, dtype=np.float64)
     x = x[:, None] if x.ndim == 1 else x
     z = np.asarray(z, dtype=np.float64)
@@ -242,3 +254,155 @@ def plot_orthogonal_fit(result, x, z, *, grid: int = 30) -> Figure:
                  fontsize=8)
     ax.tick_params(labelsize=7)
     return fig
+
+
+# ----------------------------------------------------------------------------- HTML
+def _pre(text: str) -> str:
+    from aerosid.report.html import _e
+
+    return f"<pre>{_e(text)}</pre>"
+
+
+def _coefficient_sections(result, dpi: int) -> list[str]:
+    from aerosid.report.html import _e, _img, _num, _table
+
+    rows = [[r.coefficient, "static term" if r.term == "const" else r.term,
+             _num(r.estimate, ".5g"), _num(r.std, ".3g"), _num(r.std_percent, ".1f"),
+             _num(r.reference, ".5g") if np.isfinite(r.reference) else "",
+             _num(r.error_percent, ".1f") if np.isfinite(r.error_percent) else ""]
+            for r in result.rows()]
+    parts = ["<h2>Coefficients (the study's Tables 3–8 layout)</h2>"
+             + _table(["coefficient", "term", "estimate", "std", "std %", "reference",
+                       "error %"], rows, left=2)
+             + "<p class='note'>std: conventional least-squares standard error s·sqrt(diag "
+               "(XᵀX)⁻¹); error % = |estimate − reference| / |reference|.</p>"]
+    stats = []
+    for coef, fit in result.fits.items():
+        if fit is None:
+            stats.append([coef, "no model", "", "", "", "", ""])
+            continue
+        lo, hi = fit.prediction_interval()
+        stats.append([coef, str(fit.n_samples), f"{100 * fit.r2:.2f}", _num(fit.fit_error, ".4g"),
+                      _num(fit.press, ".4g"), _num(float(np.mean(hi - lo)) / 2, ".4g"),
+                      f"{100 * fit.confidence:g} %"])
+    parts.append("<h2>Fit statistics</h2>" + _table(
+        ["coefficient", "N", "R² %", "fit error s", "PRESS", "mean prediction ± half-width",
+         "level"], stats, left=1))
+    notes = [(c, n) for c, ns in result.notes.items() for n in ns]
+    if notes:
+        parts.append("<h2>Model-structure notes</h2>" + "".join(
+            f"<p class='note'><b>{_e(c)}</b>: {_e(n)}</p>" for c, n in notes))
+    if any(f is not None for f in result.fits.values()):
+        parts.append("<h2>Figures</h2>" + _img(plot_coefficient_fits(result),
+                     "Measured coefficients and the identified models (study figs. 10–15)",
+                     "fits", dpi))
+    return parts
+
+
+def _orthogonal_sections(result, dpi: int) -> list[str]:
+    from aerosid.report.html import _img, _num, _table
+
+    pct = [100.0 * sd / abs(v) if v != 0 else np.inf for v, sd in zip(result.estimates,
+                                                                         result.std, strict=True)]
+    rows = [[n, str(c), _num(float(v)), _num(float(sd), ".4g"), _num(float(sd) ** 2, ".4g"),
+             _num(float(p), ".2f")]
+            for n, c, v, sd, p in zip(result.names, result.codes, result.estimates, result.std,
+                                      pct, strict=True)]
+    parts = ["<h2>Polynomial terms</h2>" + _table(
+        ["term", "SIDPAC code", "estimate", "std", "variance", "std %"], rows, left=1)
+        + f"<p class='note'>{result.n_functions} orthogonal functions retained by minimum "
+          f"predicted squared error PSE = {result.pse:.6g} (σ²max = {result.noise_bound:.4g});"
+          f" R² = {100 * result.r2:.3f} %, fit error s = {result.fit_error:.4g}; candidates "
+          f"up to orders {list(result.max_orders)}, total order {result.max_total_order}."
+          "</p>"]
+    if result.x is not None and result.x.shape[1] <= 2:
+        parts.append("<h2>Figures</h2>" + _img(plot_orthogonal_fit(result),
+                     f"The model of {result.output} over the data", "orthogonal", dpi))
+    return parts
+
+
+def render_regression_report(result, *, case: Mapping | None = None, title: str | None = None,
+                             dpi: int = 80, sections: Sequence[str] = ()) -> str:
+    """The self-contained HTML report of a ``coefficients`` or ``orthogonal`` result.
+
+    Parameters
+    ----------
+    result : CoefficientsResult or OrthogonalFitResult
+    case : mapping, optional
+        The case summary of result.json (``name``, ``file``, ``data``).
+    title : str, optional
+    dpi : int
+        Resolution of the embedded figures.
+    sections : sequence of str
+        Further HTML sections (e.g. :func:`smoothing_section`), after the figures.
+    """
+    from aerosid import __version__
+    from aerosid.errors import OptionError
+    from aerosid.estimation.coefficients import CoefficientsResult
+    from aerosid.estimation.orthogonal import OrthogonalFitResult
+    from aerosid.report.html import _CSS, _e, _table
+
+    case = dict(case or {})
+    if isinstance(result, CoefficientsResult):
+        kind, body = "coefficients", _coefficient_sections(result, dpi)
+    elif isinstance(result, OrthogonalFitResult):
+        kind, body = "orthogonal", _orthogonal_sections(result, dpi)
+    else:
+        raise OptionError(f"render_regression_report: no report for {type(result).__name__}")
+    name = title or case.get("name") or kind
+    summary = [["method", kind]] + [[k, str(case[k])] for k in ("file", "data") if case.get(k)]
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+             f"<title>{_e(name)}</title><style>{_CSS}</style></head><body>",
+             f"<h1>{_e(name)}</h1>", "<h2>Case summary</h2>"
+             + _table(["item", "value"], summary, left=2),
+             *body, *sections, "<h2>Console table</h2>" + _pre(result.summary()),
+             f"<hr><p class='note'>aerosid {_e(__version__)}</p></body></html>"]
+    return "\n".join(parts)
+
+
+def write_regression_report(path, result, **options):
+    """:func:`render_regression_report` written atomically to ``path``; returns the path."""
+    from pathlib import Path
+
+    from aerosid.io.results import write_text
+
+    return write_text(Path(path), render_regression_report(result, **options))
+
+
+def smoothing_section(case, *, dpi: int = 80) -> str:
+    """Figs. 6 and 7 of every ``smooth`` step in ``case``'s pipeline ("" when it has none).
+
+    The first maneuver is read and taken through the pipeline up to each ``smooth``
+    step; the step's channels and options then give the same
+    :func:`~aerosid.preprocess.fourier_smooth` call as the step itself, drawn by
+    :func:`plot_smoothing` (sine coefficients with the Wiener cut-off, smoothed
+    against raw).
+
+    Parameters
+    ----------
+    case : aerosid.cases.Case
+    """
+    from aerosid.cases._check import Where
+    from aerosid.cases.data import read_maneuvers
+    from aerosid.cases.pipeline import apply_pipeline
+    from aerosid.preprocess import fourier_smooth
+    from aerosid.report.html import _img
+
+    steps = list(case.pipeline)
+    at = [k for k, s in enumerate(steps) if s.name == "smooth"]
+    if not at:
+        return ""
+    first = read_maneuvers(case.data[:1], where=Where(case.path, "data"))[:1]
+    parts = []
+    for k in at:
+        label, d = apply_pipeline(first, steps[:k], path=case.path, constants=case.constants)[0]
+        options = dict(steps[k].options)
+        names = options.pop("names")
+        names = [names] if isinstance(names, str) else list(names)
+        raw = d.matrix(names)
+        res = fourier_smooth(d.time, raw, **options)
+        parts.append(_img(plot_smoothing(res, d.time, raw, names=names),
+                          f"Pipeline step {k + 1} (smooth) on {label}: Fourier sine coefficients "
+                          "with the Wiener filter and its cut-off (left, study fig. 6) and the "
+                          "smoothed against the raw channels (right, fig. 7)", f"smooth{k}", dpi))
+    return "<h2>Smoothing</h2>" + "".join(parts)
