@@ -5,7 +5,10 @@ Run from the project root::
     .venv/bin/python examples/glider/run_glider.py [--seed 2] [--output out/glider]
 
 1. a seeded 150 s glide of the 6-DoF glider under its attitude-hold AFCS, 50 Hz
-   sensors with noise (aerosid.models.glider; the study's fig. 2);
+   sensors with noise (aerosid.models.glider; the study's fig. 2), also written as
+   ``flight.csv`` (body velocities u, v, w and altitude h in place of the air data)
+   for the case file ``examples/glider/glider_fig8.toml``, which runs the same chain
+   from the flight data (``aerosid run examples/glider/glider_fig8.toml``);
 2. Fourier differentiation of the rates, global Fourier smoothing (6 Hz, chosen from
    the sine-coefficient plot written as ``smoothing.png``: study figs. 6 and 7),
    in-flight coefficients, nondimensional rates, resampling to 12 Hz;
@@ -31,7 +34,8 @@ import numpy as np
 from aerosid.estimation.coefficients import prepare_equation_error_data, regress_coefficients
 from aerosid.estimation.collinearity import coefficient_psd, collinearity_diagnostics
 from aerosid.estimation.inflight import Inertia
-from aerosid.models.glider import glider, simulate_glider
+from aerosid.io.writers import write_csv
+from aerosid.models.glider import flight_record, glider, simulate_glider
 from aerosid.preprocess import fourier_smooth
 from aerosid.report.figures import save_figure
 from aerosid.report.regression import (
@@ -63,6 +67,7 @@ def main(argv=None) -> int:
     model = glider()
     g = model.metadata["geometry"]
     raw = simulate_glider(seed=args.seed, model=model)
+    print(f"flight data -> {write_csv(out / 'flight.csv', flight_record(raw))}")
     # the cut-off by eye: sine coefficients of p and their Wiener filter (figs. 6, 7)
     sm = fourier_smooth(raw.time, raw.matrix(["p", "alpha"]), cutoff_hz=args.cutoff,
                         endpoint_cutoff_hz=None)

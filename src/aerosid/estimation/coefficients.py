@@ -56,8 +56,8 @@ from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.regression import RegressionResult
 from aerosid.estimation.stepwise import DEFAULT_MODELS, StepwiseOptions, StepwiseResult
 
-__all__ = ["CoefficientRow", "CoefficientsResult", "PreparedData", "prepare_equation_error_data",
-           "regress_coefficients"]
+__all__ = ["CoefficientRow", "CoefficientsResult", "PreparedData", "expected_estimates",
+           "prepare_equation_error_data", "regress_coefficients"]
 
 _LS_KEYS = frozenset({"method", "colored", "confidence", "constant", "exact", "tls_std", "r2"})
 _STEPWISE_KEYS = frozenset({"default_model", "colored"} | set(StepwiseOptions.__dataclass_fields__))
@@ -396,6 +396,65 @@ def _stand_ins(data, fit: RegressionResult, reference: Mapping[str, float],
     return tuple(out)
 
 
+def expected_estimates(data, fit: RegressionResult, reference: Mapping[str, float]
+                       ) -> np.ndarray:
+    """What least squares on ``fit``'s terms estimates in expectation when ``reference`` is true.
+
+    The reference (true) model's terms that the selected model leaves out are not
+    lost: their contribution projects onto the selected regressors, and the
+    estimates converge to :math:`\theta_S + (X_S^TX_S)^{-1}X_S^TX_O\theta_O`
+    (the omitted-variable shift; ``S`` the selected, ``O`` the omitted terms)
+    rather than to :math:`\theta_S`. With collinear regressors (an autopilot) the
+    shift is many standard errors; it is what the result's notes explain.
+
+    Parameters
+    ----------
+    data : FlightData, sequence of FlightData, or mapping of arrays
+        The data the fit was made on.
+    fit : RegressionResult
+    reference : mapping term -> value
+        The true model (terms in the regressor grammar, ``const`` for the bias).
+
+    Returns
+    -------
+    ndarray, shape (p,)
+        Expected estimate of each of ``fit.names``.
+    """
+    from aerosid.estimation.regressors import RegressorPool
+
+    names = list(fit.names)
+    base = np.array([float(reference.get(n, 0.0)) for n in names])
+    omitted = {t: float(v) for t, v in reference.items() if t not in names and v != 0}
+    if not omitted:
+        return base
+    X = RegressorPool.from_names(names).matrix(data)
+    Xo = RegressorPool.from_names(list(omitted)).matrix(data)
+    return base + np.linalg.lstsq(X, Xo @ np.array(list(omitted.values())), rcond=None)[0]
+
+
+def _shift_notes(data, fit: RegressionResult, reference: Mapping[str, float],
+                 k: float = 3.0) -> tuple[str, ...]:
+    """Notes on estimates more than ``k`` std from the reference that the omitted
+    reference terms explain (within ``k`` std of :func:`expected_estimates`)."""
+    expected = expected_estimates(data, fit, reference)
+    std = np.asarray(fit.std_colored)
+    omitted = [t for t, v in reference.items() if t not in fit.names and v != 0]
+    out = []
+    for j, name in enumerate(fit.names):
+        if name not in reference or not std[j] > 0:
+            continue
+        off = (fit.estimates[j] - reference[name]) / std[j]
+        left = (fit.estimates[j] - expected[j]) / std[j]
+        if abs(off) > k and omitted:
+            verdict = (f"the omitted reference term(s) {', '.join(map(repr, omitted))} shift "
+                       f"its expectation to {expected[j]:.5g}, from which it is {left:+.1f} std"
+                       + (" (explained: the omitted terms' effect is absorbed by the collinear "
+                          "selected regressor)" if abs(left) <= k else " (not explained by them)"))
+            out.append(f"{name!r} = {fit.estimates[j]:.5g} is {off:+.1f} std (coloured) from "
+                       f"the reference {reference[name]:.5g}: {verdict}")
+    return tuple(out)
+
+
 def regress_coefficients(
     data,
     specs: Mapping[str, Mapping[str, Any]],
@@ -454,7 +513,8 @@ def regress_coefficients(
         merged.update(spec)
         fit, search, note = _run_one(data, str(coef), merged)
         if "reference" in merged and fit is not None:
-            note = note + _stand_ins(data, fit, merged["reference"])
+            ref = {str(k): float(v) for k, v in dict(merged["reference"]).items()}
+            note = note + _stand_ins(data, fit, ref) + _shift_notes(data, fit, ref)
         fits[coef] = fit
         if search is not None:
             searches[coef] = search

@@ -62,6 +62,7 @@ from aerosid.models.model import Model
 
 __all__ = [
     "GLIDER_TRUTH",
+    "flight_record",
     "AttitudeHold",
     "GliderGeometry",
     "glider",
@@ -279,8 +280,8 @@ SENSOR_NOISE: Mapping[str, float] = MappingProxyType({
 })
 
 _UNITS = {"V": "m/s", "alpha": "rad", "beta": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
-          "phi": "rad", "theta": "rad", "psi": "rad", "ax": "m/s/s", "ay": "m/s/s",
-          "az": "m/s/s", "de": "rad", "da": "rad", "dr": "rad", "mach": "", "qbar": "Pa",
+          "phi": "rad", "theta": "rad", "psi": "rad", "ax": "m/s^2", "ay": "m/s^2",
+          "az": "m/s^2", "de": "rad", "da": "rad", "dr": "rad", "mach": "", "qbar": "Pa",
           "h": "m"}
 
 
@@ -354,3 +355,32 @@ def simulate_glider(
         metadata={"source": f"simulate_glider(seed={seed})",
                   "truth": true_terms(model.parameters), "geometry": model.metadata["geometry"],
                   "gravity": G0})
+
+
+#: channels of :func:`flight_record` besides the body velocities u, v, w
+_RECORD = ("p", "q", "r", "phi", "theta", "psi", "ax", "ay", "az", "de", "da", "dr", "h")
+
+
+def flight_record(data: FlightData) -> FlightData:
+    """A :func:`simulate_glider` record as an INS/GPS would give it: no air data.
+
+    V, α, β become the body velocities u = V cos α cos β, v = V sin β,
+    w = V sin α cos β [m/s]; Mach and q̄ are dropped (the study's chain computes
+    them: pipeline steps ``air_data`` and ``flow_conditions``).
+
+    Parameters
+    ----------
+    data : FlightData
+        From :func:`simulate_glider`.
+
+    Returns
+    -------
+    FlightData
+        Channels u, v, w, p, q, r, phi, theta, psi, ax, ay, az, de, da, dr, h.
+    """
+    V, a, b = (np.asarray(data[c]) for c in ("V", "alpha", "beta"))
+    body = {"u": V * np.cos(a) * np.cos(b), "v": V * np.sin(b), "w": V * np.sin(a) * np.cos(b)}
+    return FlightData.from_arrays(
+        data.time, {**body, **{c: np.asarray(data[c]) for c in _RECORD}},
+        units={**dict.fromkeys(body, "m/s"), **{c: _UNITS[c] for c in _RECORD}},
+        metadata={"source": data.metadata.get("source", "simulate_glider")})

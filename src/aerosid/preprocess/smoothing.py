@@ -414,7 +414,8 @@ def _fourier_smooth_2d(v, dt, cutoff_hz, endpoint_cutoff_hz, noise_floor, weight
                        cutoff_rule="fixed-point"):
     """Kernel: (n, m) array -> dict of 2-D results (see :func:`fourier_smooth`)."""
     n, m = v.shape
-    ze = v if endpoint_cutoff_hz is None else smooth_endpoints(v, dt, endpoint_cutoff_hz)
+    keep = endpoint_cutoff_hz is None or endpoint_cutoff_hz is False   # False: TOML's None
+    ze = v if keep else smooth_endpoints(v, dt, endpoint_cutoff_hz)
     b = sine_coefficients(ze)
     freq = np.arange(1, n - 1) / (2.0 * (n - 1) * dt)
     df = freq[0]
@@ -460,9 +461,10 @@ def fourier_smooth(
     cutoff_hz : float, optional
         Manual cut-off [Hz] (Wiener filter 1/(1 + (f/f_c)^6)); None chooses it
         automatically per channel (see the module docstring).
-    endpoint_cutoff_hz : float or None
+    endpoint_cutoff_hz : float, None or False
         Cut-off of the low-pass filter that smooths the end points [Hz]; None keeps
-        the measured end points (for records that do not end in steady flight).
+        the measured end points (for records that do not end in steady flight);
+        False means the same (a case file's way to say None: TOML has no null).
     noise_floor : {'peaks', 'rms'}
         Noise-floor statistic for the automatic cut-off (:data:`NOISE_FLOORS`).
     weight_floor : float
@@ -490,7 +492,7 @@ def fourier_smooth(
     v, one_d = as_columns(values, t.size, where)
     if cutoff_hz is not None:
         cutoff_hz = positive(cutoff_hz, where, "cutoff_hz")
-    if endpoint_cutoff_hz is not None:
+    if endpoint_cutoff_hz is not None and endpoint_cutoff_hz is not False:
         endpoint_cutoff_hz = positive(endpoint_cutoff_hz, where, "endpoint_cutoff_hz")
     choice(noise_floor, NOISE_FLOORS, where, "noise_floor")
     choice(cutoff_rule, CUTOFF_RULES, where, "cutoff_rule")
