@@ -20,7 +20,11 @@ import pytest
 
 from aerosid import FlightData
 from aerosid.errors import OptionError
-from aerosid.estimation.coefficients import prepare_equation_error_data, regress_coefficients
+from aerosid.estimation.coefficients import (
+    expected_estimates,
+    prepare_equation_error_data,
+    regress_coefficients,
+)
 from aerosid.estimation.collinearity import collinearity_diagnostics
 from aerosid.estimation.inflight import Inertia
 from aerosid.estimation.regressors import RegressorPool
@@ -85,19 +89,6 @@ def test_clipping_boosts_the_power_and_collinearity_is_diagnosed(prepared):
     assert d_clip.condition_number < 10
 
 
-def _expected(fit, data, truth: dict[str, float]) -> np.ndarray:
-    """E[theta_hat] of least squares on the selected terms: truth + omitted-variable shift."""
-    names = list(fit.names)
-    X = RegressorPool.from_names(names).matrix(data)
-    omitted = {t: v for t, v in truth.items() if t not in names and v != 0}
-    base = np.array([truth.get(n, 0.0) for n in names])
-    if not omitted:
-        return base
-    Xo = RegressorPool.from_names(list(omitted)).matrix(data)
-    shift = np.linalg.lstsq(X, Xo @ np.array(list(omitted.values())), rcond=None)[0]
-    return base + shift
-
-
 @pytest.mark.slow
 def test_every_selected_term_within_3_std_of_its_expectation(prepared, result):
     truth = prepared.data.metadata["truth"]
@@ -105,7 +96,7 @@ def test_every_selected_term_within_3_std_of_its_expectation(prepared, result):
     for coef in COEFFICIENTS:
         fit = result[coef]
         assert fit is not None, coef
-        expected = _expected(fit, segments, truth[coef])
+        expected = expected_estimates(segments, fit, truth[coef])
         z = np.abs(fit.estimates - expected) / fit.std_colored
         assert np.all(z < 3.0), (coef, dict(zip(fit.names, np.round(z, 2), strict=True)))
 
