@@ -155,3 +155,53 @@ def test_regress_coefficients_front_door():
         regress_coefficients(d, {"CL": {"terms": ["alpha"], "f_in": 4.0}})
     with pytest.raises(OptionError, match="unknown default"):
         regress_coefficients(d, {"CL": {"terms": ["alpha"]}}, defaults={"f_inn": 4.0})
+
+
+def _prepare(model, seed: int, noise: bool = True):
+    g = model.metadata["geometry"]
+    data = simulate_glider(seed=seed, model=model, noise=noise)
+    return list(prepare_equation_error_data(
+        data, mass=g.mass, inertia=Inertia(g.Ixx, g.Iyy, g.Izz, g.Ixz), sarea=g.S, span=g.b,
+        chord=g.cbar, cutoff_hz=6.0, endpoint_cutoff_hz=None, rate_hz=12.0,
+        clip_channels=("phat", "qhat", "rhat", "alpha", "beta"),
+        clip_options={"threshold": 1.0, "window": 3.0}).segments)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
+def test_other_seeds_deviations_beyond_3_std_are_explained(model, seed):
+    """Seeds 0 and 1 each have one term beyond 3 coloured std of truth (Cl phat -3.2,
+    CY dr -3.8), both with exactly the true model selected: no omitted-variable or
+    exclusion effect. The result's notes say so where it happens. A noise-free twin
+    of the same seed (same disturbances) separates the data preparation's bias from
+    the sensor noise: seed 0's Cl phat is mostly the bias of the differentiated rates
+    (the twin is off truth by > 1 std; the noisy estimate lies within 3 std of the
+    twin), seed 1's CY dr is noise alone (force coefficients need no differentiated
+    rates: the twin is exact)."""
+    from aerosid.estimation.regression import least_squares_data
+
+    truth = true_terms()
+    noisy, clean = _prepare(model, seed), _prepare(model, seed, noise=False)
+    res = regress_coefficients(noisy, {c: {"reference": truth[c]} for c in COEFFICIENTS},
+                               defaults=STUDY)
+    beyond = []
+    for coef in COEFFICIENTS:
+        fit = res[coef]
+        z = (fit.estimates - expected_estimates(noisy, fit, truth[coef])) / fit.std_colored
+        for name, zj in zip(fit.names, z, strict=True):
+            if abs(zj) > 3.0:
+                beyond.append((coef, name))
+                assert set(fit.names) == set(truth[coef]), coef       # the true model
+                assert any(n.startswith(f"{name!r} = ") and "not a collinearity or "
+                           "exclusion effect" in n for n in res.notes[coef]), (coef, name)
+    assert beyond == [{0: ("Cl", "phat"), 1: ("CY", "dr")}[seed]]
+    coef, name = beyond[0]
+    fit = res[coef]
+    twin = least_squares_data(clean, coef, [n for n in fit.names if n != "const"])
+    j = fit.names.index(name)
+    twin_off = (twin.estimates[j] - truth[coef][name]) / fit.std_colored[j]
+    paired = (fit.estimates[j] - twin.estimates[j]) / fit.std_colored[j]
+    if seed == 0:
+        assert twin_off < -1.0 and abs(paired) < 3.0
+    else:
+        assert abs(twin_off) < 0.05 and paired < -3.0

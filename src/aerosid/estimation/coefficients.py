@@ -45,6 +45,7 @@ nondimensional rates → resampling → clipping.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -434,8 +435,8 @@ def expected_estimates(data, fit: RegressionResult, reference: Mapping[str, floa
 
 def _shift_notes(data, fit: RegressionResult, reference: Mapping[str, float],
                  k: float = 3.0) -> tuple[str, ...]:
-    """Notes on estimates more than ``k`` std from the reference that the omitted
-    reference terms explain (within ``k`` std of :func:`expected_estimates`)."""
+    """Notes on the estimates more than ``k`` coloured std from the reference: what the
+    omitted reference terms explain (:func:`expected_estimates`), and what they cannot."""
     expected = expected_estimates(data, fit, reference)
     std = np.asarray(fit.std_colored)
     omitted = [t for t, v in reference.items() if t not in fit.names and v != 0]
@@ -444,14 +445,26 @@ def _shift_notes(data, fit: RegressionResult, reference: Mapping[str, float],
         if name not in reference or not std[j] > 0:
             continue
         off = (fit.estimates[j] - reference[name]) / std[j]
+        if abs(off) <= k:
+            continue
+        head = (f"{name!r} = {fit.estimates[j]:.5g} is {off:+.1f} std (coloured) from the "
+                f"reference {reference[name]:.5g}: ")
         left = (fit.estimates[j] - expected[j]) / std[j]
-        if abs(off) > k and omitted:
-            verdict = (f"the omitted reference term(s) {', '.join(map(repr, omitted))} shift "
-                       f"its expectation to {expected[j]:.5g}, from which it is {left:+.1f} std"
-                       + (" (explained: the omitted terms' effect is absorbed by the collinear "
-                          "selected regressor)" if abs(left) <= k else " (not explained by them)"))
-            out.append(f"{name!r} = {fit.estimates[j]:.5g} is {off:+.1f} std (coloured) from "
-                       f"the reference {reference[name]:.5g}: {verdict}")
+        if omitted and abs(left) <= k:
+            out.append(head + f"the omitted reference term(s) {', '.join(map(repr, omitted))} "
+                       f"shift its expectation to {expected[j]:.5g}, from which it is "
+                       f"{left:+.1f} std (explained: the omitted terms' effect is absorbed by "
+                       "the collinear selected regressors)")
+        else:
+            why = (f"the omitted reference term(s) {', '.join(map(repr, omitted))} shift its "
+                   f"expectation to {expected[j]:.5g} only, {left:+.1f} std away"
+                   if omitted else "no reference term is left out")
+            out.append(head + why + ", so it is not a collinearity or exclusion effect; what "
+                       "remains is a bias of the data preparation (moment coefficients use "
+                       "differentiated rates), a coloured-residual std that is small on short "
+                       f"clipped portions, or chance (P(|z| > {k:g}) = "
+                       f"{100 * math.erfc(k / math.sqrt(2)):.2g} % per term, with "
+                       f"{len(fit.names)} terms here)")
     return tuple(out)
 
 
