@@ -38,7 +38,8 @@ def test_three_coefficients_in_one_case(tmp_path, capsys):
         np.testing.assert_allclose(fit["std"], STD[coef], rtol=5e-4)
     rows = [r for r in out["table"] if r["coefficient"] == "Cn" and r["term"] == "beta"]
     assert rows[0]["error_percent"] == pytest.approx(0.0, abs=1e-3)
-    assert "no HTML report" in captured.err
+    html = (tmp_path / "report.html").read_text()     # the Tables 3-8 layout and fit figures
+    assert "Tables 3–8" in html and "PRESS" in html and 'id="fig-fits"' in html
     assert json.loads((tmp_path / "result.json").read_text())["kind"] == "CoefficientsResult"
 
 

@@ -22,8 +22,9 @@ The case names the coefficients in ``[regression.coefficients]``, each with its
 
 It calls :func:`~aerosid.estimation.coefficients.regress_coefficients`; the result is
 a :class:`~aerosid.estimation.coefficients.CoefficientsResult` (result.json holds
-its ``to_dict()``, the console its summary: the study's Tables 3–8 layout). No HTML
-report is written for it.
+its ``to_dict()``, the console its summary: the study's Tables 3–8 layout; the HTML
+report, :func:`aerosid.report.regression.render_regression_report`, the same table
+with R², fit error, PRESS, prediction intervals, the notes and the fit figures).
 """
 
 from __future__ import annotations
