@@ -123,6 +123,7 @@ class _Fit:
     xtx_inv: np.ndarray   # (X^T X)^-1, or the TLS-corrected inverse
     residuals: np.ndarray
     cov_scale: float      # s^2 (OLS) or sigma^2 (1 + |theta_n|^2) (TLS)
+    note: str = ""        # why the covariance is undefined (NaN), if it is
 
 
 def ols_kernel(X: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -229,9 +230,21 @@ def _tls(X, Z, exact: np.ndarray, std: str) -> list[_Fit]:
             fits.append(_Fit(theta[:, j], _inv(xtx), v, float(v @ v) / (n - p)))
             continue
         tn = theta[noisy, j]
-        fits.append(_Fit(theta[:, j], _inv(xtx - n * sigma2 * np.diag(noisy.astype(float))), v,
-                         sigma2 * (1.0 + float(tn @ tn))))
+        corrected = xtx - n * sigma2 * np.diag(noisy.astype(float))
+        try:
+            linalg.cholesky(corrected, check_finite=False)
+        except linalg.LinAlgError:   # the error variance swamps a regressor: no covariance
+            fits.append(_Fit(theta[:, j], np.full((p, p), np.nan), v,
+                             sigma2 * (1.0 + float(tn @ tn)), _UNDEFINED))
+            continue
+        fits.append(_Fit(theta[:, j], _inv(corrected), v, sigma2 * (1.0 + float(tn @ tn))))
     return fits
+
+
+_UNDEFINED = ("asymptotic TLS covariance undefined (std NaN): X'X - N sigma^2 D is not positive "
+              "definite, the common error variance sigma^2 exceeds the spread of a noisy "
+              "regressor (the columns' errors differ in scale: give error_scale, mark the "
+              "column exact, or use tls_std='fvsysid')")
 
 
 def _inv(a: np.ndarray) -> np.ndarray:
@@ -667,7 +680,7 @@ def least_squares(
             f = _tls(X / sc[:p], (z / sc[p])[:, None], ex, tls_std)[0]
             theta = f.theta * sc[p] / sc[:p]
             fit = _Fit(theta, f.xtx_inv * np.outer(1 / sc[:p], 1 / sc[:p]) * sc[p] ** 2,
-                       z - X @ theta, f.cov_scale)
+                       z - X @ theta, f.cov_scale, f.note)
     return _assemble(X, z, names, fit, method=method, colored=colored, segments=segments,
                      confidence=confidence, has_constant=bool(const.any()), output=output,
                      r2_definition=r2, options={"tls_std": tls_std} if method == "tls" else None)
@@ -809,7 +822,8 @@ def _assemble(X, z, names, fit: _Fit, *, method, colored, segments, confidence, 
         pse=float(pse), t_values=t_values, confidence=confidence, ci_lower=fit.theta - half,
         ci_upper=fit.theta + half, n_samples=n, dof=dof, fitted=z - v, residuals=v,
         method=method, has_constant=has_constant, segments=segments, output=output,
-        options=dict(options or {}, colored=colored, r2=r2_definition),
+        options=dict(options or {}, colored=colored, r2=r2_definition,
+                     **({"covariance": fit.note} if fit.note else {})),
         press=press, leverage=leverage,
     )
 
