@@ -26,9 +26,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from peers import run_octave
 
 from aerosid.estimation.regression import total_least_squares
-from peers import run_octave
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "fvsysid" / "fAttasElv1.mat"
