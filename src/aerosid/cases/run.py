@@ -92,7 +92,7 @@ class CaseRun:
             std = st.result.std if hasattr(st.result, "std") else {}
             for name, value in st.assigned.items():
                 out[name] = {"value": value, "std": _finite(std.get(name)), "stage": st.name}
-        if not self.stages and hasattr(self.result, "std"):
+        if not self.stages and hasattr(self.result, "parameters"):
             std = self.result.std
             for p in self.result.parameters:
                 if p.role == "system":
