@@ -6,21 +6,29 @@ simulated glide) by stepwise regression over the whole Table 1 regressor pool wi
 the Table 2 default models and the study's settings, in one
 ``regress_coefficients`` call. Prints the first (cold) call and the median of warm
 repeats next to the time of evaluating the pool once, so the ratio is measured side
-by side. Target: warm < 1 s. Run: ``python benchmarks/bench_glider.py``
+by side. Target: warm < 1 s. Then the same chain as one case file
+(``examples/glider/glider_fig8.toml`` on the glide written as CSV): reading and the
+pipeline (``aerosid.cases.prepare``) and the whole ``run_case`` (pipeline, clipping and
+the six stepwise searches), median of warm repeats.
+Run: ``python benchmarks/bench_glider.py``
 (``OPENBLAS_NUM_THREADS=1`` gives the undisturbed single-core time on a loaded machine).
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 from aerosid.estimation.coefficients import prepare_equation_error_data, regress_coefficients
 from aerosid.estimation.inflight import Inertia
 from aerosid.estimation.regressors import family_pool
-from aerosid.models.glider import glider, simulate_glider
+from aerosid.models.glider import flight_record, glider, simulate_glider
+
+CASE = Path(__file__).resolve().parents[1] / "examples" / "glider" / "glider_fig8.toml"
 
 COEFFICIENTS = ("CD", "CY", "CL", "Cl", "Cm", "Cn")
 VARIABLES = {"p": "phat", "q": "qhat", "r": "rhat"}
@@ -64,6 +72,33 @@ def main(repeats: int = 5) -> None:
     print(f"six coefficients, first call      {t_cold:8.3f} s")
     print(f"six coefficients, warm (median)   {t_warm:8.3f} s   (target < 1 s)")
     print(f"ratio warm / pool evaluation      {t_warm / t_pool:8.2f}")
+    t_prep, t_case = case_times(raw, repeats)
+    print(f"fig. 8 case: read + pipeline      {t_prep:8.3f} s (median of {repeats})")
+    print(f"fig. 8 case: run_case             {t_case:8.3f} s   (ratio to the pipeline "
+          f"{t_case / t_prep:.2f})")
+
+
+def case_times(raw, repeats: int) -> tuple[float, float]:
+    """Median seconds of ``prepare`` and ``run_case`` of the fig. 8 case on ``raw``."""
+    from aerosid.cases import load_case, prepare, run_case
+    from aerosid.io.writers import write_csv
+
+    with tempfile.TemporaryDirectory() as tmp:
+        write_csv(Path(tmp) / "flight.csv", flight_record(raw))
+        path = Path(tmp) / CASE.name
+        path.write_text(CASE.read_text().replace('"../../out/glider/flight.csv"',
+                                                 '"flight.csv"'))
+        case = load_case(path)
+        run_case(case)                                     # imports, first calls
+        out = []
+        for fn in (prepare, run_case):
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                fn(case)
+                times.append(time.perf_counter() - t0)
+            out.append(float(np.median(times)))
+    return out[0], out[1]
 
 
 if __name__ == "__main__":
