@@ -78,5 +78,6 @@ def test_report_explains_where_an_estimate_is_off_the_truth(outcome, case_file, 
     assert rc == 0
     html = (tmp_path / "report.html").read_text().replace("&#x27;", "'")
     for text in ("Tables 3–8", "error %", "PRESS", "stands in for it", "'delta2' shift",
-                 'id="fig-fits"', 'id="fig-smooth3"', "Wiener filter"):
+                 'id="fig-fits"', 'id="fig-smooth3"', "Wiener filter", 'id="fig-clip7"',
+                 "condition number", "power gain phat"):
         assert text in html, text

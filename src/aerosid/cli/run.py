@@ -74,10 +74,10 @@ def run(args) -> int:
               file=sys.stderr)
     elif not args.no_report:
         from aerosid.cli.report import write_run_report
-        from aerosid.report.regression import smoothing_section, write_regression_report
+        from aerosid.report.regression import pipeline_sections, write_regression_report
 
         def report(path):
-            sections = [s for s in (smoothing_section(case),) if s]
+            sections = pipeline_sections(case)
             if regression:
                 return write_regression_report(path, result, case=record.get("case"),
                                                sections=sections)

@@ -21,8 +21,10 @@ The HTML side: :func:`render_regression_report` is the self-contained report of 
 case run whose result is not a model estimate (``coefficients``: the study's
 Tables 3–8 with R², fit error, PRESS, prediction intervals, the notes on skipped,
 excluded and stand-in terms, and the fits of figs. 10–15; ``orthogonal``: the term
-table and the fitted surface over the data), and :func:`smoothing_section` the
-figs. 6 and 7 of every ``smooth`` step of a case's pipeline, shown in any report.
+table and the fitted surface over the data); :func:`smoothing_section` gives the
+figs. 6 and 7 of every ``smooth`` step of a case's pipeline and
+:func:`clipping_section` the collinearity diagnostics and figs. 3 and 5 of every
+``clip`` step, shown in any report (:func:`pipeline_sections`).
 """
 
 from __future__ import annotations
@@ -41,6 +43,8 @@ __all__ = [
     "plot_sine_coefficients",
     "plot_smoothed",
     "plot_smoothing",
+    "clipping_section",
+    "pipeline_sections",
     "render_regression_report",
     "smoothing_section",
     "write_regression_report",
@@ -369,6 +373,22 @@ def write_regression_report(path, result, **options):
     return write_text(Path(path), render_regression_report(result, **options))
 
 
+def _before_steps(case, name: str):
+    """``(k, label, maneuver)`` for every step ``name`` of ``case``'s pipeline: the first
+    maneuver taken through the pipeline up to (not including) step ``k``."""
+    from aerosid.cases._check import Where
+    from aerosid.cases.data import read_maneuvers
+    from aerosid.cases.pipeline import apply_pipeline
+
+    steps = list(case.pipeline)
+    at = [k for k, s in enumerate(steps) if s.name == name]
+    if not at:
+        return []
+    first = read_maneuvers(case.data[:1], where=Where(case.path, "data"))[:1]
+    return [(k, *apply_pipeline(first, steps[:k], path=case.path, constants=case.constants)[0])
+            for k in at]
+
+
 def smoothing_section(case, *, dpi: int = 80) -> str:
     """Figs. 6 and 7 of every ``smooth`` step in ``case``'s pipeline ("" when it has none).
 
@@ -382,21 +402,12 @@ def smoothing_section(case, *, dpi: int = 80) -> str:
     ----------
     case : aerosid.cases.Case
     """
-    from aerosid.cases._check import Where
-    from aerosid.cases.data import read_maneuvers
-    from aerosid.cases.pipeline import apply_pipeline
     from aerosid.preprocess import fourier_smooth
     from aerosid.report.html import _img
 
-    steps = list(case.pipeline)
-    at = [k for k, s in enumerate(steps) if s.name == "smooth"]
-    if not at:
-        return ""
-    first = read_maneuvers(case.data[:1], where=Where(case.path, "data"))[:1]
     parts = []
-    for k in at:
-        label, d = apply_pipeline(first, steps[:k], path=case.path, constants=case.constants)[0]
-        options = dict(steps[k].options)
+    for k, label, d in _before_steps(case, "smooth"):
+        options = dict(case.pipeline[k].options)
         names = options.pop("names")
         names = [names] if isinstance(names, str) else list(names)
         raw = d.matrix(names)
@@ -405,4 +416,63 @@ def smoothing_section(case, *, dpi: int = 80) -> str:
                           f"Pipeline step {k + 1} (smooth) on {label}: Fourier sine coefficients "
                           "with the Wiener filter and its cut-off (left, study fig. 6) and the "
                           "smoothed against the raw channels (right, fig. 7)", f"smooth{k}", dpi))
-    return "<h2>Smoothing</h2>" + "".join(parts)
+    return "<h2>Smoothing</h2>" + "".join(parts) if parts else ""
+
+
+#: channels the clipping section analyses, where the data have them
+_COEFFICIENTS = ("CD", "CY", "CL", "Cl", "Cm", "Cn", "CX", "CZ")
+_REGRESSORS = ("alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr", "mach")
+
+
+def clipping_section(case, *, dpi: int = 80) -> str:
+    """Collinearity and spectra before and after every ``clip`` step (study figs. 3, 5).
+
+    The first maneuver is taken through the pipeline up to each ``clip`` step and
+    clipped with the step's options; shown are the collinearity diagnostics
+    (:func:`~aerosid.estimation.collinearity.collinearity_diagnostics`) of the
+    regressors present (α, β, p̂, q̂, r̂, δe, δa, δr, Mach) on the whole record and on
+    the kept portions, the clipping summary, and the PSDs of the coefficients
+    present on the whole record and on the longest portion. "" without a clip step.
+    """
+    from aerosid.estimation.collinearity import (
+        clip,
+        coefficient_psd,
+        collinearity_diagnostics,
+    )
+    from aerosid.report.html import _img
+
+    def psd(d, names):
+        f, p = coefficient_psd(d.time, d.matrix(names))
+        return {n: (f, p[:, j]) for j, n in enumerate(names)}
+
+    parts = []
+    for k, label, d in _before_steps(case, "clip"):
+        options = dict(case.pipeline[k].options)
+        if "windows" in options:                      # as the step passes them
+            options["windows"] = [tuple(w) for w in options["windows"]]
+        result = clip(d, **options)
+        pieces = list(result.segments)
+        cols = [c for c in _REGRESSORS if c in d]
+        text = []
+        if cols:
+            text += [collinearity_diagnostics(d.matrix(cols), cols).summary(), "",
+                     collinearity_diagnostics(np.vstack([s.matrix(cols) for s in pieces]),
+                                              cols).summary(), ""]
+        text.append(result.summary())
+        parts.append(f"<h3>Pipeline step {k + 1} (clip) on {label}: whole record, then the "
+                     f"kept portions</h3>" + _pre("\n".join(text)))
+        coefs = [c for c in _COEFFICIENTS if c in d]
+        if coefs:
+            longest = max(pieces, key=lambda s: s.n_samples)
+            parts.append(_img(plot_coefficient_psd({"whole record": psd(d, coefs),
+                                                    "clipped (longest portion)":
+                                                    psd(longest, coefs)}),
+                              f"Power spectral densities of the coefficients before and after "
+                              f"clipping (study figs. 3 and 5), step {k + 1}", f"clip{k}", dpi))
+    return "<h2>Collinearity and clipping</h2>" + "".join(parts) if parts else ""
+
+
+def pipeline_sections(case, *, dpi: int = 80) -> list[str]:
+    """The report sections of ``case``'s pipeline: :func:`smoothing_section` and
+    :func:`clipping_section`, those that apply."""
+    return [s for s in (smoothing_section(case, dpi=dpi), clipping_section(case, dpi=dpi)) if s]
