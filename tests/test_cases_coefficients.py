@@ -40,6 +40,9 @@ def test_three_coefficients_in_one_case(tmp_path, capsys):
     assert rows[0]["error_percent"] == pytest.approx(0.0, abs=1e-3)
     html = (tmp_path / "report.html").read_text()     # the Tables 3-8 layout and fit figures
     assert "Tables 3–8" in html and "PRESS" in html and 'id="fig-fits"' in html
+    assert main(["report", str(tmp_path / "result.json"), "-o", str(tmp_path / "r.html")]) == 0
+    rebuilt = (tmp_path / "r.html").read_text()   # from result.json: no series, no fit figure
+    assert "Tables 3–8" in rebuilt and "0.085437" in rebuilt and "fig-fits" not in rebuilt
     assert json.loads((tmp_path / "result.json").read_text())["kind"] == "CoefficientsResult"
 
 

@@ -34,6 +34,10 @@ def test_offit_case_reproduces_the_stored_answer(tmp_path, capsys):
     html = (tmp_path / "report.html").read_text()
     assert 'id="fig-orthogonal"' in html and "alpha^2*mach" in html
     assert json.loads((tmp_path / "result.json").read_text())["n_functions"] == 7
+    # aerosid report rebuilds it from result.json alone
+    assert main(["report", str(tmp_path / "result.json"), "-o", str(tmp_path / "r.html")]) == 0
+    rebuilt = (tmp_path / "r.html").read_text()
+    assert 'id="fig-orthogonal"' in rebuilt and "0.0145052" in rebuilt
 
 
 def test_time_less_mat_table_reads_with_a_sample_index(tmp_path):

@@ -23,6 +23,10 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+#: result kinds with their own report (aerosid.report.regression)
+_REGRESSION_KINDS = ("CoefficientsResult", "OrthogonalFitResult")
+
+
 def load_record(path) -> dict:
     """The JSON record of a run; DataFileError naming the file when unreadable."""
     path = Path(path)
@@ -32,6 +36,8 @@ def load_record(path) -> dict:
         record = json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise DataFileError(f"{path}: not a JSON result file ({exc})") from None
+    if isinstance(record, dict) and record.get("kind") in _REGRESSION_KINDS:
+        return record
     if not isinstance(record, dict) or "parameters" not in record or "maneuvers" not in record:
         raise DataFileError(f"{path}: not an aerosid result (no 'parameters'/'maneuvers'); "
                             "give the result.json written by 'aerosid run'")
@@ -94,11 +100,39 @@ def run(args) -> int:
 
     src = Path(args.result)
     record = load_record(src)
+    out = Path(args.output) if args.output else src.parent / "report.html"
+    if record.get("kind") in _REGRESSION_KINDS:
+        path = _regression_report(record, out, src)
+        print(f"report written to {path}", file=sys.stderr)
+        return 0
     try:
         result = EstimationResult.from_dict(record)
     except (KeyError, TypeError, ValueError) as exc:
         raise DataFileError(f"{src}: result record is incomplete or malformed ({exc!r})") from None
-    out = Path(args.output) if args.output else src.parent / "report.html"
     path = write_run_report(record, out, result=result)
     print(f"report written to {path}", file=sys.stderr)
     return 0
+
+
+def _regression_report(record: dict, out: Path, src: Path) -> Path:
+    """The report of a ``coefficients`` or ``orthogonal`` record; the pipeline's smoothing
+    and clipping sections when the case file and its data are still there."""
+    from aerosid.estimation.coefficients import CoefficientsResult
+    from aerosid.estimation.orthogonal import OrthogonalFitResult
+    from aerosid.report.regression import pipeline_sections, write_regression_report
+
+    kind = {"CoefficientsResult": CoefficientsResult, "OrthogonalFitResult": OrthogonalFitResult}
+    try:
+        result = kind[record["kind"]].from_dict(record)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DataFileError(f"{src}: result record is incomplete or malformed ({exc!r})") from None
+    case = dict(record.get("case") or {})
+    sections = []
+    if case.get("file") and Path(case["file"]).is_file():
+        from aerosid.cases import load_case
+
+        try:
+            sections = pipeline_sections(load_case(case["file"]))
+        except AerosidError:      # the data moved: the report without those sections
+            sections = []
+    return write_regression_report(out, result, case=case, sections=sections)

@@ -188,6 +188,16 @@ class CoefficientsResult:
     def to_json(self, **kwargs) -> str:
         return json.dumps(self.to_dict(**kwargs))
 
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> CoefficientsResult:
+        """Rebuild from :meth:`to_dict` output: fits, notes and references (the stepwise
+        searches are not rebuilt; fitted values are NaN unless the series were kept)."""
+        if d.get("kind") != "CoefficientsResult":
+            raise EstimationError("from_dict: not a CoefficientsResult dictionary (kind field)")
+        return cls(fits={k: None if v is None else RegressionResult.from_dict(v)
+                         for k, v in d["fits"].items()},
+                   notes=d.get("notes", {}), references=d.get("references", {}))
+
 
 @dataclass(frozen=True, eq=False)
 class PreparedData:

@@ -264,6 +264,17 @@ class OrthogonalFitResult:
     def to_json(self, **kwargs) -> str:
         return json.dumps(self.to_dict(**kwargs))
 
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> OrthogonalFitResult:
+        """Rebuild from :meth:`to_dict` output (series NaN when they were dropped)."""
+        if d.get("kind") != "OrthogonalFitResult":
+            raise EstimationError("from_dict: not an OrthogonalFitResult dictionary (kind field)")
+        n = len(d.get("fitted", ())) or 1
+        kw = {k: d[k] for k in cls.__dataclass_fields__ if k in d}
+        for name in ("fitted", "residuals"):
+            kw.setdefault(name, np.full(n, np.nan))
+        return cls(**kw)
+
 
 def _check(x, z, max_orders, max_total_order, variables):
     x = np.asarray(x, dtype=np.float64)

@@ -296,7 +296,7 @@ def _coefficient_sections(result, dpi: int) -> list[str]:
     if notes:
         parts.append("<h2>Model-structure notes</h2>" + "".join(
             f"<p class='note'><b>{_e(c)}</b>: {_e(n)}</p>" for c, n in notes))
-    if any(f is not None for f in result.fits.values()):
+    if any(f is not None and np.isfinite(f.fitted).all() for f in result.fits.values()):
         parts.append("<h2>Figures</h2>" + _img(plot_coefficient_fits(result),
                      "Measured coefficients and the identified models (study figs. 10–15)",
                      "fits", dpi))
@@ -319,7 +319,7 @@ def _orthogonal_sections(result, dpi: int) -> list[str]:
           f" R² = {100 * result.r2:.3f} %, fit error s = {result.fit_error:.4g}; candidates "
           f"up to orders {list(result.max_orders)}, total order {result.max_total_order}."
           "</p>"]
-    if result.x is not None and result.x.shape[1] <= 2:
+    if result.x is not None and result.x.shape[1] <= 2 and np.isfinite(result.fitted).all():
         parts.append("<h2>Figures</h2>" + _img(plot_orthogonal_fit(result),
                      f"The model of {result.output} over the data", "orthogonal", dpi))
     return parts
