@@ -169,15 +169,12 @@ def _prepare(model, seed: int, noise: bool = True):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
-def test_other_seeds_deviations_beyond_3_std_are_explained(model, seed):
-    """Seeds 0 and 1 each have one term beyond 3 coloured std of truth (Cl phat -3.2,
-    CY dr -3.8), both with exactly the true model selected: no omitted-variable or
-    exclusion effect. The result's notes say so where it happens. A noise-free twin
-    of the same seed (same disturbances) separates the data preparation's bias from
-    the sensor noise: seed 0's Cl phat is mostly the bias of the differentiated rates
-    (the twin is off truth by > 1 std; the noisy estimate lies within 3 std of the
-    twin), seed 1's CY dr is noise alone (force coefficients need no differentiated
-    rates: the twin is exact)."""
+def test_other_seeds_within_3_std_or_explained(model, seed):
+    """Seeds 0 and 1 as seed 2: every selected term within 3 coloured std of its
+    expectation, except seed 1's CY dr (-3.8 std) with exactly the true model selected:
+    no omitted-variable or exclusion effect, and the result's notes say so where it
+    happens. A noise-free twin of the same seed (same disturbances) shows it is sensor
+    noise: force coefficients need no differentiated rates, the twin's estimate is exact."""
     from aerosid.estimation.regression import least_squares_data
 
     truth = true_terms()
@@ -194,14 +191,31 @@ def test_other_seeds_deviations_beyond_3_std_are_explained(model, seed):
                 assert set(fit.names) == set(truth[coef]), coef       # the true model
                 assert any(n.startswith(f"{name!r} = ") and "not a collinearity or "
                            "exclusion effect" in n for n in res.notes[coef]), (coef, name)
-    assert beyond == [{0: ("Cl", "phat"), 1: ("CY", "dr")}[seed]]
-    coef, name = beyond[0]
-    fit = res[coef]
-    twin = least_squares_data(clean, coef, [n for n in fit.names if n != "const"])
-    j = fit.names.index(name)
-    twin_off = (twin.estimates[j] - truth[coef][name]) / fit.std_colored[j]
-    paired = (fit.estimates[j] - twin.estimates[j]) / fit.std_colored[j]
-    if seed == 0:
-        assert twin_off < -1.0 and abs(paired) < 3.0
-    else:
-        assert abs(twin_off) < 0.05 and paired < -3.0
+    assert beyond == {0: [], 1: [("CY", "dr")]}[seed]
+    for coef, name in beyond:
+        fit = res[coef]
+        twin = least_squares_data(clean, coef, [n for n in fit.names if n != "const"])
+        j = fit.names.index(name)
+        assert abs(twin.estimates[j] - truth[coef][name]) < 0.05 * fit.std_colored[j]
+
+
+@pytest.mark.slow
+def test_simulating_on_the_sample_grid_biases_the_moment_coefficients(model):
+    """Inputs held linear between 50 Hz samples low-pass the surfaces that drive the
+    moments (sinc^2(f dt)); the moment coefficients from Fourier-differentiated rates
+    then miss the truth by ~0.25 % on noise-free data. Integrating 4 times finer, as
+    simulate_glider does by default, removes it (< 0.05 %)."""
+    from aerosid.estimation.regression import least_squares_data
+
+    truth = true_terms()["Cl"]
+    errors = {}
+    for oversample in (1, 4):
+        g = model.metadata["geometry"]
+        data = simulate_glider(seed=100, model=model, noise=False, oversample=oversample)
+        prep = prepare_equation_error_data(
+            data, mass=g.mass, inertia=Inertia(g.Ixx, g.Iyy, g.Izz, g.Ixz), sarea=g.S,
+            span=g.b, chord=g.cbar, cutoff_hz=6.0, endpoint_cutoff_hz=None)
+        fit = least_squares_data(prep.data.slice(5.0, 145.0), "Cl",
+                                 [t for t in truth if t != "const"])
+        errors[oversample] = abs(fit["phat"] / truth["phat"] - 1)
+    assert errors[1] > 1.5e-3 and errors[4] < 5e-4, errors

@@ -301,6 +301,7 @@ def simulate_glider(
     disturbance: float = 0.004,
     model: Model | None = None,
     noise: bool = True,
+    oversample: int = 4,
 ) -> FlightData:
     """A seeded glide under the AFCS with attitude-command doublets (study's fig. 2).
 
@@ -318,6 +319,14 @@ def simulate_glider(
         A :func:`glider` model (default: ``glider()``).
     noise : bool
         Add white sensor noise (:data:`SENSOR_NOISE`).
+    oversample : int
+        The flight is integrated at ``oversample * rate_hz`` and sampled at ``rate_hz``,
+        as sensors sample continuous physics. Integrating on the sample grid itself
+        (``oversample=1``) holds the inputs linear between samples, which low-passes the
+        surface deflections that drive the moments by sinc²(f Δt) (0.3 % at 1.5 Hz and
+        50 Hz): the moment coefficients of Fourier-differentiated rates are then biased
+        by up to about one standard error against the sampled surfaces (forces,
+        algebraic at the samples, are not); 4 makes that 16 times smaller.
 
     Returns
     -------
@@ -326,24 +335,31 @@ def simulate_glider(
         mach, qbar, h (SI units, rad); ``metadata['truth']`` holds
         :func:`true_terms`, ``metadata['geometry']`` the geometry.
     """
+    from scipy.interpolate import CubicSpline
+
     from aerosid.models.simulate import simulate
 
     model = model or glider()
+    if int(oversample) != oversample or oversample < 1:
+        raise ModelError(f"simulate_glider: oversample must be a positive integer, got "
+                         f"{oversample!r}")
     rng = np.random.default_rng(seed)
     t = np.arange(round(duration * rate_hz) + 1) / rate_hz
+    fine = np.arange((t.size - 1) * int(oversample) + 1) / (rate_hz * oversample)
     th0 = float(model.metadata["theta_trim"])
     # attitude-command doublets: pitch in the first part, roll later, as separate test runs
     # (the AFCS shapes its commands: 0.8 Hz low-pass, so the surfaces move smoothly)
-    bc, ac = signal.butter(2, 0.8, fs=rate_hz)
+    bc, ac = signal.butter(2, 0.8, fs=rate_hz * oversample)
     theta_cmd = th0 + signal.filtfilt(bc, ac, _doublets(
-        t, np.arange(10.0, duration - 10, 30.0), np.radians(1.5), 1.5))
-    phi_cmd = signal.filtfilt(bc, ac, _doublets(t, np.arange(25.0, duration - 10, 30.0),
+        fine, np.arange(10.0, duration - 10, 30.0), np.radians(1.5), 1.5))
+    phi_cmd = signal.filtfilt(bc, ac, _doublets(fine, np.arange(25.0, duration - 10, 30.0),
                                                 np.radians(4.0), 2.0))
     b, a = signal.butter(4, [0.1, 1.5], btype="band", fs=rate_hz)
     dist = signal.filtfilt(b, a, rng.standard_normal((t.size, 3)), axis=0)
     dist *= disturbance / dist.std(axis=0)
-    u = np.column_stack([theta_cmd, phi_cmd, dist])
-    _, y = simulate(model, t, u, x0=model.metadata["x0"])
+    u = np.column_stack([theta_cmd, phi_cmd, CubicSpline(t, dist, axis=0)(fine)])
+    _, y = simulate(model, fine, u, x0=model.metadata["x0"])
+    y = np.asarray(y)[:: int(oversample)]
     if not np.isfinite(y).all():
         raise ModelError("simulate_glider: the simulation diverged")
     if noise:
