@@ -471,8 +471,8 @@ def _shift_notes(data, fit: RegressionResult, reference: Mapping[str, float],
                    if omitted else "no reference term is left out")
             out.append(head + why + ", so it is not a collinearity or exclusion effect; what "
                        "remains is a bias of the data preparation (moment coefficients use "
-                       "differentiated rates), a coloured-residual std that is small on short "
-                       f"clipped portions, or chance (P(|z| > {k:g}) = "
+                       "differentiated rates), a standard error smaller than the actual "
+                       f"scatter, or chance (P(|z| > {k:g}) = "
                        f"{100 * math.erfc(k / math.sqrt(2)):.2g} % per term, with "
                        f"{len(fit.names)} terms here)")
     return tuple(out)
