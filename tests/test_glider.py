@@ -20,7 +20,11 @@ import pytest
 
 from aerosid import FlightData
 from aerosid.errors import OptionError
-from aerosid.estimation.coefficients import prepare_equation_error_data, regress_coefficients
+from aerosid.estimation.coefficients import (
+    expected_estimates,
+    prepare_equation_error_data,
+    regress_coefficients,
+)
 from aerosid.estimation.collinearity import collinearity_diagnostics
 from aerosid.estimation.inflight import Inertia
 from aerosid.estimation.regressors import RegressorPool
@@ -85,19 +89,6 @@ def test_clipping_boosts_the_power_and_collinearity_is_diagnosed(prepared):
     assert d_clip.condition_number < 10
 
 
-def _expected(fit, data, truth: dict[str, float]) -> np.ndarray:
-    """E[theta_hat] of least squares on the selected terms: truth + omitted-variable shift."""
-    names = list(fit.names)
-    X = RegressorPool.from_names(names).matrix(data)
-    omitted = {t: v for t, v in truth.items() if t not in names and v != 0}
-    base = np.array([truth.get(n, 0.0) for n in names])
-    if not omitted:
-        return base
-    Xo = RegressorPool.from_names(list(omitted)).matrix(data)
-    shift = np.linalg.lstsq(X, Xo @ np.array(list(omitted.values())), rcond=None)[0]
-    return base + shift
-
-
 @pytest.mark.slow
 def test_every_selected_term_within_3_std_of_its_expectation(prepared, result):
     truth = prepared.data.metadata["truth"]
@@ -105,7 +96,7 @@ def test_every_selected_term_within_3_std_of_its_expectation(prepared, result):
     for coef in COEFFICIENTS:
         fit = result[coef]
         assert fit is not None, coef
-        expected = _expected(fit, segments, truth[coef])
+        expected = expected_estimates(segments, fit, truth[coef])
         z = np.abs(fit.estimates - expected) / fit.std_colored
         assert np.all(z < 3.0), (coef, dict(zip(fit.names, np.round(z, 2), strict=True)))
 
@@ -164,3 +155,67 @@ def test_regress_coefficients_front_door():
         regress_coefficients(d, {"CL": {"terms": ["alpha"], "f_in": 4.0}})
     with pytest.raises(OptionError, match="unknown default"):
         regress_coefficients(d, {"CL": {"terms": ["alpha"]}}, defaults={"f_inn": 4.0})
+
+
+def _prepare(model, seed: int, noise: bool = True):
+    g = model.metadata["geometry"]
+    data = simulate_glider(seed=seed, model=model, noise=noise)
+    return list(prepare_equation_error_data(
+        data, mass=g.mass, inertia=Inertia(g.Ixx, g.Iyy, g.Izz, g.Ixz), sarea=g.S, span=g.b,
+        chord=g.cbar, cutoff_hz=6.0, endpoint_cutoff_hz=None, rate_hz=12.0,
+        clip_channels=("phat", "qhat", "rhat", "alpha", "beta"),
+        clip_options={"threshold": 1.0, "window": 3.0}).segments)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
+def test_other_seeds_within_3_std_or_explained(model, seed):
+    """Seeds 0 and 1 as seed 2: every selected term within 3 coloured std of its
+    expectation, except seed 1's CY dr (-3.8 std) with exactly the true model selected:
+    no omitted-variable or exclusion effect, and the result's notes say so where it
+    happens. A noise-free twin of the same seed (same disturbances) shows it is sensor
+    noise: force coefficients need no differentiated rates, the twin's estimate is exact."""
+    from aerosid.estimation.regression import least_squares_data
+
+    truth = true_terms()
+    noisy, clean = _prepare(model, seed), _prepare(model, seed, noise=False)
+    res = regress_coefficients(noisy, {c: {"reference": truth[c]} for c in COEFFICIENTS},
+                               defaults=STUDY)
+    beyond = []
+    for coef in COEFFICIENTS:
+        fit = res[coef]
+        z = (fit.estimates - expected_estimates(noisy, fit, truth[coef])) / fit.std_colored
+        for name, zj in zip(fit.names, z, strict=True):
+            if abs(zj) > 3.0:
+                beyond.append((coef, name))
+                assert set(fit.names) == set(truth[coef]), coef       # the true model
+                assert any(n.startswith(f"{name!r} = ") and "not a collinearity or "
+                           "exclusion effect" in n for n in res.notes[coef]), (coef, name)
+    assert beyond == {0: [], 1: [("CY", "dr")]}[seed]
+    for coef, name in beyond:
+        fit = res[coef]
+        twin = least_squares_data(clean, coef, [n for n in fit.names if n != "const"])
+        j = fit.names.index(name)
+        assert abs(twin.estimates[j] - truth[coef][name]) < 0.05 * fit.std_colored[j]
+
+
+@pytest.mark.slow
+def test_simulating_on_the_sample_grid_biases_the_moment_coefficients(model):
+    """Inputs held linear between 50 Hz samples low-pass the surfaces that drive the
+    moments (sinc^2(f dt)); the moment coefficients from Fourier-differentiated rates
+    then miss the truth by ~0.25 % on noise-free data. Integrating 4 times finer, as
+    simulate_glider does by default, removes it (< 0.05 %)."""
+    from aerosid.estimation.regression import least_squares_data
+
+    truth = true_terms()["Cl"]
+    errors = {}
+    for oversample in (1, 4):
+        g = model.metadata["geometry"]
+        data = simulate_glider(seed=100, model=model, noise=False, oversample=oversample)
+        prep = prepare_equation_error_data(
+            data, mass=g.mass, inertia=Inertia(g.Ixx, g.Iyy, g.Izz, g.Ixz), sarea=g.S,
+            span=g.b, chord=g.cbar, cutoff_hz=6.0, endpoint_cutoff_hz=None)
+        fit = least_squares_data(prep.data.slice(5.0, 145.0), "Cl",
+                                 [t for t in truth if t != "const"])
+        errors[oversample] = abs(fit["phat"] / truth["phat"] - 1)
+    assert errors[1] > 1.5e-3 and errors[4] < 5e-4, errors

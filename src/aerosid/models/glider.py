@@ -62,6 +62,7 @@ from aerosid.models.model import Model
 
 __all__ = [
     "GLIDER_TRUTH",
+    "flight_record",
     "AttitudeHold",
     "GliderGeometry",
     "glider",
@@ -279,8 +280,8 @@ SENSOR_NOISE: Mapping[str, float] = MappingProxyType({
 })
 
 _UNITS = {"V": "m/s", "alpha": "rad", "beta": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
-          "phi": "rad", "theta": "rad", "psi": "rad", "ax": "m/s/s", "ay": "m/s/s",
-          "az": "m/s/s", "de": "rad", "da": "rad", "dr": "rad", "mach": "", "qbar": "Pa",
+          "phi": "rad", "theta": "rad", "psi": "rad", "ax": "m/s^2", "ay": "m/s^2",
+          "az": "m/s^2", "de": "rad", "da": "rad", "dr": "rad", "mach": "", "qbar": "Pa",
           "h": "m"}
 
 
@@ -300,6 +301,7 @@ def simulate_glider(
     disturbance: float = 0.004,
     model: Model | None = None,
     noise: bool = True,
+    oversample: int = 4,
 ) -> FlightData:
     """A seeded glide under the AFCS with attitude-command doublets (study's fig. 2).
 
@@ -317,6 +319,14 @@ def simulate_glider(
         A :func:`glider` model (default: ``glider()``).
     noise : bool
         Add white sensor noise (:data:`SENSOR_NOISE`).
+    oversample : int
+        The flight is integrated at ``oversample * rate_hz`` and sampled at ``rate_hz``,
+        as sensors sample continuous physics. Integrating on the sample grid itself
+        (``oversample=1``) holds the inputs linear between samples, which low-passes the
+        surface deflections that drive the moments by sinc²(f Δt) (0.3 % at 1.5 Hz and
+        50 Hz): the moment coefficients of Fourier-differentiated rates are then biased
+        by up to about one standard error against the sampled surfaces (forces,
+        algebraic at the samples, are not); 4 makes that 16 times smaller.
 
     Returns
     -------
@@ -325,24 +335,31 @@ def simulate_glider(
         mach, qbar, h (SI units, rad); ``metadata['truth']`` holds
         :func:`true_terms`, ``metadata['geometry']`` the geometry.
     """
+    from scipy.interpolate import CubicSpline
+
     from aerosid.models.simulate import simulate
 
     model = model or glider()
+    if int(oversample) != oversample or oversample < 1:
+        raise ModelError(f"simulate_glider: oversample must be a positive integer, got "
+                         f"{oversample!r}")
     rng = np.random.default_rng(seed)
     t = np.arange(round(duration * rate_hz) + 1) / rate_hz
+    fine = np.arange((t.size - 1) * int(oversample) + 1) / (rate_hz * oversample)
     th0 = float(model.metadata["theta_trim"])
     # attitude-command doublets: pitch in the first part, roll later, as separate test runs
     # (the AFCS shapes its commands: 0.8 Hz low-pass, so the surfaces move smoothly)
-    bc, ac = signal.butter(2, 0.8, fs=rate_hz)
+    bc, ac = signal.butter(2, 0.8, fs=rate_hz * oversample)
     theta_cmd = th0 + signal.filtfilt(bc, ac, _doublets(
-        t, np.arange(10.0, duration - 10, 30.0), np.radians(1.5), 1.5))
-    phi_cmd = signal.filtfilt(bc, ac, _doublets(t, np.arange(25.0, duration - 10, 30.0),
+        fine, np.arange(10.0, duration - 10, 30.0), np.radians(1.5), 1.5))
+    phi_cmd = signal.filtfilt(bc, ac, _doublets(fine, np.arange(25.0, duration - 10, 30.0),
                                                 np.radians(4.0), 2.0))
     b, a = signal.butter(4, [0.1, 1.5], btype="band", fs=rate_hz)
     dist = signal.filtfilt(b, a, rng.standard_normal((t.size, 3)), axis=0)
     dist *= disturbance / dist.std(axis=0)
-    u = np.column_stack([theta_cmd, phi_cmd, dist])
-    _, y = simulate(model, t, u, x0=model.metadata["x0"])
+    u = np.column_stack([theta_cmd, phi_cmd, CubicSpline(t, dist, axis=0)(fine)])
+    _, y = simulate(model, fine, u, x0=model.metadata["x0"])
+    y = np.asarray(y)[:: int(oversample)]
     if not np.isfinite(y).all():
         raise ModelError("simulate_glider: the simulation diverged")
     if noise:
@@ -354,3 +371,32 @@ def simulate_glider(
         metadata={"source": f"simulate_glider(seed={seed})",
                   "truth": true_terms(model.parameters), "geometry": model.metadata["geometry"],
                   "gravity": G0})
+
+
+#: channels of :func:`flight_record` besides the body velocities u, v, w
+_RECORD = ("p", "q", "r", "phi", "theta", "psi", "ax", "ay", "az", "de", "da", "dr", "h")
+
+
+def flight_record(data: FlightData) -> FlightData:
+    """A :func:`simulate_glider` record as an INS/GPS would give it: no air data.
+
+    V, α, β become the body velocities u = V cos α cos β, v = V sin β,
+    w = V sin α cos β [m/s]; Mach and q̄ are dropped (the study's chain computes
+    them: pipeline steps ``air_data`` and ``flow_conditions``).
+
+    Parameters
+    ----------
+    data : FlightData
+        From :func:`simulate_glider`.
+
+    Returns
+    -------
+    FlightData
+        Channels u, v, w, p, q, r, phi, theta, psi, ax, ay, az, de, da, dr, h.
+    """
+    V, a, b = (np.asarray(data[c]) for c in ("V", "alpha", "beta"))
+    body = {"u": V * np.cos(a) * np.cos(b), "v": V * np.sin(b), "w": V * np.sin(a) * np.cos(b)}
+    return FlightData.from_arrays(
+        data.time, {**body, **{c: np.asarray(data[c]) for c in _RECORD}},
+        units={**dict.fromkeys(body, "m/s"), **{c: _UNITS[c] for c in _RECORD}},
+        metadata={"source": data.metadata.get("source", "simulate_glider")})
