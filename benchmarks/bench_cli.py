@@ -3,12 +3,13 @@
 Run from the project root::
 
     .venv/bin/python benchmarks/bench_cli.py [--repeat 3] [--cases hfb320_output_error ...]
+        [--against OLD/src]
 
 For each ``examples/*.toml`` it runs, each in a fresh process with
 ``AEROSID_CACHE_DIR`` pointing at a new temporary folder:
 
-1. ``aerosid run CASE --no-report`` with the compilation cache empty,
-2. the same with the cache filled (by run 1),
+1. ``aerosid run CASE --no-report`` with the compilation cache empty (cold),
+2. the same with the cache filled by run 1 (cold, cache filled),
 3. ``aerosid run CASE`` (with the HTML report) with the cache filled,
 4. ``aerosid report result.json`` (rebuilding the report from the saved result),
 5. warm: the case run again inside one process after a first run (the estimate alone).
@@ -16,15 +17,23 @@ For each ``examples/*.toml`` it runs, each in a fresh process with
 CPU is user + system time of the child process (all its threads), wall the elapsed
 time; each entry is the median of ``--repeat`` runs (the cold one gets a new empty
 cache each time). It also times ``aerosid --help`` and a case file with a typo.
-The peers' CPU seconds are those of ``../shared/data/README.md`` (FVSysID and
-SIDPAC under single-threaded Octave), printed only as context: they were not
-measured here, so the ratio column is indicative. The last lines are the
-Markdown table of the README's "Benchmarks" section.
+
+Peers: with ``AEROSID_FVSYSID`` naming the FVSysID folder, FVSysID's ``ml_oem2`` on the
+HFB-320 case is run under single-threaded Octave in the same run (the driver of
+``bench_output_error.py``) and its CPU seconds stand in the table; the other peer numbers are
+those recorded in ``../shared/data/README.md`` (marked "rec."). The last lines are the
+Markdown table of the README's "Speed" section.
+
+``--against SRC`` times another aerosid source folder (an older checkout's ``src/``) case by
+case in the same run and compares the two trees' result.json: every number they share must
+agree to 1e-10 relative (the largest difference is printed; a larger one fails the run).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import resource
 import statistics
@@ -36,28 +45,28 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "data"
-#: peer CPU seconds from ../shared/data/README.md (None: not given there)
+#: peer CPU seconds recorded in ../shared/data/README.md
 PEER_CPU_S = {
     "hfb320_output_error": ("FVSysID", 26.0),
     "hfb320_filter_error": ("FVSysID", 79.0),
     "attas_short_period": ("FVSysID", 28.0),
     "dca_lon_compatibility": ("SIDPAC", 50.0),
 }
+#: largest relative difference allowed between the trees' reported numbers
+RTOL = 1e-10
+# keys of result.json that differ between runs by nature (none are estimates)
+_VOLATILE = {"elapsed", "elapsed_s", "file", "source", "generated"}
 
-# The warm run: one process runs the case twice and reports the second run's CPU/wall.
+# The warm run: one process runs the case, then again; prints the best repeat's CPU/wall.
 _WARM = """
 import sys, time
-from aerosid.io.case import load_case
-try:
-    from aerosid.cases import run_case
-except ImportError:
-    from aerosid.estimation.runner import run_case
+from aerosid.cases import load_case, run_case
 case = load_case(sys.argv[1])
-run_case(case, progress=False)
+run_case(case, progress=False, colored_bounds=False)
 best = None
 for _ in range(int(sys.argv[2])):
     c0, w0 = time.process_time(), time.perf_counter()
-    run_case(case, progress=False)
+    run_case(case, progress=False, colored_bounds=False)
     c, w = time.process_time() - c0, time.perf_counter() - w0
     best = (c, w) if best is None or w < best[1] else best
 print(f"{best[0]!r} {best[1]!r}")
@@ -85,9 +94,10 @@ def _median(pairs):
     return (statistics.median(p[0] for p in pairs), statistics.median(p[1] for p in pairs))
 
 
-def bench_case(case: Path, repeat: int, base_env: dict) -> dict:
-    """Medians of (CPU, wall) per scenario for one case file."""
+def bench_case(case: Path, repeat: int, base_env: dict) -> tuple[dict, dict]:
+    """Medians of (CPU, wall) per scenario for one case file, and its result.json record."""
     runs: dict[str, list] = {k: [] for k in ("cold", "cached", "report", "rebuild", "warm")}
+    record = {}
     for _ in range(repeat):
         with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
             env = dict(base_env, AEROSID_CACHE_DIR=cache)
@@ -96,6 +106,7 @@ def bench_case(case: Path, repeat: int, base_env: dict) -> dict:
             runs["cached"].append(_timed([*run, "--no-report"], env)[:2])
             runs["report"].append(_timed(run, env)[:2])
             result = Path(out) / "result.json"
+            record = json.loads(result.read_text()) if result.is_file() else {}
             if (Path(out) / "report.html").is_file():
                 runs["rebuild"].append(_timed(_aerosid("report", result, "-o",
                                                        Path(out) / "again.html"), env)[:2])
@@ -104,7 +115,38 @@ def bench_case(case: Path, repeat: int, base_env: dict) -> dict:
         _, _, proc = _timed([sys.executable, "-c", _WARM, str(case), str(max(repeat, 3))], env)
         cpu, wall = map(float, proc.stdout.split())
         runs["warm"].append((cpu, wall))
-    return {k: _median(v) if v else None for k, v in runs.items()}
+    return {k: _median(v) if v else None for k, v in runs.items()}, record
+
+
+def _numbers(tree, path=""):
+    """``path -> float`` of every number in a JSON tree (volatile keys left out)."""
+    if isinstance(tree, dict):
+        for k, v in tree.items():
+            if k not in _VOLATILE:
+                yield from _numbers(v, f"{path}/{k}")
+    elif isinstance(tree, list):
+        for i, v in enumerate(tree):
+            yield from _numbers(v, f"{path}[{i}]")
+    elif isinstance(tree, (int, float)) and not isinstance(tree, bool):
+        yield path, float(tree)
+
+
+def compare_records(a: dict, b: dict) -> tuple[int, float, str]:
+    """(numbers compared, largest relative difference, where) over the numbers both share.
+
+    The difference of a pair is ``|x - y| / max(|x|, |y|, 1e-300)``; values below 1e-300
+    in magnitude on both sides count as equal.
+    """
+    na, nb = dict(_numbers(a)), dict(_numbers(b))
+    worst, where, n = 0.0, "", 0
+    for key in na.keys() & nb.keys():
+        x, y = na[key], nb[key]
+        n += 1
+        scale = max(abs(x), abs(y))
+        rel = 0.0 if scale < 1e-300 else abs(x - y) / scale
+        if rel > worst or math.isnan(rel):
+            worst, where = rel, key
+    return n, worst, where
 
 
 def _fmt(pair) -> str:
@@ -125,17 +167,35 @@ def _startup(label: str, base_env: dict, repeat: int) -> None:
     print(f"[{label}] aerosid run CASE-WITH-TYPO     {_fmt(_median([t[:2] for t in typo]))}")
 
 
-def _row(label: str, base_env: dict, case: Path, repeat: int) -> str:
-    """Time one case with one source tree, print and return its Markdown table row."""
-    r = bench_case(case, repeat, base_env)
-    peer = PEER_CPU_S.get(case.stem)
-    ratio = f"{peer[1] / r['cached'][0]:.0f}× / {peer[1] / r['warm'][0]:.0f}×" if peer else "–"
-    row = (f"| `{case.stem}` | {_fmt(r['cold'])} | {_fmt(r['cached'])} | "
-           f"{_fmt(r['report'])} | {_fmt(r['rebuild'])} | "
-           f"{r['warm'][0] * 1e3:.0f} / {r['warm'][1] * 1e3:.0f} ms | "
-           f"{f'{peer[0]} {peer[1]:g}' if peer else '–'} | {ratio} |")
-    print(f"[{label}] {row}", flush=True)
-    return row
+def measured_peers() -> dict[str, tuple[str, float]]:
+    """Case name -> (peer, CPU s) of the peers run here (FVSysID ml_oem2 on HFB-320)."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from bench_output_error import DATA, PEER_CASE, PEER_DRIVER
+    from peers import run_octave
+
+    peer, why = run_octave("AEROSID_FVSYSID", {"mDefCase04.m": PEER_CASE,
+                                               "plots_TC04_oem_hfb.m": "function T = "
+                                               "plots_TC04_oem_hfb(T, varargin)\nend\n",
+                                               "driver.m": PEER_DRIVER}, "driver.m",
+                           env={"AEROSID_DATA": str(DATA)})
+    if peer is None:
+        print(f"peer FVSysID not run: {why}")
+        return {}
+    print(f"peer FVSysID ml_oem2 (octave-cli {peer.octave}) on HFB-320: "
+          f"{peer.values['cpu'][0]:.1f} s CPU ({peer.process_cpu_s:.1f} s for the process)")
+    return {"hfb320_output_error": ("FVSysID", peer.values["cpu"][0])}
+
+
+def _row(case: Path, r: dict, peers: dict) -> str:
+    """The Markdown table row of one case."""
+    measured = peers.get(case.stem)
+    peer = measured or PEER_CPU_S.get(case.stem)
+    ratio = (f"{peer[1] / r['cached'][0]:.0f}× / {peer[1] / r['warm'][0]:,.0f}×" if peer
+             else "–")
+    peer_text = f"{peer[0]} {peer[1]:.1f}{'' if measured else ' (rec.)'}" if peer else "–"
+    return (f"| `{case.stem}` | {_fmt(r['cold'])} | {_fmt(r['cached'])} | "
+            f"{_fmt(r['report'])} | {_fmt(r['rebuild'])} | "
+            f"{r['warm'][0] * 1e3:.0f} / {r['warm'][1] * 1e3:.0f} ms | {peer_text} | {ratio} |")
 
 
 def main() -> int:
@@ -144,7 +204,7 @@ def main() -> int:
     ap.add_argument("--cases", nargs="*", help="case names (default: every examples/*.toml)")
     ap.add_argument("--against", metavar="SRC",
                     help="another aerosid source folder (e.g. an older checkout's src/) timed "
-                         "in the same run, case by case, for before/after ratios")
+                         "in the same run, case by case, its results compared with these")
     args = ap.parse_args()
     if not SHARED.is_dir():
         print(f"skipped: {SHARED} not found (the example cases read the reference data)")
@@ -153,20 +213,35 @@ def main() -> int:
     if args.cases:
         cases = [c for c in cases if c.stem in args.cases]
     print(f"machine: {os.cpu_count()} CPUs; medians of {args.repeat} runs, CPU / wall [s]")
-    trees = [("this", dict(os.environ))]
+    trees = [("this", dict(os.environ, PYTHONPATH=str(ROOT / "src")))]
     if args.against:
         trees.append(("against", dict(os.environ, PYTHONPATH=str(Path(args.against).resolve()))))
     for label, env in trees:
         _startup(label, env, args.repeat)
+    peers = measured_peers() if any(c.stem in PEER_CPU_S for c in cases) else {}
     tables = {label: [] for label, _ in trees}
+    failed = []
     for case in cases:  # case by case, the trees alternating, so load changes hit both
+        records = {}
         for label, env in trees:
-            tables[label].append(_row(label, env, case, args.repeat))
+            r, records[label] = bench_case(case, args.repeat, env)
+            tables[label].append(_row(case, r, peers))
+            print(f"[{label}] {tables[label][-1]}", flush=True)
+        if args.against:
+            n, worst, where = compare_records(records["this"], records["against"])
+            verdict = "ok" if worst <= RTOL else "DIFFERENT"
+            print(f"  result.json: {n} shared numbers, largest relative difference "
+                  f"{worst:.2e} at {where or '–'} ({verdict})", flush=True)
+            if worst > RTOL or n == 0:
+                failed.append(case.stem)
     head = ("| case | `run --no-report`, empty cache | cache filled | with report, cached "
             "| `aerosid report` | warm estimate | peer CPU [s] | peer / aerosid CPU "
-            "(cached / warm) |\n|---|---|---|---|---|---|---|---|")
+            "(cache filled / warm) |\n|---|---|---|---|---|---|---|---|")
     for label, rows in tables.items():
         print(f"\n[{label}]\n{head}\n" + "\n".join(rows))
+    if failed:
+        print(f"\nresults differ beyond {RTOL:g} relative: {', '.join(failed)}")
+        return 1
     return 0
 
 

@@ -2,9 +2,11 @@
 
 ``aerosid run`` writes ``result.json`` (the result, its case summary and the
 predictions of any validation data) and, from it, ``report.html``; this command
-redoes the report from the JSON alone, without estimating again. The model is
-re-created from the case's ``[model] source`` when it can be (for the
-eigenvalue figure); otherwise the report says why that figure is missing.
+redoes the report from the JSON alone, without estimating again. The figures'
+eigenvalues, residual statistics and spectra are those the run stored in
+result.json (``figures``); for a result.json without them (``--no-report``, older
+versions) the model is re-created from the case's ``[model] source`` when it can
+be (for the eigenvalue figure); otherwise the report says why that figure is missing.
 """
 
 from __future__ import annotations
@@ -69,12 +71,13 @@ def write_run_report(record: dict, path, *, result=None, validation=None, model=
         validation = {k: EstimationResult.from_dict(v)
                       for k, v in (record.get("validation") or {}).items()}
     case = dict(record.get("case") or {})
-    if model is None:
+    figures = record.get("figures")  # written by `aerosid run` with its report
+    if model is None and figures is None:
         model = model_of(case)
     return write_report(path, result, case=case, model=model, validation=validation,
                         reference=record.get("reference"),
                         corrected=colored_bounds_of(record), stages=record.get("stages"),
-                        estimates=record.get("estimates"))
+                        estimates=record.get("estimates"), figures=figures)
 
 
 def colored_bounds_of(record: dict):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-_BULKY = ("maneuvers", "parameter_history", "covariance", "validation", "stages")
+_BULKY = ("maneuvers", "parameter_history", "covariance", "validation", "stages", "figures")
 
 
 #: --units -> (angles, system) of the console tables
@@ -73,10 +73,15 @@ def run(args) -> int:
               file=sys.stderr)
     elif not args.no_report:
         from aerosid.cli.report import write_run_report
+        from aerosid.estimation.results import jsonable
+        from aerosid.report.html import figure_data
+
+        # stored, so that `aerosid report` redraws the figures without the model or JAX
+        record["figures"] = jsonable(figure_data(result, outcome.model))
 
         def report(path):
             return write_run_report(record, path, result=result,
-                                    validation=outcome.validation, model=outcome.model)
+                                    validation=outcome.validation)
 
     written = write_outputs(out_dir, record, report=report)
     if "report.html" in written:

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import NullLocator
+from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
 
 from aerosid.data import FlightData
 from aerosid.io.results import write_bytes
@@ -85,8 +85,30 @@ def _title(ax, text: str, fontsize: float) -> None:
 
 def _log_y(ax) -> None:
     """A logarithmic y axis with decade ticks only (no minor ticks: they cost more to draw
-    than the rest of the panel)."""
+    than the rest of the panel), labelled 10⁻³ in plain text (no mathtext parsing)."""
     ax.yaxis.set_minor_locator(NullLocator())
+    ax.yaxis.set_major_formatter(FuncFormatter(_decade))
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _decade(value: float, _pos=None) -> str:
+    """``10ⁿ`` for a power of ten (other values: ``%g``)."""
+    if value <= 0:
+        return ""
+    e = math.log10(value)
+    return f"10{str(round(e)).translate(_SUPERSCRIPT)}" if abs(e - round(e)) < 1e-9 \
+        else f"{value:g}"
+
+
+def _small_ticks(ax) -> None:
+    """7-pt tick labels, at most 6 ticks along x and 4 along a linear y axis: every tick
+    is a set of lines and texts, and building them is most of a panel's drawing time."""
+    ax.tick_params(labelsize=7)
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
+    if ax.get_yscale() == "linear":
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
 
 
 def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: int = 4,
@@ -223,7 +245,7 @@ def plot_time_histories(result, *, units=None, max_maneuvers: int = 3, title: st
     for r, n in enumerate(names):
         axes[r, 0].set_ylabel(_label(n, units), fontsize=8)
     for ax in axes.flat:
-        ax.tick_params(labelsize=7)
+        _small_ticks(ax)
         ax.grid(True, lw=0.3)
     if result.outputs:
         axes[0, 0].legend(fontsize=7, loc="best")
@@ -232,34 +254,56 @@ def plot_time_histories(result, *, units=None, max_maneuvers: int = 3, title: st
     return fig
 
 
-def plot_residuals(result, *, units=None, max_lag: int | None = None) -> Figure:
-    """Residual time histories (left) and their autocorrelation with the 95 % band (right)."""
+def residual_statistics(result, *, max_lag: int | None = None) -> dict:
+    """Whiteness statistics of maneuver 1's residuals, per output (JSON-ready).
+
+    Returns
+    -------
+    dict
+        ``{"band": b, "outputs": {name: {"rho": [...], "pvalue": p}}}``: the
+        autocorrelation at lags 0 … L (L = ``max_lag`` or min(50, n/5)), the 95 %
+        white-noise band ±b and the Ljung–Box p-value over min(20, L) lags.
+    """
     from aerosid.validation.residuals import autocorrelation, ljung_box, whiteness_band
 
+    E = result.maneuvers[0].residuals
+    n = E.shape[0]
+    lag = max_lag if max_lag is not None else max(1, min(50, n // 5))
+    return {"band": float(whiteness_band(n)),
+            "outputs": {o: {"rho": autocorrelation(E[:, i], lag).tolist(),
+                            "pvalue": float(ljung_box(E[:, i], min(20, lag)).pvalue)}
+                        for i, o in enumerate(result.outputs)}}
+
+
+def plot_residuals(result, *, units=None, max_lag: int | None = None,
+                   statistics: dict | None = None) -> Figure:
+    """Residual time histories (left) and their autocorrelation with the 95 % band (right).
+
+    ``statistics`` (from :func:`residual_statistics`, e.g. as stored in result.json)
+    saves recomputing them.
+    """
+    stats = statistics or residual_statistics(result, max_lag=max_lag)
     ny = max(len(result.outputs), 1)
     fig = _panel_figure(10.5, 1.4 * ny + 1.0, hspace=0.45)
     axes = fig.subplots(ny, 2, sharex="col", squeeze=False,
                         gridspec_kw={"width_ratios": [2.2, 1]})
-    E = [m.residuals for m in result.maneuvers]
-    n = E[0].shape[0]
-    lag = max_lag if max_lag is not None else max(1, min(50, n // 5))
+    band = stats["band"]
     for i, o in enumerate(result.outputs):
         s, _ = display_unit(o, units)
         for m in result.maneuvers:
             axes[i, 0].plot(m.time, s * m.residuals[:, i], lw=0.7)
         axes[i, 0].set_ylabel(_label(o, units), fontsize=8)
-        rho = autocorrelation(E[0][:, i], lag)
-        band = whiteness_band(n)
+        rho = np.asarray(stats["outputs"][o]["rho"], dtype=float)
         ax = axes[i, 1]
         ax.vlines(np.arange(rho.size), 0, rho, lw=1.0)
         ax.axhspan(-band, band, color="tab:green", alpha=0.15, lw=0)
-        lb = ljung_box(E[0][:, i], min(20, lag))
-        _title(ax, f"Ljung–Box p = {lb.pvalue:.2g}", fontsize=7)
+        pvalue = stats["outputs"][o]["pvalue"]
+        _title(ax, f"Ljung–Box p = {math.nan if pvalue is None else pvalue:.2g}", fontsize=7)
         ax.set_ylim(-1.05, 1.05)
     axes[-1, 0].set_xlabel("time [s]", fontsize=8)
     axes[-1, 1].set_xlabel("lag [samples] (maneuver 1)", fontsize=8)
     for ax in axes.flat:
-        ax.tick_params(labelsize=7)
+        _small_ticks(ax)
         ax.grid(True, lw=0.3)
     fig.suptitle("residuals z − y and their autocorrelation (band: 95 % white noise)",
                  fontsize=10)
@@ -357,7 +401,7 @@ def plot_convergence(result) -> Figure:
     a2.set_ylabel("max |Δθ/θ|", fontsize=8)
     _title(a2, "relative parameter change", fontsize=9)
     for ax in (a1, a2):
-        ax.tick_params(labelsize=7)
+        _small_ticks(ax)
         ax.grid(True, lw=0.3)
     return fig
 
@@ -388,11 +432,44 @@ def plot_eigenvalues(eigenvalues, *, title: str = "eigenvalues of the identified
     return fig
 
 
-def plot_spectra(result, *, units=None) -> Figure:
-    """Welch PSDs of the inputs and of the measured and model outputs (maneuver 1)."""
+def result_spectra(result, *, units=None) -> dict:
+    """Welch PSDs of maneuver 1's signals in display units (JSON-ready).
+
+    Returns
+    -------
+    dict
+        name -> ``{"frequency": [...], "input": [...]}`` for an input,
+        ``{"frequency", "measured", "model"}`` for an output [unit²/Hz].
+    """
     from aerosid.preprocess.spectra import psd
 
     m = result.maneuvers[0]
+    out = {}
+    for k, name in enumerate(result.inputs):
+        s, _ = display_unit(name, units)
+        sp = psd(m.time, s * m.inputs[:, k])
+        out[name] = {"frequency": sp.frequency.tolist(), "input": sp.density.tolist()}
+    for i, name in enumerate(result.outputs):
+        s, _ = display_unit(name, units)
+        sp = psd(m.time, s * m.measured[:, i])
+        model = psd(m.time, s * m.simulated[:, i])
+        out[name] = {"frequency": sp.frequency.tolist(), "measured": sp.density.tolist(),
+                     "model": model.density.tolist()}
+    return out
+
+
+#: line style of each kind of spectrum: label -> (colour, line style)
+_SPECTRUM_STYLE = {"input": ("tab:blue", "-"), "measured": ("0.25", "-"),
+                   "model": ("tab:red", "--")}
+
+
+def plot_spectra(result, *, units=None, spectra: dict | None = None) -> Figure:
+    """Welch PSDs of the inputs and of the measured and model outputs (maneuver 1).
+
+    ``spectra`` (from :func:`result_spectra`, e.g. as stored in result.json) saves
+    recomputing them.
+    """
+    spectra = spectra or result_spectra(result, units=units)
     names = list(result.inputs) + list(result.outputs)
     n = max(len(names), 1)
     ncols = 2 if n > 3 else 1
@@ -405,19 +482,14 @@ def plot_spectra(result, *, units=None) -> Figure:
             ax.set_visible(False)
             continue
         name = names[k]
-        s, u = display_unit(name, units)
-        if k < len(result.inputs):
-            sp = psd(m.time, s * m.inputs[:, k])
-            ax.semilogy(sp.frequency, sp.density, lw=0.9, color="tab:blue", label="input")
-        else:
-            i = k - len(result.inputs)
-            sp = psd(m.time, s * m.measured[:, i])
-            ax.semilogy(sp.frequency, sp.density, lw=0.9, color="0.25", label="measured")
-            sp = psd(m.time, s * m.simulated[:, i])
-            ax.semilogy(sp.frequency, sp.density, lw=0.9, color="tab:red", ls="--",
-                        label="model")
+        _, u = display_unit(name, units)
+        curves = spectra[name]
+        for label, (color, ls) in _SPECTRUM_STYLE.items():
+            if label in curves:
+                ax.semilogy(curves["frequency"], curves[label], lw=0.9, color=color, ls=ls,
+                            label=label)
         ax.set_ylabel(f"{name} [{u}²/Hz]" if u else f"{name} [1/Hz]", fontsize=7)
-        ax.tick_params(labelsize=7)
+        _small_ticks(ax)
         _log_y(ax)
         ax.grid(True, lw=0.3)
         ax.legend(fontsize=6, loc="upper right")

@@ -26,8 +26,8 @@ from aerosid.estimation.results import table_notes
 from aerosid.validation.metrics import result_metrics
 from aerosid.validation.prediction import metrics_table
 
-__all__ = ["WARN_STD_PERCENT", "eigenvalues", "render_report", "report_warnings",
-           "write_report"]
+__all__ = ["WARN_STD_PERCENT", "eigenvalues", "figure_data", "render_report",
+           "report_warnings", "write_report"]
 
 #: relative standard deviation [%] above which a parameter is flagged
 WARN_STD_PERCENT = 50.0
@@ -132,7 +132,29 @@ def _img(fig, caption: str, key: str, dpi: int) -> str:
             "</figure>")
 
 
-def _figures(result, model, reference, validation, dpi, notes):
+def figure_data(result, model=None) -> dict:
+    """What the figures compute beyond the result itself, JSON-ready (for result.json).
+
+    ``aerosid run`` stores it so that ``aerosid report`` draws the figures without
+    the model, JAX or the spectral and statistical routines: the eigenvalues (or
+    why they are missing) and their caption (:func:`eigenvalues`), the residual
+    statistics (:func:`~aerosid.report.figures.residual_statistics`) and the spectra
+    of maneuver 1 (:func:`~aerosid.report.figures.result_spectra`, or why not).
+    """
+    from aerosid.report import figures as F
+
+    lam, caption = eigenvalues(model, result)
+    data = {"eigenvalues": None if lam is None else {"real": np.real(lam).tolist(),
+                                                      "imag": np.imag(lam).tolist()},
+            "eigenvalue_caption": caption, "residuals": F.residual_statistics(result)}
+    try:
+        data["spectra"] = F.result_spectra(result)
+    except Exception as exc:  # non-uniform sampling: say so instead of failing the report
+        data["spectra"], data["spectra_note"] = None, f"spectra not shown: {exc}"
+    return data
+
+
+def _figures(result, data, reference, validation, dpi, notes):
     from aerosid.report import figures as F
 
     out = [_img(F.plot_time_histories(result), "Measured (black) and model (red dashed) "
@@ -140,8 +162,8 @@ def _figures(result, model, reference, validation, dpi, notes):
     for k, (label, v) in enumerate((validation or {}).items()):
         out.append(_img(F.plot_time_histories(v, title=f"validation: {label}"),
                         f"Validation ({label}): measured and predicted outputs", f"val{k}", dpi))
-    out.append(_img(F.plot_residuals(result), "Residuals and their autocorrelation", "res",
-                    dpi))
+    out.append(_img(F.plot_residuals(result, statistics=data["residuals"]),
+                    "Residuals and their autocorrelation", "res", dpi))
     if result.free_names:
         out.append(_img(F.plot_correlation(result), "Correlation matrix of the estimates",
                         "corr", dpi))
@@ -150,16 +172,17 @@ def _figures(result, model, reference, validation, dpi, notes):
                                                      else ""), "est", dpi))
     out.append(_img(F.plot_convergence(result), "Cost and parameter-change history", "conv",
                     dpi))
-    lam, caption = eigenvalues(model, result)
+    lam, caption = data["eigenvalues"], data["eigenvalue_caption"]
     if lam is None:
         notes.append(caption)
     else:
+        lam = np.asarray(lam["real"]) + 1j * np.asarray(lam["imag"])
         out.append(_img(F.plot_eigenvalues(lam), caption, "eig", dpi))
-    try:
-        out.append(_img(F.plot_spectra(result), "Input and output spectra (maneuver 1)",
-                        "spec", dpi))
-    except Exception as exc:  # non-uniform sampling: say so instead of failing the report
-        notes.append(f"spectra not shown: {exc}")
+    if data.get("spectra") is None:
+        notes.append(data.get("spectra_note", "spectra not shown"))
+    else:
+        out.append(_img(F.plot_spectra(result, spectra=data["spectra"]),
+                        "Input and output spectra (maneuver 1)", "spec", dpi))
     return "\n".join(out)
 
 
@@ -234,7 +257,8 @@ def _stages_html(stages, estimates) -> str:
 def render_report(result, *, case: Mapping | None = None, model=None,
                   validation: Mapping | None = None, reference: Mapping | None = None,
                   corrected=None, title: str | None = None, dpi: int = 80,
-                  stages=None, estimates: Mapping | None = None) -> str:
+                  stages=None, estimates: Mapping | None = None,
+                  figures: Mapping | None = None) -> str:
     """The self-contained HTML report of ``result``.
 
     Parameters
@@ -258,6 +282,9 @@ def render_report(result, *, case: Mapping | None = None, model=None,
         The ``stages`` records of a staged run (result.json): one section each.
     estimates : mapping, optional
         The final parameter table of a staged run (name -> value, std, stage).
+    figures : mapping, optional
+        :func:`figure_data` of ``result`` (as stored in result.json); computed from
+        ``result`` and ``model`` when not given.
 
     Returns
     -------
@@ -269,7 +296,8 @@ def render_report(result, *, case: Mapping | None = None, model=None,
     case = dict(case or {})
     name = title or case.get("name") or f"{result.method} — {result.model}"
     notes: list[str] = []
-    figures = _figures(result, model, reference, validation, dpi, notes)
+    figure_html = _figures(result, figures or figure_data(result, model), reference,
+                           validation, dpi, notes)
     warnings = report_warnings(result, validation=validation)
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
              f"<meta name='viewport' content='width=device-width, initial-scale=1'>"
@@ -318,7 +346,7 @@ def render_report(result, *, case: Mapping | None = None, model=None,
                  "inequality coefficient (0 perfect, &lt; 0.3 adequate); residual RMS and "
                  "bias in SI units.</p>")
     parts.append("<h2>Figures</h2><p class='note'>angles, rates and control deflections in "
-                 "degrees.</p>" + figures)
+                 "degrees.</p>" + figure_html)
     if notes:
         parts.append("<h2>Notes</h2>" + "".join(f"<p class='note'>{_e(n)}</p>" for n in notes))
     stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")

@@ -56,8 +56,6 @@ from typing import Any
 import numpy as np
 
 from aerosid.errors import EstimationError
-from aerosid.estimation.regression import convolve_columns
-from aerosid.validation.residuals import ljung_box
 
 __all__ = [
     "CorrectedBounds",
@@ -124,6 +122,9 @@ def cross_correlation(residuals, *, unbiased: bool = True) -> np.ndarray:
 
 def _double_sum(G: np.ndarray, r: np.ndarray, max_lag: int, symmetry: str) -> np.ndarray:
     """Σ_i Σ_j G_iᵀ R_vv(i − j) G_j for one maneuver; G (N, m, p), r (N, m, m)."""
+    # imported here: reading stored bounds (CorrectedBounds.from_dict) needs no SciPy
+    from aerosid.estimation.regression import convolve_columns
+
     n, m, p = G.shape
     out = np.zeros((p, p))
     L = min(max_lag, n - 1)
@@ -327,6 +328,8 @@ def corrected_bounds(result, model, data, *, max_lag: int | None = None,
     order = [names.index(n) for n in result.free_names]
     cov = cov[np.ix_(order, order)]
     conv = conv[np.ix_(order, order)]
+    from aerosid.validation.residuals import ljung_box
+
     residuals = np.concatenate([m.residuals for m in result.maneuvers])
     tests = ljung_box(residuals)
     tests = tests if isinstance(tests, list) else [tests]
