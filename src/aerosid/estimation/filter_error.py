@@ -80,14 +80,17 @@ Airship study (Lotte), ch. 4.3–4.5.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
 import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
-from scipy import stats
+from scipy import special
 
 from aerosid.errors import EstimationError, OptionError, ProcessNoiseWarning
 from aerosid.estimation.kalman import FORMS, discrete_noise, steady_state_gain
@@ -231,8 +234,33 @@ class FilterKernels:
     def __init__(self, model, layout: Layout, cells, *, form: str, gain: str):
         self.model, self.layout, self.cells = model, layout, tuple(cells)
         self.form, self.gain = form, gain
-        self.evaluate = jax.jit(self._evaluate)
-        self._info = jax.jit(self._information, static_argnames=("positions",))
+        self._compiled: dict = {}
+
+    def _kernel(self, name: str, fn, args, static: tuple = ()):
+        """The compiled ``fn`` for these argument shapes (and static values).
+
+        When JAX's persistent compilation cache is on (``aerosid run``), the traced
+        kernel is also kept there as a serialised :mod:`jax.export` module, keyed
+        on the model's structure (:func:`_structure_key`): a later process loads it
+        instead of tracing the differentiated filter again, and its compilation
+        comes from the same cache. The module is the one ``jax.jit`` would compile,
+        so the numbers are the same.
+        """
+        key = (name, static, tuple((a.shape, str(a.dtype)) for a in args))
+        kern = self._compiled.get(key)
+        if kern is None:
+            kern = self._compiled[key] = _exported_or_jit(self, name, fn, args, static)
+        return kern
+
+    def evaluate(self, ext, t, u, z, R):
+        """Innovations (N, ny), gain K, linearised C and P, diag(KC) (compiled)."""
+        args = tuple(jnp.asarray(a, dtype=jnp.float64) for a in (ext, t, u, z, R))
+        return self._kernel("evaluate", self._evaluate, args)(*args)
+
+    def _info(self, sub, ext, t, u, z, R, *, positions):
+        args = tuple(jnp.asarray(a, dtype=jnp.float64) for a in (sub, ext, t, u, z, R))
+        fn = functools.partial(self._information, positions=positions)
+        return self._kernel("information", fn, args, positions)(*args)
 
     def _split(self, ext):
         lay, n = self.layout, self.model.n_states
@@ -317,11 +345,73 @@ class FilterKernels:
 
     def information(self, sub, ext, t, u, z, R, positions):
         """Innovations, information matrix, gradient (of −½Σeᵀ R⁻¹ e), diag(KC), its Jacobian."""
-        return self._info(jnp.asarray(sub, dtype=jnp.float64), ext, t, u, z, R,
-                          positions=tuple(int(i) for i in positions))
+        return self._info(sub, ext, t, u, z, R, positions=tuple(int(i) for i in positions))
 
 
 _KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: the modules whose code the filter kernels trace (their source is part of the export key)
+_TRACED_MODULES = ("aerosid.estimation.filter_error", "aerosid.estimation.kalman",
+                   "aerosid.models.simulate")
+
+
+def _structure_key(kern: FilterKernels, name: str, args, static) -> str:
+    """A digest of everything a traced filter kernel depends on.
+
+    The model enters through the jaxpr of one evaluation of its ``f`` and ``h``
+    (its equations, with the values of every array constant they close over),
+    the rest through the layout, F structure, form and gain, the argument shapes,
+    the static arguments, the JAX, jaxlib and aerosid versions, the backend and
+    the source of the modules that trace the kernel.
+    """
+    import hashlib
+    import importlib
+
+    import jaxlib
+
+    from aerosid import __version__
+
+    model = kern.model
+    ext, t, u = args[-5:-2]  # the kernels' arguments end with (ext, t, u, z, R)
+
+    def one_step(ext, t, u):
+        p, x0, _, _ = kern._split(ext)
+        return model.f(t[0], x0, u[0], p), model.h(t[0], x0, u[0], p)
+
+    closed = jax.make_jaxpr(one_step)(ext, t, u)
+    digest = hashlib.sha256()
+    for part in (name, repr(static), repr([(a.shape, str(a.dtype)) for a in args]),
+                 repr(kern.layout), repr(kern.cells), kern.form, kern.gain, jax.__version__,
+                 jaxlib.__version__, __version__, jax.default_backend(), str(closed.jaxpr)):
+        digest.update(part.encode() + b"\0")
+    for const in closed.consts:
+        digest.update(np.asarray(const).tobytes() + b"\0")
+    for module in _TRACED_MODULES:
+        digest.update(Path(importlib.import_module(module).__file__).read_bytes())
+    return digest.hexdigest()
+
+
+def _exported_or_jit(kern: FilterKernels, name: str, fn, args, static):
+    """``jax.jit(fn)``, through a stored :mod:`jax.export` module when the cache is on."""
+    folder = jax.config.jax_compilation_cache_dir
+    if not folder:
+        return jax.jit(fn)
+    path = Path(folder) / "aerosid-export" / f"filter-{_structure_key(kern, name, args, static)}"
+    try:
+        exported = jax.export.deserialize(bytearray(path.read_bytes()))
+    except (OSError, ValueError):
+        exported = None
+    if exported is None:
+        try:
+            exported = jax.export.export(jax.jit(fn))(*args)
+            blob = exported.serialize()
+        except Exception:  # flatbuffers missing, or a kernel JAX cannot export: plain jit
+            return jax.jit(fn)
+        from aerosid.io.results import write_bytes
+
+        with contextlib.suppress(OSError):  # an unwritable cache only costs the next run
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_bytes(path, bytes(blob))
+    return jax.jit(exported.call)
 
 
 def get_kernels(model, layout: Layout, cells, *, form: str = "continuous",
@@ -427,7 +517,7 @@ def innovation_whiteness(innovations, *, max_lag: int = 20) -> dict:
     Q = N * (N + 2) * np.sum(rho**2 / (N - np.arange(1, L + 1)), axis=1)
     return {"autocorrelation": rho, "band": band,
             "inside_band": np.mean(np.abs(rho) <= band, axis=1),
-            "ljung_box": Q, "p_value": stats.chi2.sf(Q, L), "max_lag": L}
+            "ljung_box": Q, "p_value": special.chdtrc(L, Q), "max_lag": L}
 
 
 # ---------------------------------------------------------------------------- the loop

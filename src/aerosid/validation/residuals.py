@@ -13,7 +13,8 @@ optimistic (see :mod:`aerosid.validation.bounds`).
 * :func:`ljung_box` — the portmanteau statistic
   :math:`Q = N (N + 2) \\sum_{k=1}^{h} \\hat\\rho_k^2 / (N - k)`, asymptotically
   :math:`\\chi^2_{h - n_p}` under the white-noise hypothesis (Ljung & Box 1978);
-  the p-value is :math:`P(\\chi^2 > Q)` from :data:`scipy.stats.chi2`.
+  the p-value is :math:`P(\\chi^2 > Q)` (``scipy.special.chdtrc``, the value
+  ``scipy.stats.chi2.sf`` returns, without importing ``scipy.stats``).
 * :func:`residual_psd` — Welch power spectral density of the residuals
   (:func:`aerosid.preprocess.psd`); a flat spectrum is white.
 
@@ -29,7 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+from scipy import special
 
 from aerosid.errors import EstimationError
 from aerosid.preprocess.spectra import PowerSpectrum, psd
@@ -93,7 +94,7 @@ def whiteness_band(n_samples: int, confidence: float = 0.95) -> float:
                               f"got {n_samples!r}")
     if not 0.0 < confidence < 1.0:
         raise EstimationError(f"whiteness_band: confidence must be in (0, 1), got {confidence!r}")
-    return float(stats.norm.ppf(0.5 + confidence / 2.0) / np.sqrt(n_samples))
+    return float(special.ndtri(0.5 + confidence / 2.0) / np.sqrt(n_samples))
 
 
 @dataclass(frozen=True)
@@ -158,7 +159,7 @@ def ljung_box(residuals, lags: int | None = None, *, n_params: int = 0,
     k = np.arange(1, h + 1)[:, None]
     q = n * (n + 2) * np.sum(rho[1:] ** 2 / (n - k), axis=0)
     dof = int(h - n_params)
-    p = stats.chi2.sf(q, dof)
+    p = special.chdtrc(dof, q)
     out = [LjungBox(float(qi), dof, float(pi), h, bool(pi >= alpha)) for qi, pi in zip(q, p,
                                                                                      strict=True)]
     return out[0] if one_d else out
