@@ -80,14 +80,12 @@ Airship study (Lotte), ch. 4.3–4.5.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
 import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy import special
@@ -99,7 +97,7 @@ from aerosid.estimation.output_error import residual_covariance
 from aerosid.estimation.problem import FreeParameters, Problem, build_problem
 from aerosid.estimation.progress import iteration_progress
 from aerosid.estimation.results import EstimationResult, ManeuverFit, Status, poor_fit_verdict
-from aerosid.models._jax import jax, jnp
+from aerosid.models._jax import jax, jnp, stored_jit
 from aerosid.models.parameters import Parameter
 from aerosid.models.simulate import Layout, rk4_step
 
@@ -239,17 +237,17 @@ class FilterKernels:
     def _kernel(self, name: str, fn, args, static: tuple = ()):
         """The compiled ``fn`` for these argument shapes (and static values).
 
-        When JAX's persistent compilation cache is on (``aerosid run``), the traced
-        kernel is also kept there as a serialised :mod:`jax.export` module, keyed
-        on the model's structure (:func:`_structure_key`): a later process loads it
-        instead of tracing the differentiated filter again, and its compilation
-        comes from the same cache. The module is the one ``jax.jit`` would compile,
-        so the numbers are the same.
+        With a kernel store set (``aerosid run``: next to JAX's persistent compilation
+        cache) the traced kernel is kept as a serialised :mod:`jax.export` module,
+        keyed on the model's structure (:func:`_structure_key`): a later process
+        loads it instead of tracing the differentiated filter again, and its
+        compilation comes from the persistent cache (:func:`~aerosid.models._jax.stored_jit`).
         """
         key = (name, static, tuple((a.shape, str(a.dtype)) for a in args))
         kern = self._compiled.get(key)
         if kern is None:
-            kern = self._compiled[key] = _exported_or_jit(self, name, fn, args, static)
+            kern = self._compiled[key] = stored_jit(
+                fn, args, lambda: _structure_key(self, name, args, static))
         return kern
 
     def evaluate(self, ext, t, u, z, R):
@@ -365,6 +363,7 @@ def _structure_key(kern: FilterKernels, name: str, args, static) -> str:
     """
     import hashlib
     import importlib
+    import inspect
 
     import jaxlib
 
@@ -386,32 +385,8 @@ def _structure_key(kern: FilterKernels, name: str, args, static) -> str:
     for const in closed.consts:
         digest.update(np.asarray(const).tobytes() + b"\0")
     for module in _TRACED_MODULES:
-        digest.update(Path(importlib.import_module(module).__file__).read_bytes())
+        digest.update(inspect.getsource(importlib.import_module(module)).encode())
     return digest.hexdigest()
-
-
-def _exported_or_jit(kern: FilterKernels, name: str, fn, args, static):
-    """``jax.jit(fn)``, through a stored :mod:`jax.export` module when the cache is on."""
-    folder = jax.config.jax_compilation_cache_dir
-    if not folder:
-        return jax.jit(fn)
-    path = Path(folder) / "aerosid-export" / f"filter-{_structure_key(kern, name, args, static)}"
-    try:
-        exported = jax.export.deserialize(bytearray(path.read_bytes()))
-    except (OSError, ValueError):
-        exported = None
-    if exported is None:
-        try:
-            exported = jax.export.export(jax.jit(fn))(*args)
-            blob = exported.serialize()
-        except Exception:  # flatbuffers missing, or a kernel JAX cannot export: plain jit
-            return jax.jit(fn)
-        from aerosid.io.results import write_bytes
-
-        with contextlib.suppress(OSError):  # an unwritable cache only costs the next run
-            path.parent.mkdir(parents=True, exist_ok=True)
-            write_bytes(path, bytes(blob))
-    return jax.jit(exported.call)
 
 
 def get_kernels(model, layout: Layout, cells, *, form: str = "continuous",

@@ -1,0 +1,98 @@
+"""Traced kernels kept between processes: stored_jit with a kernel store, the CLI's folder store."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aerosid.cli._cache import FolderStore
+from aerosid.models import _store
+from aerosid.models._jax import jax, jnp, stored_jit
+
+
+class DictStore:
+    def __init__(self):
+        self.data, self.loads = {}, 0
+
+    def load(self, key):
+        self.loads += 1
+        return self.data.get(key)
+
+    def save(self, key, data):
+        self.data[key] = data
+
+
+def _kernel(x, A):
+    """A small scan with a solve inside (a LAPACK custom call), as the filter kernels have."""
+    def step(c, a):
+        return jnp.linalg.solve(A + jnp.eye(3) * a, c), c.sum()
+    return jax.lax.scan(step, x, jnp.linspace(1.0, 2.0, 7))
+
+
+@pytest.fixture
+def store():
+    s = DictStore()
+    _store.set_store(s)
+    yield s
+    _store.set_store(None)
+
+
+def test_stored_kernel_gives_the_numbers_of_jit(store):
+    pytest.importorskip("flatbuffers")
+    x, A = jnp.arange(3.0), jnp.diag(jnp.array([2.0, 3.0, 4.0])) + 0.1
+    plain = jax.jit(_kernel)(x, A)
+    first = stored_jit(_kernel, (x, A), lambda: "k1")(x, A)
+    assert list(store.data) == ["k1"] and store.data["k1"]
+    calls = []
+    second = stored_jit(lambda *a: calls.append(a) or _kernel(*a), (x, A), lambda: "k1")(x, A)
+    assert calls == []  # loaded from the store: the function is not traced again
+    for a, b, c in zip(jax.tree.leaves(plain), jax.tree.leaves(first), jax.tree.leaves(second),
+                       strict=True):
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(a, c)
+
+
+def test_damaged_entry_is_traced_again(store):
+    x, A = jnp.arange(3.0), jnp.eye(3) * 2.0
+    store.data["k2"] = b"not an exported module"
+    out = stored_jit(_kernel, (x, A), lambda: "k2")(x, A)
+    np.testing.assert_array_equal(out[1], jax.jit(_kernel)(x, A)[1])
+
+
+def test_without_a_store_the_key_is_not_computed():
+    def key():
+        raise AssertionError("key computed without a store")
+    x, A = jnp.arange(3.0), jnp.eye(3)
+    np.testing.assert_array_equal(stored_jit(_kernel, (x, A), key)(x, A)[0],
+                                  jax.jit(_kernel)(x, A)[0])
+
+
+def test_folder_store_round_trip(tmp_path):
+    s = FolderStore(tmp_path / "sub")
+    assert s.load("a") is None
+    s.save("a", b"\x00\x01")
+    assert s.load("a") == b"\x00\x01"
+    (tmp_path / "file").write_text("x")
+    FolderStore(tmp_path / "file" / "below").save("b", b"1")  # unwritable: no error
+
+
+def test_filter_kernel_key_follows_the_model_structure():
+    """The export key of a filter kernel changes with a model constant, the shapes, the F cells."""
+    from aerosid.estimation.filter_error import _structure_key, get_kernels
+    from aerosid.models.library import hfb320_longitudinal
+    from aerosid.models.simulate import Layout
+
+    def key(rho=0.792, n=50, cells=((0, 0), (1, 1))):
+        model = hfb320_longitudinal(rho=rho)
+        lay = Layout(tuple(model.parameter_names), tuple(model.states), tuple(model.outputs))
+        kern = get_kernels(model, lay, cells)
+        args = (jnp.ones(lay.size + len(cells)), jnp.arange(n) * 0.1,
+                jnp.ones((n, len(model.inputs))), jnp.ones((n, len(model.outputs))),
+                jnp.eye(len(model.outputs)))
+        return _structure_key(kern, "evaluate", args, ())
+
+    base = key()
+    assert key() == base                       # a new model object of the same structure
+    assert key(rho=0.8) != base                # a constant of the equations
+    assert key(n=51) != base                   # the data length
+    assert key(cells=((0, 0),)) != base        # the process-noise structure
