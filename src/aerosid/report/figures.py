@@ -102,11 +102,12 @@ def _decade(value: float, _pos=None) -> str:
         else f"{value:g}"
 
 
-def _small_ticks(ax) -> None:
-    """7-pt tick labels, at most 6 ticks along x and 4 along a linear y axis: every tick
-    is a set of lines and texts, and building them is most of a panel's drawing time."""
+def _small_ticks(ax, *, integer_x: bool = False) -> None:
+    """7-pt tick labels, at most 6 ticks along x (integers only: ``integer_x``) and 4 along a
+    linear y axis: every tick is a set of lines and texts, and building them is most of a
+    panel's drawing time."""
     ax.tick_params(labelsize=7)
-    ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=6, integer=integer_x))
     if ax.get_yscale() == "linear":
         ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
 
@@ -401,7 +402,7 @@ def plot_convergence(result) -> Figure:
     a2.set_ylabel("max |Δθ/θ|", fontsize=8)
     _title(a2, "relative parameter change", fontsize=9)
     for ax in (a1, a2):
-        _small_ticks(ax)
+        _small_ticks(ax, integer_x=True)
         ax.grid(True, lw=0.3)
     return fig
 
