@@ -10,7 +10,8 @@ For each ``examples/*.toml`` it runs, each in a fresh process with
 
 1. ``aerosid run CASE --no-report`` with the compilation cache empty (cold),
 2. the same with the cache filled by run 1 (cold, cache filled),
-3. ``aerosid run CASE`` (with the HTML report) with the cache filled,
+3. ``aerosid run CASE`` (with the HTML report) with the cache filled, by the runs above and a
+   first run with the report (which compiles the report's linearisation),
 4. ``aerosid report result.json`` (rebuilding the report from the saved result),
 5. warm: the case run again inside one process after a first run (the estimate alone).
 
@@ -104,6 +105,7 @@ def bench_case(case: Path, repeat: int, base_env: dict) -> tuple[dict, dict]:
             run = _aerosid("run", case, "--quiet", "--output", out)
             runs["cold"].append(_timed([*run, "--no-report"], env)[:2])
             runs["cached"].append(_timed([*run, "--no-report"], env)[:2])
+            _timed(run, env)  # fills the cache with what the report compiles (linearisation)
             runs["report"].append(_timed(run, env)[:2])
             result = Path(out) / "result.json"
             record = json.loads(result.read_text()) if result.is_file() else {}
