@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-_BULKY = ("maneuvers", "parameter_history", "covariance", "validation", "stages")
+_BULKY = ("maneuvers", "parameter_history", "covariance", "validation", "stages", "figures")
 
 
 #: --units -> (angles, system) of the console tables
@@ -82,7 +82,14 @@ def run(args) -> int:
                 return write_regression_report(path, result, case=record.get("case"),
                                                sections=sections)
             return write_run_report(record, path, result=result, validation=outcome.validation,
-                                    model=outcome.model, sections=sections)
+                                    sections=sections)
+
+        if not regression:
+            from aerosid.estimation.results import jsonable
+            from aerosid.report.html import figure_data
+
+            # stored, so that `aerosid report` redraws the figures without the model or JAX
+            record["figures"] = jsonable(figure_data(result, outcome.model))
 
     written = write_outputs(out_dir, record, report=report)
     if "report.html" in written:
