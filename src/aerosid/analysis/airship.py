@@ -29,6 +29,7 @@ from __future__ import annotations
 import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cache
 from types import MappingProxyType
 
 import numpy as np
@@ -38,8 +39,10 @@ from aerosid.analysis.modes import ModalAnalysis, RootLocus, modal_analysis, roo
 from aerosid.analysis.trim import Linearisation
 from aerosid.errors import ModelError
 from aerosid.models._jax import jax, jnp
+from aerosid.models.airship import LATERAL_NAMES, LONGITUDINAL_NAMES, lotte
 
-__all__ = ["LATERAL", "LONGITUDINAL", "AirshipSweep", "trim_sweep"]
+__all__ = ["LATERAL", "LONGITUDINAL", "AirshipSweep", "lotte_a_priori", "study_derivatives",
+           "trim_sweep"]
 
 LONGITUDINAL = {"states": ("u", "w", "q", "theta"), "inputs": ("de", "thrust"),
                 "outputs": ("u_A", "w_A", "q", "theta", "ax", "az")}
@@ -247,3 +250,38 @@ def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
     ok = np.isfinite(res) & (res <= tol)
     return AirshipSweep(MappingProxyType(shown), x, u, res, ok, A, B, C, D,
                         tuple(model.states), tuple(model.inputs), tuple(model.outputs))
+
+
+def study_derivatives(sweep: AirshipSweep, i: int = 0, which: str = "longitudinal") -> dict:
+    """The subsystem's derivatives at condition ``i`` under the study's names (Table C.2).
+
+    Longitudinal: :data:`~aerosid.models.airship.LONGITUDINAL_NAMES` and ``X_de, Z_de,
+    M_de``; lateral: :data:`~aerosid.models.airship.LATERAL_NAMES`, ``Y_dr ... N_da`` and
+    ``phi_r`` (φ' per r). Units SI (per rad, per m/s), as the linear models'
+    (:func:`~aerosid.models.airship.airship_longitudinal`).
+    """
+    sub = sweep.subsystem(i, which)
+    lon = which == "longitudinal"
+    names = LONGITUDINAL_NAMES if lon else LATERAL_NAMES
+    out = {n: float(sub.A[r, c]) for r, row in enumerate(names) for c, n in enumerate(row)}
+    for c in (("de",) if lon else ("dr", "da")):
+        k = sub.inputs.index(c)
+        for r, row in enumerate(names):
+            out[f"{row[0][0]}_{c}"] = float(sub.B[r, k])
+    if not lon:
+        out["phi_r"] = float(sub.A[3, 2])
+    return out
+
+
+@cache
+def _nominal_lotte():
+    return lotte()
+
+
+@cache
+def lotte_a_priori(u0: float = 9.5, heaviness: float = 0.98) -> AirshipSweep:
+    """The a priori model of the study: nominal Lotte trimmed and linearised at ``u0`` [m/s]
+    and heaviness B/G (one condition; cached, so that every caller shares one compiled
+    trim)."""
+    return trim_sweep(_nominal_lotte(), np.array([float(u0)]),
+                      parameters={"heaviness": float(heaviness)})

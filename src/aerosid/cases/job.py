@@ -141,6 +141,7 @@ def estimator_keywords(job: Job) -> dict:
         if key in options:
             raise job.at.error(key, f"is set in {table}, not in the method table")
     _delays(job, options, values, bounds)
+    options.pop("prefilter_bounds", None)     # a result transform (call_estimator)
     if "stabilization" in options:
         import numpy as np
 
@@ -170,15 +171,38 @@ def call_estimator(job: Job, function: Callable, keywords: Mapping[str, Any],
     """
     options = dict(job.method.options)
     peer = options.pop("conventions", None)
+    prefilter = options.pop("prefilter_bounds", None)
     check_signature_options(job.at, "", function, options, skip=("model", "data"))
-    keywords = {k: v for k, v in keywords.items() if k != "conventions"}
+    keywords = {k: v for k, v in keywords.items() if k not in ("conventions", "prefilter_bounds")}
     if peer is not None:
         peer = job.at.string(peer, "conventions", choices=tuple(PEER_CONVENTIONS))
         accepted = inspect.signature(function).parameters
         for name, value in PEER_CONVENTIONS[peer].items():
             if name in accepted:
                 keywords.setdefault(name, value)
-    return function(job.model, list(job.data), **{**keywords, **overrides})
+    result = function(job.model, list(job.data), **{**keywords, **overrides})
+    return result if prefilter is None else _prefilter_bounds(job, result, prefilter)
+
+
+def _prefilter_bounds(job: Job, result, table):
+    """``prefilter_bounds = { cutoff_hz = f_c }``: the result with its Cramér–Rao std scaled
+    by 1/(2 f_c Δt) (:func:`aerosid.validation.transforms.prefilter_bounds`), Δt the
+    maneuvers' sample interval."""
+    import numpy as np
+
+    from aerosid.validation.transforms import prefilter_bounds
+
+    table = dict(job.at.mapping(table, "prefilter_bounds"))
+    job.at.keys({f"prefilter_bounds.{k}": v for k, v in table.items()},
+                ["prefilter_bounds.cutoff_hz"])
+    if "cutoff_hz" not in table:
+        raise job.at.error("prefilter_bounds", "needs cutoff_hz = <prefilter cut-off in Hz>")
+    cutoff = job.at.number(table["cutoff_hz"], "prefilter_bounds.cutoff_hz", positive=True)
+    steps = {round(float(np.median(np.diff(d.time))), 12) for d in job.data}
+    if len(steps) != 1:
+        raise job.at.error("prefilter_bounds", f"the maneuvers have different sample "
+                                               f"intervals {sorted(steps)} s")
+    return prefilter_bounds(result, cutoff_hz=cutoff, dt=steps.pop())
 
 
 def run_adapter(job: Job, overrides):

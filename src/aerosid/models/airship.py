@@ -98,14 +98,33 @@ from aerosid.atmosphere import G0, R_AIR, isa
 from aerosid.errors import ModelError
 from aerosid.models._jax import jnp
 from aerosid.models.factory import model_factory
+from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
+from aerosid.units import format_unit, unit_powers
 
-__all__ = ["LOTTE", "airship", "lamb_factors", "lotte"]
+__all__ = ["LOTTE", "airship", "airship_lateral", "airship_longitudinal", "lamb_factors",
+           "lotte"]
 
 R_HELIUM = 2077.1  # J/(kg K)
 _N_QUAD = 16
 
 BODY_STATES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x", "y", "z")
+#: SI unit of every signal of the airship models (states, inputs, outputs)
+SIGNAL_UNITS: Mapping[str, str] = {
+    **dict.fromkeys(("u", "v", "w", "u_A", "v_A", "w_A", "vn", "ve", "vd", "u_wind", "v_wind",
+                     "w_wind"), "m/s"),
+    **dict.fromkeys(("x", "y", "z", "H"), "m"),
+    **dict.fromkeys(("p", "q", "r"), "rad/s"),
+    **dict.fromkeys(("phi", "theta", "psi", "de", "da", "dr", "de_cmd", "da_cmd", "dr_cmd"),
+                    "rad"), "sin_theta": "",
+    **dict.fromkeys(("ax", "ay", "az"), "m/s^2"), "thrust": "N"}
+#: SI units of the nonlinear model's parameters
+PARAMETER_UNITS: Mapping[str, str] = {
+    "heaviness": "", "x_cg": "m", "z_cg": "m", "x_cb": "m", "z_cb": "m", "x_T": "m", "z_T": "m",
+    **dict.fromkeys(("Ixx", "Iyy", "Izz", "Ixz"), "kg*m^2"),
+    **dict.fromkeys(("CD0_hull", "Cdc_hull", "eta_k", "CD0_fin", "Cdc_fin", "eta_f", "tau_de",
+                     "tau_da", "tau_dr", "k1", "k2", "k_prime", "aspect_fin"), ""),
+    "CLa_fin": "1/rad", "T_servo": "s"}
 CONTROLS = ("de", "da", "dr")
 WIND = ("u_wind", "v_wind", "w_wind")
 
@@ -435,6 +454,8 @@ def airship(*, geometry: Mapping[str, float] | None = None,
     return Model(
         states=states, inputs=[*controls, "thrust", *WIND], outputs=outputs,
         parameters=params, f=f, h=h, name=name,
+        units={**{n: SIGNAL_UNITS[n] for n in (*states, *controls, "thrust", *WIND, *outputs)},
+               **PARAMETER_UNITS},
         description="nonlinear airship flight mechanics (airship study ch. 2, app. B)",
         metadata={"geometry": geo, "altitude": float(altitude),
                   "ballonet_fraction": float(ballonet_fraction),
@@ -449,3 +470,131 @@ def lotte(**options) -> Model:
     """The research airship *Lotte* (appendix A defaults); keywords as :func:`airship`."""
     options.setdefault("name", "lotte")
     return airship(**options)
+
+
+# ----------------------------------------------------------------- the study's linear models
+LONGITUDINAL_NAMES = (("Xu", "Xw", "Xq", "Xth"), ("Zu", "Zw", "Zq", "Zth"),
+                      ("Mu", "Mw", "Mq", "Mth"))
+"""Derivative names of the longitudinal model's A rows u', w', q' (Table C.2), states
+u, w, q, θ; the elevator column is ``X_de, Z_de, M_de``."""
+LATERAL_NAMES = (("Yv", "Yp", "Yr", "Yphi"), ("Lv", "Lp", "Lr", "Lphi"),
+                 ("Nv", "Np", "Nr", "Nphi"))
+"""Derivative names of the lateral model's A rows v', p', r', states v, p, r, φ; the rudder
+and aileron columns are ``Y_dr, L_dr, N_dr, Y_da, L_da, N_da``; ``phi_r`` is φ' per r."""
+
+
+def _derivative_units(rows, states, inputs, A, B) -> dict[str, str]:
+    """SI unit of every named derivative: unit(row state) / unit(column) / s."""
+    def unit(num, den):
+        powers = dict(unit_powers(SIGNAL_UNITS[num]))
+        for k, v in unit_powers(SIGNAL_UNITS[den]).items():
+            powers[k] = powers.get(k, 0) - v
+        powers["s"] = powers.get("s", 0) - 1
+        return format_unit({k: v for k, v in powers.items() if v})
+
+    out = {}
+    for i, row in enumerate(A):
+        for j, e in enumerate(row):
+            if isinstance(e, str) and " " not in e:
+                out[e] = unit(rows[i], states[j])
+    for (x, u), e in B.items():
+        out[e] = unit(x, u)
+    return out
+
+
+def airship_longitudinal(parameters: Mapping[str, float] | None = None, *, u0: float,
+                         r_CS=(8.13, 0.0, -0.2), r_CI=(0.11, 0.0, 1.88), reduced: bool = False,
+                         sin_theta: bool = False, name: str | None = None) -> LinearModel:
+    """The airship study's longitudinal model (eqs. 3.8-3.11, 3.17-3.23; reduced 3.31, 6.5-6.6).
+
+    States ``u, w, q, theta`` (``reduced``: surge decoupled, ``w, q, theta``), input ``de``
+    and, with ``sin_theta``, the measured ``sin_theta`` = sin θ as a pseudo-input carrying
+    the gravity terms ``Zth``, ``Mth`` (eq. 6.5; the constant part of sin θ and the
+    attitude sensor's offset go into the state biases ``bx_w``, ``bx_q``). Outputs the
+    nose-boom ``u_A`` (full model) and ``w_A`` at ``r_CS``, ``q``, ``theta`` and the IMU's
+    kinematic vertical acceleration ``az`` at ``r_CI``: :math:`a_z = \\dot w - u_0 q -
+    x_{CI}\\dot q` (the measured specific force less the gravity of the measured attitude).
+
+    Parameters
+    ----------
+    parameters : mapping, optional
+        Start values of the derivatives (:data:`LONGITUDINAL_NAMES` and ``X_de, Z_de,
+        M_de``); missing ones start at 0.
+    u0 : float
+        Trim speed [m/s].
+    r_CS, r_CI : sequence of 3 float
+        Nose-boom and IMU positions [m] (appendix A).
+    reduced, sin_theta : bool
+    name : str, optional
+
+    Returns
+    -------
+    LinearModel
+    """
+    start = dict(parameters or {})
+    x_cs, _, z_cs = map(float, r_CS)
+    x_ci, u0 = float(r_CI[0]), float(u0)
+    rows = LONGITUDINAL_NAMES[1:] if reduced else LONGITUDINAL_NAMES
+    states = ["w", "q", "theta"] if reduced else ["u", "w", "q", "theta"]
+    cols = [1, 2, 3] if reduced else [0, 1, 2, 3]
+    gravity = {"Zth", "Mth"} if sin_theta else set()
+    A = [[0.0 if row[j] in gravity else row[j] for j in cols] for row in rows]
+    A.append([0.0, 1.0, 0.0] if reduced else [0.0, 0.0, 1.0, 0.0])
+    C = {("w_A", "w"): 1.0, ("w_A", "q"): -x_cs, ("q", "q"): 1.0, ("theta", "theta"): 1.0}
+    outputs = ["w_A", "q", "theta", "az"]
+    if not reduced:
+        C.update({("u_A", "u"): 1.0, ("u_A", "q"): z_cs})
+        outputs.insert(0, "u_A")
+    inputs = ["de", "sin_theta"] if sin_theta else ["de"]
+    B = {(s, "de"): f"{row[0][0]}_de" for s, row in zip(states, rows, strict=False)}
+    if sin_theta:
+        B.update({("w", "sin_theta"): "Zth", ("q", "sin_theta"): "Mth"})
+    # a_z = w' - u0 q - x_CI q' (eqs. 3.19, 6.6)
+    for k, s in enumerate(states[:-1]):
+        zn, mn = LONGITUDINAL_NAMES[1][cols[k]], LONGITUDINAL_NAMES[2][cols[k]]
+        C[("az", s)] = f"{zn} - {x_ci!r}*{mn}" + (f" - {u0!r}" if s == "q" else "")
+    D = {("az", "de"): f"Z_de - {x_ci!r}*M_de"}
+    theta_row = f"Zth - {x_ci!r}*Mth"
+    if sin_theta:
+        D[("az", "sin_theta")] = theta_row
+    else:
+        C[("az", "theta")] = theta_row
+    bias = {"w": "bx_w", "q": "bx_q"} if sin_theta else None
+    names = {e for row in A for e in row if isinstance(e, str)} | set(B.values())
+    names |= set(bias.values()) if bias else set()
+    units = {**{n: SIGNAL_UNITS[n] for n in (*states, *inputs, *outputs)},
+             **_derivative_units(states[:-1], states, inputs, A, B)}
+    if bias:
+        units.update(bx_w="m/s^2", bx_q="rad/s^2")
+    return LinearModel(states=states, inputs=inputs, outputs=outputs, A=A, B=B, C=C, D=D,
+                       state_bias=bias, parameters={n: float(start.get(n, 0.0))
+                                                    for n in sorted(names)},
+                       units=units, name=name or "airship longitudinal" + (
+                           " (reduced, sin theta)" if reduced and sin_theta else
+                           " (reduced)" if reduced else ""))
+
+
+def airship_lateral(parameters: Mapping[str, float] | None = None, *, r_CS=(8.13, 0.0, -0.2),
+                    name: str = "airship lateral-directional") -> LinearModel:
+    """The airship study's lateral-directional model (eqs. 3.13-3.16, 3.24-3.27).
+
+    States ``v, p, r, phi``, inputs ``dr, da``, outputs the nose-boom ``v_A`` at ``r_CS``,
+    ``p``, ``r``, ``phi``; derivatives :data:`LATERAL_NAMES`, the control columns and
+    ``phi_r`` (φ' per r, tan θ0 at the trim). Start values from ``parameters`` (else 0).
+    """
+    start = dict(parameters or {})
+    x_cs, _, z_cs = map(float, r_CS)
+    states = ["v", "p", "r", "phi"]
+    A = [list(row) for row in LATERAL_NAMES] + [[0.0, 1.0, "phi_r", 0.0]]
+    B = {(s, c): f"{row[0][0]}_{c}" for c in ("dr", "da")
+         for s, row in zip(states, LATERAL_NAMES, strict=False)}
+    C = {("v_A", "v"): 1.0, ("v_A", "r"): x_cs, ("v_A", "p"): -z_cs, ("p", "p"): 1.0,
+         ("r", "r"): 1.0, ("phi", "phi"): 1.0}
+    names = {e for row in A for e in row if isinstance(e, str)} | set(B.values())
+    units = {**{n: SIGNAL_UNITS[n] for n in (*states, "dr", "da", "v_A")},
+             **_derivative_units(states[:-1], states, ["dr", "da"], A[:3], B),
+             "phi_r": ""}
+    return LinearModel(states=states, inputs=["dr", "da"], outputs=["v_A", "p", "r", "phi"],
+                       A=A, B=B, C=C, parameters={n: float(start.get(n, 0.0))
+                                                  for n in sorted(names)},
+                       units=units, name=name)
