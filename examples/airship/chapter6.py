@@ -1,21 +1,19 @@
-"""The airship study's chapter 6 on simulated Lotte flights, end to end.
+"""The airship study's chapter 6 on simulated Lotte flights: the report over the case files.
 
 Run from the project root:  ``.venv/bin/python examples/airship/chapter6.py [OUT_DIR]``
 (default ``out/airship``). It
 
 1. trims and linearises the nonlinear Lotte model (the a priori model), names its
    modes and draws the root loci over speed, heaviness and CG height (figs. 3.4, 3.7, 3.8);
-2. flies identification maneuvers with the nonlinear model (flap servos, sensor noise
-   and offsets, Dryden turbulence in one of them): elevator 3-2-1-1s (one designed by the
-   1.6/ωn rule for the pendulum mode, one with the flown 4-s steps), an elevator doublet
-   for cross-validation, a rudder + aileron 3-2-1-1; writes them as CSV;
-3. prefilters with the airship FIR (C.1) and identifies by output error the full
-   longitudinal model (Zθ, Mθ fixed, sect. 6.2) and the reduced one with the sin θ
-   pseudo-input (eqs. 6.5-6.6), by filter error (process noise on w and q) the flight in
-   turbulence, and the lateral-directional model; checks the global optimum from
-   scattered starts (6.5.3); predicts the doublet with only the biases re-estimated;
-4. prints the a priori vs identified table with Cramér–Rao bounds corrected for the
-   prefilter, 1/(2 f_c Δt), and the nondimensional coefficients (B.60-B.63) of both.
+2. writes the simulated flights (``generate_data.py``) when ``data/`` lacks them and runs
+   the case files of this folder (each also runs alone: ``aerosid run CASE.toml``):
+   the full longitudinal model with cross-validation on a doublet, the reduced model with
+   the sin θ pseudo-input, filter error in turbulence and the lateral-directional model;
+3. prints, per case, the a priori against the identified derivatives with the Cramér–Rao
+   bounds corrected for the prefilter (1/(2 f_c Δt)) and draws them (``*_a_priori.png``),
+   the a priori and identified eigenvalues (named modes), the nondimensional coefficients
+   (B.60-B.63) of both, and checks the global optimum of the full model from scattered
+   starts (6.5.3).
 """
 
 from __future__ import annotations
@@ -25,12 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
 
-from flight import DT, lateral_model, longitudinal_model, simulate_flight  # noqa: E402
+from flight import FLIGHTS, write_flights  # noqa: E402
 
 import aerosid  # noqa: E402
-from aerosid.analysis.airship import trim_sweep  # noqa: E402
+from aerosid.analysis import modal_analysis  # noqa: E402
+from aerosid.analysis.airship import lotte_a_priori, study_derivatives, trim_sweep  # noqa: E402
 from aerosid.analysis.derivatives import (  # noqa: E402
     AirshipMass,
     FlightCondition,
@@ -38,23 +38,14 @@ from aerosid.analysis.derivatives import (  # noqa: E402
     airship_force_derivatives,
     to_nondimensional,
 )
-from aerosid.estimation.filter_error import filter_error  # noqa: E402
+from aerosid.cases import load_case, run_case  # noqa: E402
 from aerosid.estimation.multistart import multistart  # noqa: E402
-from aerosid.models.airship import lotte  # noqa: E402
-from aerosid.preprocess.filters import AIRSHIP_FIR, filter_channels  # noqa: E402
-from aerosid.report.airship import plot_airship_root_loci  # noqa: E402
+from aerosid.models.airship import LONGITUDINAL_NAMES, lotte  # noqa: E402
+from aerosid.report.airship import plot_a_priori_comparison, plot_airship_root_loci  # noqa: E402
 from aerosid.report.figures import save_figure  # noqa: E402
-from aerosid.validation import predict  # noqa: E402
-from aerosid.validation.transforms import prefilter_bounds  # noqa: E402
 
-LON_OUT = ["u_A", "w_A", "q", "theta", "az"]
-LAT_OUT = ["v_A", "p", "r", "phi"]
-
-
-def fir_cutoff(dt: float) -> float:
-    """-3 dB frequency [Hz] of the airship FIR at sample interval dt."""
-    f = np.linspace(0.0, 0.5 / dt, 20001)
-    return float(f[np.argmax(AIRSHIP_FIR.frequency_response(f, dt) < 1 / np.sqrt(2))])
+CASES = ("lon_output_error", "lon_reduced_sin_theta", "lon_filter_error",
+         "lateral_output_error")
 
 
 def root_loci(out: Path) -> None:
@@ -74,10 +65,22 @@ def table(title, prior, result, names):
           f"{'|diff|/CR':>10}")
     for n in names:
         v, s = result.values[n], result.std.get(n)
-        if s is None:
+        if n not in result.free_names:
             print(f"{n:<10}{prior[n]:>10.4f}{v:>12.4f}{'fixed':>10}")
         else:
             print(f"{n:<10}{prior[n]:>10.4f}{v:>12.4f}{s:>10.4f}{abs(v - prior[n]) / s:>10.2f}")
+
+
+def eigenvalues(model, prior, values):
+    """Named modes of the a priori and of the identified linear model."""
+    print(f"  {'mode':<28}{'a priori':>22}{'identified':>22}")
+    ma = [modal_analysis(np.asarray(model.matrices(p)[0]), states=list(model.states),
+                         vehicle="airship") for p in (prior, values)]
+    for mode in ma[0].modes:
+        other = next((x for x in ma[1].modes if x.name == mode.name), None)
+        fmt = (lambda z: f"{z.real:.3f}{z.imag:+.3f}j")
+        print(f"  {mode.name:<28}{fmt(mode.eigenvalue):>22}"
+              f"{fmt(other.eigenvalue) if other else '-':>22}")
 
 
 def nondimensional(values, trim, u0):
@@ -93,9 +96,8 @@ def nondimensional(values, trim, u0):
                        X_udot=-p["k1"] * rho * vol, Z_wdot=-p["k2"] * rho * vol,
                        Y_vdot=-p["k2"] * rho * vol, M_qdot=-p["k_prime"] * rho * I_v,
                        N_rdot=-p["k_prime"] * rho * I_v)
-    A = np.array([[values[n] for n in row] for row in
-                  (["Xu", "Xw", "Xq", "Xth"], ["Zu", "Zw", "Zq", "Zth"],
-                   ["Mu", "Mw", "Mq", "Mth"])] + [[0.0, 0.0, 1.0, 0.0]])
+    A = np.array([[values[n] for n in row] for row in LONGITUDINAL_NAMES]
+                 + [[0.0, 0.0, 1.0, 0.0]])
     F, _ = airship_force_derivatives(A, mass=mass, u0=u0, w0=float(trim.x[0][2]))
     force = {"Zw": F[1, 1], "Zq": F[1, 2], "Mw": F[2, 1], "Mq": F[2, 2]}
     return to_nondimensional(force, condition=FlightCondition(airspeed=u0, density=float(rho)),
@@ -105,71 +107,42 @@ def nondimensional(values, trim, u0):
 def main(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     root_loci(out)
-    rule = simulate_flight(1, amplitude=np.radians(1.0))
-    flown = simulate_flight(2, amplitude=np.radians(1.0), step_time=4.0)
-    rough = simulate_flight(3, amplitude=np.radians(2.0), step_time=4.0, sigma_w=0.3)
-    check = simulate_flight(4, amplitude=np.radians(1.0), step_time=4.0, shape="doublet")
-    lat = simulate_flight(5, kind="lateral", amplitude=np.radians(3.0), step_time=3.0)
-    print(f"\n3-2-1-1 step by 1.6/wn (pendulum): {rule.step_time:.2f} s; flown: 4 s")
-    for name, f in (("lon_3211_rule", rule), ("lon_3211_flown", flown), ("lon_turbulent", rough),
-                    ("lon_doublet", check), ("lat_3211", lat)):
-        aerosid.write_csv(out / f"{name}.csv", f.data)
-    fc = fir_cutoff(DT)
-    pre = [filter_channels(f.data, LON_OUT, AIRSHIP_FIR) for f in (rule, flown)]
-    prior, u0 = rule.truth, float(rule.trim.x[0][0])
-
-    # full longitudinal model, Zθ and Mθ fixed (sect. 6.2)
-    lon = longitudinal_model(prior, u0=u0)
-    opts = dict(x0=np.zeros(4), output_bias=LON_OUT, fixed=["Mth", "Zth"], tol_cost=1e-10,
-                max_iter=100)
-    res = prefilter_bounds(aerosid.output_error(lon, pre, **opts), cutoff_hz=fc, dt=DT)
-    print(f"\nairship FIR cut-off {fc:.2f} Hz: bounds x {res.extras['bound_factor']:.2f}")
-    table("longitudinal, output error (prefiltered, corrected bounds)", prior, res,
-          [n for n in lon.parameter_names if n in prior])
-    ms = multistart(aerosid.output_error, lon, pre, n=4, spread=0.3, seed=0,
-                    parameters={n: res.values[n] for n in lon.parameter_names},
-                    perturb=[n for n in lon.parameter_names
-                                                          if n in prior], **opts)
-    print("\n" + ms.summary())
-
-    # reduced model, surge decoupled, sin θ pseudo-input (eqs. 6.5-6.6)
-    theta0 = float(rule.trim.x[0][7])
-    red_data = [d.with_channels({"sin_theta": np.sin(d["theta_abs"]) - np.sin(theta0)})
-                for d in pre]
-    red = longitudinal_model(prior, u0=u0, reduced=True, sin_theta=True)
-    rres = aerosid.output_error(red, red_data, x0=np.zeros(3), output_bias=red.outputs,
-                                fixed=["Mth", "Zth"], tol_cost=1e-10, max_iter=100)
-    table("reduced longitudinal (w, q, θ) with sin θ, output error", prior, rres,
-          [n for n in red.parameter_names if n in prior])
-
-    # filter error in turbulence: process noise on w and q (eq. 6.7)
-    rough_pre = filter_channels(rough.data, LON_OUT, AIRSHIP_FIR)
-    fres = filter_error(lon, rough_pre, process_noise={"w": 0.05, "q": 0.005},
-                        x0=np.zeros(4), output_bias=LON_OUT, fixed=["Mth", "Zth"])
-    oe_rough = aerosid.output_error(lon, rough_pre, **opts)
-    table("turbulent flight: filter error", prior, fres, ["Zw", "Zq", "Mw", "Mq", "M_de"])
-    table("turbulent flight: output error", prior, oe_rough, ["Zw", "Zq", "Mw", "Mq", "M_de"])
-
-    # lateral-directional model
-    lat_m = lateral_model(lat.truth)
-    lat_pre = filter_channels(lat.data, LAT_OUT, AIRSHIP_FIR)
-    lres = prefilter_bounds(aerosid.output_error(lat_m, lat_pre, x0=np.zeros(4),
-                                                 output_bias=LAT_OUT, fixed=["phi_r", "Yphi"],
-                                                 tol_cost=1e-10, max_iter=100),
-                            cutoff_hz=fc, dt=DT)
-    table("lateral-directional, output error", lat.truth, lres,
-          [n for n in lat_m.parameter_names if n in lat.truth])
-
-    # cross-validation on the doublet: only the biases re-estimated (sect. 6.4.1)
-    val = predict(res, filter_channels(check.data, LON_OUT, AIRSHIP_FIR), model=lon,
-                  reestimate=("biases",), x0=np.zeros(4))
-    print("\ncross-validation (doublet):", val.summary() if hasattr(val, "summary") else val)
-
-    c_prior, c_id = nondimensional(prior, rule.trim, u0), nondimensional(res.values, rule.trim,
-                                                                          u0)
+    data = HERE / "data"
+    missing = [n for n in FLIGHTS if not (data / f"{n}.csv").is_file()]
+    if missing:
+        write_flights(data, missing)
+    runs = {}
+    for name in CASES:
+        case = load_case(HERE / f"{name}.toml")
+        run = runs[name] = run_case(case, colored_bounds=False)
+        opts = case.model.options
+        trim = lotte_a_priori(opts["u0"], opts["heaviness"])
+        which = "lateral" if name.startswith("lat") else "longitudinal"
+        prior = study_derivatives(trim, 0, which)
+        names = [n for n in run.model.parameter_names if n in prior]
+        table(f"{case.name}: a priori vs identified (bounds x "
+              f"{run.result.extras['bound_factor']:.2f} for the prefilter)", prior, run.result,
+              names)
+        free = [n for n in names if n in run.result.free_names]
+        save_figure(plot_a_priori_comparison(prior, run.result.values, run.result.std, free,
+                                             title=case.name), out / f"{name}_a_priori.png")
+        eigenvalues(run.model, prior, run.result.values)
+        if run.validation:
+            print(run.summary().split("\n\n")[-1])
+    full = runs["lon_output_error"]
+    trim = lotte_a_priori(9.5, 0.98)
+    prior = study_derivatives(trim)
+    u0 = float(trim.x[0][0])
+    c_prior, c_id = nondimensional(prior, trim, u0), nondimensional(full.result.values, trim, u0)
     print("\nnondimensional coefficients (B.60-B.63)   a priori   identified")
     for k in c_prior:
         print(f"  {k:<12}{c_prior[k]:>12.4f}{c_id[k]:>12.4f}")
+    ms = multistart(aerosid.output_error, full.model, list(full.data), n=4, spread=0.3, seed=0,
+                    parameters=dict(full.result.values),
+                    perturb=[n for n in full.result.free_names if n in prior],
+                    x0=np.zeros(4), output_bias=list(full.model.outputs),
+                    fixed=["Mth", "Zth"], tol_cost=1e-10, max_iter=100)
+    print("\n" + ms.summary())
 
 
 if __name__ == "__main__":

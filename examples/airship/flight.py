@@ -30,8 +30,11 @@ DT = 0.05                      # Lotte's data acquisition: 20 Hz (sect. 5.3)
 NOISE = {"u_A": 0.05, "v_A": 0.05, "w_A": 0.05, "p": np.radians(0.1), "q": np.radians(0.1),
          "r": np.radians(0.1), "phi": np.radians(0.1), "theta": np.radians(0.1),
          "ax": 0.02, "ay": 0.02, "az": 0.02, "vn": 0.05, "ve": 0.05, "vd": 0.05}
-OFFSETS = {"q": np.radians(0.05), "theta": np.radians(0.3), "w_A": 0.05, "az": 0.03,
+OFFSETS = {"q": np.radians(0.05), "theta": np.radians(0.3), "w_A": 0.05, "az": 0.03, "ax": 0.02,
            "p": np.radians(-0.05), "r": np.radians(0.04), "v_A": -0.04, "phi": np.radians(0.2)}
+
+SCALE = {"u_A": 0.03}      # nose-boom anemometer scale factor error (measured = (1 + k) u_A)
+GPS_DELAY = 0.2            # s: the GPS velocity lags the other channels
 
 
 @dataclass(frozen=True)
@@ -62,7 +65,8 @@ def derivatives(sweep, which="longitudinal") -> dict:
 
 def simulate_flight(seed=0, *, kind="longitudinal", u0=9.5, heaviness=0.98, duration=60.0,
                     amplitude=0.07, sigma_w=0.0, step_time=None,
-                    shape="3211", design_mode=None, gusts="uvw", noise=True) -> Flight:
+                    shape="3211", design_mode=None, gusts="uvw", noise=True,
+                    absolute=False) -> Flight:
     """Fly one identification maneuver with the nonlinear model.
 
     Parameters
@@ -84,7 +88,12 @@ def simulate_flight(seed=0, *, kind="longitudinal", u0=9.5, heaviness=0.98, dura
     gusts : str
         The Dryden components flown ("uvw", or "w": vertical gusts only).
     noise : bool
-        False: no sensor noise (offsets kept), for the noise-free reference fit.
+        False: no sensor noise (offsets kept).
+    absolute : bool
+        Write the sensors' absolute readings for the compatibility check (specific force
+        at the IMU, rates, Euler angles, nose-boom u_A, v_A, w_A with the scale factor
+        :data:`SCALE`, GPS velocity delayed by :data:`GPS_DELAY`; all with :data:`OFFSETS`
+        and noise) instead of deviations from the trim.
     """
     rng = np.random.default_rng(seed)
     sw = a_priori(u0, heaviness)
@@ -113,15 +122,22 @@ def simulate_flight(seed=0, *, kind="longitudinal", u0=9.5, heaviness=0.98, dura
             if c in gusts:
                 u[:, n_in - 3 + k] = gust[:, k]
     x0 = np.concatenate([sw.x[0], sw.u[0][:3]])
-    _, y = aerosid.simulate(model, t, u, x0=x0)
+    _, y = aerosid.simulate(model, t, u, x0=x0, parameters={"heaviness": float(heaviness)})
     y0 = {o: float(v) for o, v in zip(model.outputs, y[0], strict=True)}
     channels = {}
     for c in ("de", "da", "dr"):                     # flap angles from the servo model
         channels[c] = y[:, model.outputs.index(c)] - sw.u[0][sw.inputs.index(c)]
     for o, std in NOISE.items():
         k = model.outputs.index(o)
-        channels[o] = (y[:, k] - y0[o] + OFFSETS.get(o, 0.0)
-                       + noise * std * rng.standard_normal(t.size))
+        true = y[:, k] * (1.0 + SCALE.get(o, 0.0)) if absolute else y[:, k] - y0[o]
+        if absolute and o in ("vn", "ve", "vd"):
+            true = np.interp(t - GPS_DELAY, t, true)
+        channels[o] = true + OFFSETS.get(o, 0.0) + noise * std * rng.standard_normal(t.size)
+    if absolute:
+        channels["psi"] = y[:, model.outputs.index("psi")]
+        return Flight(aerosid.FlightData.from_arrays(t, channels, metadata={
+            "source": f"simulated Lotte sensors, {kind} {shape}, seed {seed}"}),
+            derivatives(sw, kind), sw, float(dt3))
     theta0 = sw.x[0][sw.states.index("theta")]
     channels["theta_abs"] = channels["theta"] + theta0
     channels["sin_theta"] = np.sin(channels["theta_abs"])      # pseudo-input of eq. 6.5
@@ -147,6 +163,7 @@ FLIGHTS = {
     "lon_turbulent": dict(seed=3, amplitude=np.radians(2.0), step_time=4.0, sigma_w=0.3,
                           gusts="w"),
     "lat_3211": dict(seed=5, kind="lateral", amplitude=np.radians(3.0), step_time=3.0),
+    "sensors_3211": dict(seed=8, amplitude=np.radians(2.0), step_time=4.0, absolute=True),
 }
 
 

@@ -331,8 +331,11 @@ def _naming_the_case(exc: AerosidError, prefix: str) -> AerosidError:
 def _validate(job: Job, result, model) -> dict:
     from aerosid.validation import predict
 
+    values = job.initial_state.values          # a given x0 is the start of the prediction too
+    x0 = {} if values is None or isinstance(values, str) else {
+        "x0": list(values) if isinstance(values, tuple) else dict(values)}
     return {label: predict(result, d, model=model, inputs=job.inputs or None,
-                           outputs=job.outputs or None) for label, d in job.validation}
+                           outputs=job.outputs or None, **x0) for label, d in job.validation}
 
 
 def _colored_bounds(job: Job, result):

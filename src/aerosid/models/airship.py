@@ -100,7 +100,6 @@ from aerosid.models._jax import jnp
 from aerosid.models.factory import model_factory
 from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
-from aerosid.units import format_unit, unit_powers
 
 __all__ = ["LOTTE", "airship", "airship_lateral", "airship_longitudinal", "lamb_factors",
            "lotte"]
@@ -483,25 +482,6 @@ LATERAL_NAMES = (("Yv", "Yp", "Yr", "Yphi"), ("Lv", "Lp", "Lr", "Lphi"),
 and aileron columns are ``Y_dr, L_dr, N_dr, Y_da, L_da, N_da``; ``phi_r`` is φ' per r."""
 
 
-def _derivative_units(rows, states, inputs, A, B) -> dict[str, str]:
-    """SI unit of every named derivative: unit(row state) / unit(column) / s."""
-    def unit(num, den):
-        powers = dict(unit_powers(SIGNAL_UNITS[num]))
-        for k, v in unit_powers(SIGNAL_UNITS[den]).items():
-            powers[k] = powers.get(k, 0) - v
-        powers["s"] = powers.get("s", 0) - 1
-        return format_unit({k: v for k, v in powers.items() if v})
-
-    out = {}
-    for i, row in enumerate(A):
-        for j, e in enumerate(row):
-            if isinstance(e, str) and " " not in e:
-                out[e] = unit(rows[i], states[j])
-    for (x, u), e in B.items():
-        out[e] = unit(x, u)
-    return out
-
-
 def airship_longitudinal(parameters: Mapping[str, float] | None = None, *, u0: float,
                          r_CS=(8.13, 0.0, -0.2), r_CI=(0.11, 0.0, 1.88), reduced: bool = False,
                          sin_theta: bool = False, name: str | None = None) -> LinearModel:
@@ -562,10 +542,7 @@ def airship_longitudinal(parameters: Mapping[str, float] | None = None, *, u0: f
     bias = {"w": "bx_w", "q": "bx_q"} if sin_theta else None
     names = {e for row in A for e in row if isinstance(e, str)} | set(B.values())
     names |= set(bias.values()) if bias else set()
-    units = {**{n: SIGNAL_UNITS[n] for n in (*states, *inputs, *outputs)},
-             **_derivative_units(states[:-1], states, inputs, A, B)}
-    if bias:
-        units.update(bx_w="m/s^2", bx_q="rad/s^2")
+    units = {n: SIGNAL_UNITS[n] for n in (*states, *inputs, *outputs)}  # derivatives: derived
     return LinearModel(states=states, inputs=inputs, outputs=outputs, A=A, B=B, C=C, D=D,
                        state_bias=bias, parameters={n: float(start.get(n, 0.0))
                                                     for n in sorted(names)},
@@ -591,9 +568,7 @@ def airship_lateral(parameters: Mapping[str, float] | None = None, *, r_CS=(8.13
     C = {("v_A", "v"): 1.0, ("v_A", "r"): x_cs, ("v_A", "p"): -z_cs, ("p", "p"): 1.0,
          ("r", "r"): 1.0, ("phi", "phi"): 1.0}
     names = {e for row in A for e in row if isinstance(e, str)} | set(B.values())
-    units = {**{n: SIGNAL_UNITS[n] for n in (*states, "dr", "da", "v_A")},
-             **_derivative_units(states[:-1], states, ["dr", "da"], A[:3], B),
-             "phi_r": ""}
+    units = {n: SIGNAL_UNITS[n] for n in (*states, "dr", "da", "v_A")}   # derivatives: derived
     return LinearModel(states=states, inputs=["dr", "da"], outputs=["v_A", "p", "r", "phi"],
                        A=A, B=B, C=C, parameters={n: float(start.get(n, 0.0))
                                                   for n in sorted(names)},

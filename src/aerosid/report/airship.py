@@ -1,4 +1,5 @@
-"""Root-locus figures of the airship's linear models (airship study figs. 3.4, 3.7, 3.8).
+"""Figures of the airship's linear models: root loci (airship study figs. 3.4, 3.7, 3.8)
+and the a priori model against the identified one (chapter 6).
 
 Each figure shows the eigenvalues of the longitudinal and lateral-directional models
 of an :class:`aerosid.analysis.airship.AirshipSweep` in the complex plane, one marker
@@ -13,7 +14,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["plot_airship_root_loci"]
+__all__ = ["plot_a_priori_comparison", "plot_airship_root_loci"]
 
 
 def plot_airship_root_loci(sweep, *, swept: str = "u0", label: str | None = None,
@@ -62,4 +63,41 @@ def plot_airship_root_loci(sweep, *, swept: str = "u0", label: str | None = None
     fig.colorbar(sc, ax=list(axes), label=label or swept)
     if title:
         fig.suptitle(title)
+    return fig
+
+
+def plot_a_priori_comparison(prior, values, std, names, *, k: float = 3.0,
+                             title: str = "a priori vs identified") -> Figure:
+    """Identified derivatives with ±k Cramér–Rao bars against the a priori model.
+
+    Each derivative is drawn normalised by the magnitude of its a priori value
+    (a priori = ±1), so derivatives of different units share one axis.
+
+    Parameters
+    ----------
+    prior, values, std : mapping of str to float
+        A priori values, estimates and their Cramér–Rao std (SI units).
+    names : sequence of str
+        The derivatives to show, in order.
+    k : float
+        Width of the bars in std.
+    """
+    names = list(names)
+    scale = np.array([abs(prior[n]) or 1.0 for n in names])
+    ref = np.array([prior[n] for n in names]) / scale
+    est = np.array([values[n] for n in names]) / scale
+    err = k * np.array([std[n] for n in names]) / scale
+    fig = Figure(figsize=(max(6.0, 0.45 * len(names) + 2.0), 4.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    x = np.arange(len(names))
+    ax.plot(x, ref, "s", color="0.3", label="a priori (linearised model)")
+    ax.errorbar(x, est, yerr=err, fmt="o", color="C0", capsize=3,
+                label=f"identified ± {k:g} Cramér–Rao bounds")
+    ax.axhline(0.0, color="0.8", lw=0.8)
+    ax.set_xticks(x, names, rotation=45, ha="right")
+    ax.set_ylabel("derivative / |a priori value|")
+    ax.set_title(title)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
     return fig
