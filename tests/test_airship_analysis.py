@@ -109,3 +109,24 @@ def test_root_locus_figure_has_both_subsystems(sweep):
     assert len(axes) == 3                         # two planes and the colour bar
     n_points = sum(len(c.get_offsets()) for c in axes[0].collections)
     assert n_points == 4 * len(sw)
+
+
+def test_table_c2_interference_factors_give_the_study_unstable_pendulum():
+    """With the hull-fin interference fitted to Table C.2 (the study gives no values, B.4.4)
+    the linearised Lotte has the a priori model's derivatives and its unstable pendulum;
+    the defaults give a stable one (the difference the example README explains)."""
+    from aerosid.analysis.airship import study_derivatives
+    from aerosid.models.airship import TABLE_C2_INTERFERENCE
+
+    model = lotte()
+    sw = trim_sweep(model, np.full(2, 9.5),
+                    parameters={k: np.array([model.parameters[k], v])
+                                for k, v in TABLE_C2_INTERFERENCE.items()})
+    fitted = study_derivatives(sw, 1)
+    for name, printed, rel in (("Mw", 0.108, 0.02), ("Mq", -0.620, 0.03), ("Mth", -0.137, 0.03),
+                               ("Zw", -0.390, 0.1), ("Zq", 3.937, 0.1)):
+        assert fitted[name] == pytest.approx(printed, rel=rel), name
+    study = sw.modes(1).mode("longitudinal pendulum").eigenvalue
+    assert study.real > 0 and abs(study - (0.042 + 0.2j)) < 0.02
+    nominal = sw.modes(0).mode("longitudinal pendulum").eigenvalue
+    assert nominal.real < -0.05

@@ -101,8 +101,8 @@ from aerosid.models.factory import model_factory
 from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
 
-__all__ = ["LOTTE", "airship", "airship_lateral", "airship_longitudinal", "lamb_factors",
-           "lotte"]
+__all__ = ["LOTTE", "TABLE_C2_INTERFERENCE", "airship", "airship_lateral", "airship_longitudinal",
+           "lamb_factors", "lotte"]
 
 R_HELIUM = 2077.1  # J/(kg K)
 _N_QUAD = 16
@@ -145,6 +145,19 @@ LOTTE_PARAMETERS: Mapping[str, float] = {
     "tau_de": 0.5, "tau_da": 0.5, "tau_dr": 0.5, "T_servo": 0.15,
 }
 """Default model parameters (mass data of appendix A, aerodynamic parameters of B.4)."""
+
+TABLE_C2_INTERFERENCE: Mapping[str, float] = {"eta_f": 0.465, "eta_k": 0.689}
+"""Hull-fin interference factors that reproduce the study's a priori model (Table C.2).
+
+The study gives no values for the interference factors η_k (fins on the hull's potential
+flow) and η_f (hull on the fins), only that they were fitted to wind-tunnel curves (B.4.4).
+With these two fitted by least squares to the Table C.2 model column's Zw, Zq, Mw, Mq at
+9.5 m/s, B/G 0.98 (Mw 0.108, Mq -0.632, Zw -0.36, Zq 3.59 for the printed 0.108, -0.620,
+-0.390, 3.937; Mθ = -0.139 follows from the CG height alone) the linearised model has the
+study's unstable longitudinal pendulum, +0.030 ± 0.214i for the printed +0.042 ± 0.2i.
+The defaults (η_k = 1, η_f = 0.8) give a stable one, -0.070 ± 0.225i: the fins then damp
+the pendulum more than the hull's Munk moment destabilises it.
+"""
 
 
 def lamb_factors(length: float, diameter: float) -> tuple[float, float, float]:
