@@ -197,3 +197,19 @@ def test_jacobians_are_finite_at_rest(model):
     J = jax.jacfwd(lambda x: model.f(0.0, x, jnp.zeros(model.n_inputs),
                                      dict(model.parameters)))(jnp.asarray(_rest(model)))
     assert np.all(np.isfinite(np.asarray(J)))
+
+
+def test_every_signal_and_parameter_of_the_airship_models_has_a_unit():
+    """`aerosid models lotte` shows units (was '?'); the linear models derive theirs."""
+    from aerosid.models.airship import airship_lateral, airship_longitudinal
+
+    for model in (lotte(), lotte(actuators=True)):
+        names = [*model.states, *model.inputs, *model.outputs, *model.parameter_names]
+        assert [n for n in names if model.unit(n) is None] == []
+    assert lotte().unit("Iyy") == "kg*m^2" and lotte().unit("thrust") == "N"
+    lon = airship_longitudinal(u0=9.5, reduced=True, sin_theta=True)
+    assert (lon.unit("Zw"), lon.unit("Zq"), lon.unit("Mw"), lon.unit("M_de"), lon.unit("Zth"),
+            lon.unit("bx_q")) == ("1/s", "m/s/rad", "rad/m/s", "1/s^2", "m/s^2", "rad/s^2")
+    lat = airship_lateral()
+    assert [n for n in lat.parameter_names if lat.unit(n) is None] == []
+    assert lat.unit("Lv") == "rad/m/s" and lat.unit("phi_r") == ""
