@@ -117,3 +117,60 @@ def test_compatibility_recovers_sensor_errors_and_gps_delay(compatibility):
         assert clean.values[n] == pytest.approx(v, rel=2e-4, abs=1e-7), n
     for n in ("ax_bias", "uA_scale", "delay_vd"):
         assert abs(noisy.values[n] - truth[n]) < 3.0 * noisy.std[n], n
+
+
+def _short_period_case(folder, method_extra, validation=True):
+    """A small short-period case on seeded data (for the case-layer options)."""
+    import aerosid
+    from aerosid.models.library import short_period
+
+    model = short_period()
+    rng = np.random.default_rng(0)
+    t = np.arange(0.0, 20.0, 0.05)
+    for name, shift in (("ident", 1.0), ("check", 4.0)):
+        de = aerosid.doublet(1.0, amplitude=0.02, t_start=shift)(t)
+        _, y = aerosid.simulate(model, t, de[:, None], x0=[0.01, 0.0])
+        channels = {o: y[:, k] + 1e-4 * rng.standard_normal(t.size)
+                    for k, o in enumerate(model.outputs)}
+        aerosid.write_csv(folder / f"{name}.csv",
+                          aerosid.FlightData.from_arrays(t, {**channels, "de": de}))
+    text = f'''
+[data]
+files = ["ident.csv"]
+{'[validation]' if validation else ''}
+{'files = ["check.csv"]' if validation else ''}
+[model]
+source = "aerosid.models.library:short_period"
+[initial_state]
+values = [0.01, 0.0]
+free = false
+[method]
+name = "output_error"
+{method_extra}
+'''
+    (folder / "case.toml").write_text(text)
+    return load_case(folder / "case.toml")
+
+
+def test_prefilter_bounds_option_scales_the_bounds_and_validation_starts_at_the_given_x0(
+        tmp_path):
+    """[method] prefilter_bounds multiplies every std by 1/(2 f_c dt), values unchanged; the
+    validation prediction starts from the case's explicit initial state."""
+    from aerosid.errors import CaseFileError
+
+    plain = run_case(_short_period_case(tmp_path, ""), colored_bounds=False)
+    wide = run_case(_short_period_case(tmp_path, "prefilter_bounds = { cutoff_hz = 2.0 }"),
+                    colored_bounds=False)
+    assert wide.result.extras["bound_factor"] == pytest.approx(5.0)
+    for n in plain.result.free_names:
+        assert wide.result.values[n] == pytest.approx(plain.result.values[n], rel=1e-12)
+        assert wide.result.std[n] == pytest.approx(5.0 * plain.result.std[n], rel=1e-9)
+    (val,) = wide.validation.values()
+    assert val.values["Z_alpha"] == wide.result.values["Z_alpha"]
+    assert wide.fit_table()["check.csv"]["alpha"]["fit_percent"] > 99.0
+    for bad, match in (("prefilter_bounds = { cutof_hz = 2.0 }", "cutof_hz"),
+                       ("prefilter_bounds = { cutoff_hz = -1.0 }", "cutoff_hz"),
+                       ("prefilter_bounds = 2.0", "prefilter_bounds")):
+        with pytest.raises(CaseFileError, match=match):
+            run_case(_short_period_case(tmp_path, bad, validation=False),
+                     colored_bounds=False)
