@@ -40,7 +40,7 @@ from aerosid.analysis.derivatives import (  # noqa: E402
 )
 from aerosid.cases import load_case, run_case  # noqa: E402
 from aerosid.estimation.multistart import multistart  # noqa: E402
-from aerosid.models.airship import LONGITUDINAL_NAMES, lotte  # noqa: E402
+from aerosid.models.airship import LONGITUDINAL_NAMES, airship_longitudinal, lotte  # noqa: E402
 from aerosid.report.airship import plot_a_priori_comparison, plot_airship_root_loci  # noqa: E402
 from aerosid.report.figures import save_figure  # noqa: E402
 
@@ -74,8 +74,9 @@ def table(title, prior, result, names):
 def eigenvalues(model, prior, values):
     """Named modes of the a priori and of the identified linear model."""
     print(f"  {'mode':<28}{'a priori':>22}{'identified':>22}")
-    ma = [modal_analysis(np.asarray(model.matrices(p)[0]), states=list(model.states),
-                         vehicle="airship") for p in (prior, values)]
+    ma = [modal_analysis(np.asarray(model.matrices({n: p[n] for n in model.parameter_names
+                                                    if n in p})[0]),
+                         states=list(model.states), vehicle="airship") for p in (prior, values)]
     for mode in ma[0].modes:
         other = next((x for x in ma[1].modes if x.name == mode.name), None)
         fmt = (lambda z: f"{z.real:.3f}{z.imag:+.3f}j")
@@ -126,7 +127,10 @@ def main(out: Path) -> None:
         free = [n for n in names if n in run.result.free_names]
         save_figure(plot_a_priori_comparison(prior, run.result.values, run.result.std, free,
                                              title=case.name), out / f"{name}_a_priori.png")
-        eigenvalues(run.model, prior, run.result.values)
+        modal = run.model
+        if "sin_theta" in modal.inputs:        # gravity back on θ for the modes (eq. 3.31)
+            modal = airship_longitudinal(u0=float(trim.x[0][0]), reduced=True)
+        eigenvalues(modal, prior, {n: run.result.values[n] for n in modal.parameter_names})
         if run.validation:
             print(run.summary().split("\n\n")[-1])
     full = runs["lon_output_error"]
@@ -138,7 +142,7 @@ def main(out: Path) -> None:
     for k in c_prior:
         print(f"  {k:<12}{c_prior[k]:>12.4f}{c_id[k]:>12.4f}")
     ms = multistart(aerosid.output_error, full.model, list(full.data), n=4, spread=0.3, seed=0,
-                    parameters=dict(full.result.values),
+                    parameters={n: full.result.values[n] for n in full.model.parameter_names},
                     perturb=[n for n in full.result.free_names if n in prior],
                     x0=np.zeros(4), output_bias=list(full.model.outputs),
                     fixed=["Mth", "Zth"], tol_cost=1e-10, max_iter=100)

@@ -71,7 +71,8 @@ def plot_a_priori_comparison(prior, values, std, names, *, k: float = 3.0,
     """Identified derivatives with ±k Cramér–Rao bars against the a priori model.
 
     Each derivative is drawn normalised by the magnitude of its a priori value
-    (a priori = ±1), so derivatives of different units share one axis.
+    (a priori = ±1), so derivatives of different units share one axis (linear within ±2,
+    logarithmic beyond).
 
     Parameters
     ----------
@@ -95,8 +96,9 @@ def plot_a_priori_comparison(prior, values, std, names, *, k: float = 3.0,
     ax.errorbar(x, est, yerr=err, fmt="o", color="C0", capsize=3,
                 label=f"identified ± {k:g} Cramér–Rao bounds")
     ax.axhline(0.0, color="0.8", lw=0.8)
+    ax.set_yscale("symlog", linthresh=2.0)   # poorly determined derivatives stay readable
     ax.set_xticks(x, names, rotation=45, ha="right")
-    ax.set_ylabel("derivative / |a priori value|")
+    ax.set_ylabel("derivative / |a priori value| (symlog)")
     ax.set_title(title)
     ax.legend(fontsize="small")
     fig.tight_layout()
