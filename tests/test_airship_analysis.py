@@ -130,3 +130,16 @@ def test_table_c2_interference_factors_give_the_study_unstable_pendulum():
     assert study.real > 0 and abs(study - (0.042 + 0.2j)) < 0.02
     nominal = sw.modes(0).mode("longitudinal pendulum").eigenvalue
     assert nominal.real < -0.05
+
+
+def test_a_priori_comparison_figure_draws_normalised_estimates_with_bounds():
+    from aerosid.report.airship import plot_a_priori_comparison
+
+    prior, values, std = {"Zw": -0.5, "Mq": -1.0}, {"Zw": -0.6, "Mq": -0.9}, {"Zw": 0.1,
+                                                                             "Mq": 0.05}
+    fig = plot_a_priori_comparison(prior, values, std, ["Zw", "Mq"], k=3.0)
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["Zw", "Mq"]
+    assert np.allclose(ax.containers[0].lines[0].get_ydata(), [-1.2, -0.9])
+    bars = ax.containers[0].lines[2][0].get_segments()
+    assert np.allclose([s[:, 1] for s in bars], [[-1.8, -0.6], [-1.05, -0.75]])
