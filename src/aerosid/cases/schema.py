@@ -145,7 +145,6 @@ SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
         "name": ("string, required without [[stage]]", "one of " + ", ".join(method_names())),
         "<option>": ("as the estimator", "its keyword options; tolerances (tol_*) finite and "
                                          "positive, max_iter a non-negative integer"),
-
         "prefilter_bounds": ("table {cutoff_hz}, optional",
                              "output_error, filter_error: Cramér–Rao std times 1/(2 f_c Δt) for "
                              "data low-passed at cutoff_hz [Hz] (airship study eq. 4.38)"),
