@@ -111,17 +111,17 @@ def compatibility(folder):
 def test_compatibility_recovers_sensor_errors_and_gps_delay(compatibility):
     """Flight-path reconstruction of the IMU against the nose-boom anemometer and the GPS
     velocity (lever arms of eqs. 2.30-2.34): without sensor noise it recovers the simulated
-    biases, the anemometer scale factor and the GPS delay exactly. With noise, the x
-    accelerometer bias, the anemometer scale factor and the GPS delay on v_down lie within
-    3 Cramér–Rao bounds; the errors the kinematics integrate (gyro and z accelerometer
-    biases, attitude and w_A biases, the delay on v_north) do not: output error treats the
-    noisy IMU inputs as exact, so its bounds for them are too small (README)."""
+    biases, the anemometer scale factor and the GPS delay exactly. With noise, the
+    anemometer scale factor and the GPS delay on v_down lie within 3 Cramér–Rao bounds; the
+    errors the kinematics integrate (accelerometer and gyro biases, attitude and w_A biases)
+    do not, with signs that change with the seed: output error treats the noisy IMU inputs
+    as exact, so its bounds for them are too small (README)."""
     truth, results = compatibility
     clean, noisy = results["clean"], results["noisy"]
     assert clean.converged and noisy.converged
     for n, v in truth.items():
         assert clean.values[n] == pytest.approx(v, rel=2e-4, abs=1e-7), n
-    for n in ("ax_bias", "uA_scale", "delay_vd"):
+    for n in ("uA_scale", "delay_vd"):
         assert abs(noisy.values[n] - truth[n]) < 3.0 * noisy.std[n], n
 
 
