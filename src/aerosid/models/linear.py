@@ -71,6 +71,12 @@ def _bias(entries, p, n: int):
     return jnp.stack([jnp.asarray(e.evaluate(p), dtype=jnp.float64) for e in entries])
 
 
+def _times(M, v):
+    """``M @ v`` as an elementwise product and sum: inside the simulation loops (with
+    sensitivities and over maneuvers at once) XLA runs this far faster than a small dot."""
+    return (M * v[None, :]).sum(axis=1)
+
+
 def _evaluate(grid, p):
     if not grid or not grid[0]:
         return jnp.zeros((len(grid), 0))
@@ -187,11 +193,11 @@ class LinearModel(Model):
 
         def f(t, x, u, p):
             A_, B_, _, _ = matrices(p)
-            return A_ @ x + B_ @ u + _bias(bx, p, len(states))
+            return _times(A_, x) + _times(B_, u) + _bias(bx, p, len(states))
 
         def h(t, x, u, p):
             _, _, C_, D_ = matrices(p)
-            return C_ @ x + D_ @ u + _bias(by, p, len(outputs))
+            return _times(C_, x) + _times(D_, u) + _bias(by, p, len(outputs))
 
         object.__setattr__(self, "spec", {"grids": grids, "state_bias": bx, "output_bias": by,
                                           "matrices": matrices})

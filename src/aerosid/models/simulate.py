@@ -283,38 +283,62 @@ class Simulator:
         # the one compiled sensitivity pass: the estimator's normal equations, the
         # Cramér–Rao bounds and the coloured-residual correction all contract its J
         self._jac = jax.jit(self._jacobian, static_argnames=("positions",))
-        # the same pass over maneuvers of equal length at once (leading axis: maneuver)
-        self._jac_batch = jax.jit(self._jacobian_batch, static_argnames=("positions",))
+        # the same pass with the moments summed inside (long records in stretches), and
+        # over maneuvers of equal length at once (leading axis: maneuver)
+        self._mom = jax.jit(self._moments, static_argnames=("positions", "contract"))
+        self._mom_batch = jax.jit(self._moments_batch, static_argnames=("positions", "contract"))
 
     # ---------------------------------------------------------------- pure kernels
-    def _trajectory(self, full, t, u, z):
+    def _setup(self, full, t, u):
+        """(parameter dict, x0, output bias, output delays, inputs with their delays)."""
         model, lay = self.model, self.layout
         p, x0, by, di, do = lay.split(full)
         if lay.input_delays:
-            idx = [model.inputs.index(n) for n in lay.input_delays]
-            u = u.at[:, jnp.array(idx)].set(self.delayed(t, u[:, jnp.array(idx)], di))
-        h = model.h
-        K = self.stabilization
+            idx = jnp.array([model.inputs.index(n) for n in lay.input_delays])
+            u = u.at[:, idx].set(self.delayed(t, u[:, idx], di))
+        return p, x0, by, do, u
+
+    def _corrector(self, p, t, u, z):
+        """``correct(k, x)``: (state carried on, state stored) at sample k of this stretch."""
+        h, K = self.model.h, self.stabilization
         predicted = self.stabilization_convention == "fvsysid"
 
-        def correct(k, x):  # (state carried on, state stored) at sample k
+        def correct(k, x):
             if K is None:
                 return x, x
             xc = x + K @ (z[k] - h(t[k], x, u[k], p))
             return xc, (x if predicted else xc)
 
+        return correct
+
+    def _start_state(self, p, x0, t, u, z):
+        """The state integrated on from sample 0 (FVSysID corrects the first sample too)."""
+        if self.stabilization_convention == "fvsysid":
+            return self._corrector(p, t, u, z)(0, x0)[0]
+        return x0
+
+    def _later_states(self, p, x_start, t, u, z):
+        """Stored states of samples 1..len(t)-1, integrating from ``x_start`` at ``t[0]``."""
+        correct = self._corrector(p, t, u, z)
+        if self.integrator == "exact":
+            return _exact_linear_states(self.model.spec["matrices"], self.model.biases, t, u,
+                                        x_start, p, correct)
+        return INTEGRATORS[self.integrator](self.model.f, t, u, x_start, p, correct)
+
+    def _observe(self, p, by, t, xs, u):
+        """Outputs ``h`` plus the output bias at every sample (no output delays)."""
+        h = self.model.h
+        return jax.vmap(lambda tk, xk, uk: h(tk, xk, uk, p))(t, xs, u) + by
+
+    def _trajectory(self, full, t, u, z):
+        model, lay = self.model, self.layout
+        p, x0, by, do, u = self._setup(full, t, u)
         if not model.states:
             xs = jnp.zeros((t.shape[0], 0))
         else:
-            # FVSysID corrects the first sample too; aerosid starts from x0 as given
-            x_start = correct(0, x0)[0] if predicted else x0
-            if self.integrator == "exact":
-                later = _exact_linear_states(model.spec["matrices"], model.biases, t, u,
-                                             x_start, p, correct)
-            else:
-                later = INTEGRATORS[self.integrator](model.f, t, u, x_start, p, correct)
+            later = self._later_states(p, self._start_state(p, x0, t, u, z), t, u, z)
             xs = jnp.concatenate([x0[None, :], later], axis=0)
-        y = jax.vmap(lambda tk, xk, uk: h(tk, xk, uk, p))(t, xs, u) + by
+        y = self._observe(p, by, t, xs, u)
         if lay.output_delays:
             idx = jnp.array([model.outputs.index(n) for n in lay.output_delays])
             y = y.at[:, idx].set(self.delayed(t, y[:, idx], do))
@@ -336,8 +360,84 @@ class Simulator:
         J, y = jax.jacfwd(y_of, has_aux=True)(sub)  # the outputs come with the tangents
         return y, J
 
-    def _jacobian_batch(self, sub, full, t, u, z, positions):
-        return jax.vmap(lambda *a: self._jacobian(*a, positions))(sub, full, t, u, z)
+    @property
+    def chunked(self) -> bool:
+        """True when long records are processed in stretches of :data:`CHUNK` samples.
+
+        Needs a state, a one-step integrator (not ``'ab3'``) and no estimable time
+        delays (a delayed signal reaches across stretches); otherwise the whole
+        record's sensitivities are formed at once.
+        """
+        lay = self.layout
+        return bool(self.model.states) and self.integrator != "ab3" and not (
+            lay.input_delays or lay.output_delays)
+
+    def _moments(self, sub, full, t, u, z, weight, positions, contract):
+        """Outputs and ``contract``-ed sensitivity moments, summed over the record.
+
+        ``contract(J, e, weight, keep)`` maps the sensitivities ``J`` (n, ny, n_sub)
+        and residuals ``e`` (n, ny) of a stretch of n samples (``keep``: which of
+        them belong to the record) to a pytree of moments that add up over
+        stretches. With :attr:`chunked` the record is integrated in stretches of
+        at most :data:`CHUNK` steps, the state and its sensitivity carried across
+        the stretch boundaries, so that memory does not grow with the record
+        length beyond the outputs themselves; otherwise in one pass.
+        """
+        if not self.chunked:
+            y, J = self._jacobian(sub, full, t, u, z, positions)
+            return y, contract(J, z - y, weight, jnp.ones(t.shape[0], dtype=bool))
+        idx = jnp.array(positions, dtype=jnp.int32)
+        basis = jnp.eye(len(positions))
+        predicted = self.stabilization_convention == "fvsysid"
+
+        def tangents(fn, primal, carried):  # fn's outputs and their sensitivities to sub
+            def along(ds, dx):
+                return jax.jvp(fn, (sub, primal), (ds, dx))
+
+            return jax.vmap(along, in_axes=(0, 1), out_axes=(None, -1))(basis, carried)
+
+        def first(s, _):
+            p, x0, by, _, _ = self._setup(full.at[idx].set(s), t, u)
+            return self._observe(p, by, t[:1], x0[None, :], u[:1]), \
+                self._start_state(p, x0, t, u, z)
+
+        (y0, x_start), (J0, S0) = tangents(first, jnp.zeros(0), jnp.zeros((0, len(positions))))
+        n_steps = t.shape[0] - 1
+        C = min(CHUNK, n_steps)
+        n_chunks = -(-n_steps // C)
+        pad = n_chunks * C - n_steps  # steps past the record's end, held input, masked out
+        dt_end = t[-1] - t[-2]
+        tp = jnp.concatenate([t, t[-1] + dt_end * jnp.arange(1, pad + 1)])
+        up = jnp.concatenate([u, jnp.repeat(u[-1:], pad, axis=0)])
+        zp = jnp.concatenate([z, jnp.repeat(z[-1:], pad, axis=0)])
+        keep = jnp.arange(1, n_chunks * C + 1) <= n_steps
+        window = C * jnp.arange(n_chunks)[:, None] + jnp.arange(C + 1)[None, :]
+
+        def stretch(carry, piece):
+            x, S, acc = carry
+            tc, uc, zc, kc = piece
+
+            def run(s, xs0):
+                p, _, by, _, _ = self._setup(full.at[idx].set(s), tc, uc)
+                later = self._later_states(p, xs0, tc, uc, zc)
+                end = self._corrector(p, tc, uc, zc)(C, later[-1])[0] if predicted \
+                    else later[-1]
+                return self._observe(p, by, tc[1:], later, uc[1:]), end
+
+            (yc, x_end), (Jc, S_end) = tangents(run, x, S)
+            more = contract(Jc, zc[1:] - yc, weight, kc)
+            return (x_end, S_end, jax.tree.map(jnp.add, acc, more)), yc
+
+        acc0 = contract(J0, z[:1] - y0, weight, jnp.ones(1, dtype=bool))
+        (_, _, acc), ys = jax.lax.scan(
+            stretch, (x_start, S0, acc0),
+            (tp[window], up[window], zp[window], keep.reshape(n_chunks, C)))
+        y = jnp.concatenate([y0, ys.reshape(n_chunks * C, -1)[:n_steps]], axis=0)
+        return y, acc
+
+    def _moments_batch(self, sub, full, t, u, z, weight, positions, contract):
+        return jax.vmap(lambda *a: self._moments(*a, weight, positions, contract))(
+            sub, full, t, u, z)
 
     # ---------------------------------------------------------------- public API
     def jacobian(self, sub, full, t, u, z, positions, *, method: str = "exact", step=1e-6):
@@ -369,12 +469,14 @@ class Simulator:
 
         With a diagonal weight W these give the Gauss–Newton normal equations
         for any W after one pass: ``M = Σ_i W_ii (JᵀJ)_i``, ``g = Σ_i W_ii (Jᵀe)_i``.
-        Host-side numpy arrays.
+        The moments are summed inside the compiled pass; long records in
+        stretches (see :attr:`chunked`), so memory does not grow with the
+        record length beyond the outputs. Host-side numpy arrays.
         """
-        y, J = self.jacobian(sub, full, t, u, z, positions)
-        y, Ji = np.asarray(y), np.asarray(J).transpose(1, 0, 2)  # (ny, N, n)
-        e = (np.asarray(z) - y).T[:, None, :]  # (ny, 1, N)
-        return y, Ji.transpose(0, 2, 1) @ Ji, (e @ Ji)[:, 0, :]
+        y, (JtJ, Jte) = self._mom(*_device(sub, full, t, u, z), _NO_WEIGHT,
+                                  positions=tuple(int(i) for i in positions),
+                                  contract=_per_output)
+        return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
 
     def output_moments_batch(self, sub, full, t, u, z, positions):
         """:meth:`output_moments` of M maneuvers of equal length in one vectorised pass.
@@ -383,21 +485,47 @@ class Simulator:
         (M, n_full), ``t`` (M, N), ``u`` (M, N, nu), ``z`` (M, N, ny)); returns
         ``y`` (M, N, ny), ``(JᵀJ)_i`` (M, ny, n, n) and ``(Jᵀe)_i`` (M, ny, n).
         """
-        positions = tuple(int(i) for i in positions)
-        y, J = self._jac_batch(jnp.asarray(sub, dtype=jnp.float64),
-                               jnp.asarray(full, dtype=jnp.float64), t, u, z,
-                               positions=positions)
-        y, Ji = np.asarray(y), np.asarray(J).transpose(0, 2, 1, 3)  # (M, ny, N, n)
-        e = (np.asarray(z) - y).transpose(0, 2, 1)[:, :, None, :]  # (M, ny, 1, N)
-        return y, Ji.transpose(0, 1, 3, 2) @ Ji, (e @ Ji)[:, :, 0, :]
+        y, (JtJ, Jte) = self._mom_batch(*_device(sub, full, t, u, z), _NO_WEIGHT,
+                                        positions=tuple(int(i) for i in positions),
+                                        contract=_per_output)
+        return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
 
     def information(self, sub, full, t, u, z, weight, positions):
-        """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)`` (numpy)."""
-        y, J = self.jacobian(sub, full, t, u, z, positions)
-        y, J = np.asarray(y), np.asarray(J)
-        N, ny, n = J.shape
-        WJ = np.einsum("ij,nja->nia", np.asarray(weight), J).reshape(N * ny, n)
-        return y, J.reshape(N * ny, n).T @ WJ, WJ.T @ (np.asarray(z) - y).reshape(N * ny)
+        """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)`` (numpy).
+
+        Summed inside the compiled pass, long records in stretches as
+        :meth:`output_moments`.
+        """
+        y, (M, g) = self._mom(*_device(sub, full, t, u, z), jnp.asarray(weight, jnp.float64),
+                              positions=tuple(int(i) for i in positions), contract=_weighted)
+        return np.asarray(y), np.asarray(M), np.asarray(g)
+
+
+#: longest stretch of samples [steps] whose sensitivities are held at once (``Simulator.chunked``)
+CHUNK = 2000
+
+_NO_WEIGHT = np.zeros(0)
+
+
+def _device(*arrays):
+    return tuple(jnp.asarray(a, dtype=jnp.float64) for a in arrays)
+
+
+def _masked(J, e, keep):
+    return jnp.where(keep[:, None, None], J, 0.0), jnp.where(keep[:, None], e, 0.0)
+
+
+def _per_output(J, e, weight, keep):
+    """Per-output moments ``(JᵀJ)_i`` (ny, n, n) and ``(Jᵀe)_i`` (ny, n) of the kept samples."""
+    J, e = _masked(J, e, keep)
+    return jnp.einsum("kia,kib->iab", J, J), jnp.einsum("kia,ki->ia", J, e)
+
+
+def _weighted(J, e, weight, keep):
+    """``Σ Jᵀ W J`` (n, n) and ``Σ Jᵀ W e`` (n,) of the kept samples."""
+    J, e = _masked(J, e, keep)
+    WJ = jnp.einsum("ij,kja->kia", weight, J)
+    return jnp.einsum("kia,kib->ab", J, WJ), jnp.einsum("kia,ki->a", WJ, e)
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
