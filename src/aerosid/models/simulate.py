@@ -67,6 +67,11 @@ from aerosid.models._jax import jax, jnp
 __all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate"]
 
 
+#: default longest stretch of a record [steps] whose sensitivities are held at once
+#: (``Simulator.chunked``): about 2000 · n_outputs · n_free · 8 bytes
+CHUNK = 2000
+
+
 @dataclass(frozen=True)
 class Layout:
     """Positions of the blocks of the flat per-maneuver parameter vector ``full``.
@@ -204,12 +209,11 @@ INTEGRATORS = {"rk4": _one_step_states(rk4_step), "rk2": _one_step_states(_rk2_s
                "ab3": _ab3_states}
 
 
-def _exact_linear_states(matrices, biases, t, u, x0, p, correct):
-    """Exact discretisation for inputs linear between samples (first-order hold)."""
+def _exact_linear_states(matrices, biases, t, u, x0, p, correct, dt):
+    """Exact discretisation for inputs linear between samples (first-order hold), step dt."""
     A, B, _, _ = matrices(p)
     bx, _ = biases(p)
     n, m = A.shape[0], B.shape[1] + 1
-    dt = t[1] - t[0]
     Bb = jnp.concatenate([B, bx[:, None]], axis=1)
     ub = jnp.concatenate([u, jnp.ones((u.shape[0], 1))], axis=1)
     big = jnp.zeros((n + 2 * m, n + 2 * m))
@@ -250,11 +254,18 @@ class Simulator:
         correct, at every sample including the first (FVSysID test case 9).
     delay_convention : {'interpolate', 'fvsysid'}
         How delayed signals are evaluated on the sample grid (see the module notes).
+    chunk : int or None
+        Longest stretch [steps] of a record whose sensitivities the moments
+        (:meth:`output_moments`, :meth:`information`) hold at once; None: the
+        whole record in one pass. Results do not depend on it beyond rounding.
     """
 
     def __init__(self, model, layout: Layout, *, integrator: str = "rk4", stabilization=None,
                  stabilization_convention: str = "aerosid",
-                 delay_convention: str = "interpolate"):
+                 delay_convention: str = "interpolate", chunk: int | None = CHUNK):
+        if chunk is not None and not (isinstance(chunk, int) and chunk >= 1):
+            raise ModelError(f"chunk must be a positive integer or None, got {chunk!r}")
+        self.chunk = chunk
         if integrator not in (*INTEGRATORS, "exact"):
             raise ModelError(f"integrator must be one of {[*INTEGRATORS, 'exact']}, "
                              f"got {integrator!r}")
@@ -317,12 +328,15 @@ class Simulator:
             return self._corrector(p, t, u, z)(0, x0)[0]
         return x0
 
-    def _later_states(self, p, x_start, t, u, z):
-        """Stored states of samples 1..len(t)-1, integrating from ``x_start`` at ``t[0]``."""
+    def _later_states(self, p, x_start, t, u, z, dt):
+        """Stored states of samples 1..len(t)-1, integrating from ``x_start`` at ``t[0]``.
+
+        ``dt`` is the record's step (the exact discretisation's, the same in every stretch).
+        """
         correct = self._corrector(p, t, u, z)
         if self.integrator == "exact":
             return _exact_linear_states(self.model.spec["matrices"], self.model.biases, t, u,
-                                        x_start, p, correct)
+                                        x_start, p, correct, dt)
         return INTEGRATORS[self.integrator](self.model.f, t, u, x_start, p, correct)
 
     def _observe(self, p, by, t, xs, u):
@@ -336,7 +350,8 @@ class Simulator:
         if not model.states:
             xs = jnp.zeros((t.shape[0], 0))
         else:
-            later = self._later_states(p, self._start_state(p, x0, t, u, z), t, u, z)
+            later = self._later_states(p, self._start_state(p, x0, t, u, z), t, u, z,
+                                       t[1] - t[0])
             xs = jnp.concatenate([x0[None, :], later], axis=0)
         y = self._observe(p, by, t, xs, u)
         if lay.output_delays:
@@ -362,15 +377,15 @@ class Simulator:
 
     @property
     def chunked(self) -> bool:
-        """True when long records are processed in stretches of :data:`CHUNK` samples.
+        """True when long records are processed in stretches of ``chunk`` steps.
 
-        Needs a state, a one-step integrator (not ``'ab3'``) and no estimable time
+        Needs ``chunk``, a state, a one-step integrator (not ``'ab3'``) and no estimable time
         delays (a delayed signal reaches across stretches); otherwise the whole
         record's sensitivities are formed at once.
         """
         lay = self.layout
-        return bool(self.model.states) and self.integrator != "ab3" and not (
-            lay.input_delays or lay.output_delays)
+        return self.chunk is not None and bool(self.model.states) \
+            and self.integrator != "ab3" and not (lay.input_delays or lay.output_delays)
 
     def _moments(self, sub, full, t, u, z, weight, positions, contract):
         """Outputs and ``contract``-ed sensitivity moments, summed over the record.
@@ -379,7 +394,7 @@ class Simulator:
         and residuals ``e`` (n, ny) of a stretch of n samples (``keep``: which of
         them belong to the record) to a pytree of moments that add up over
         stretches. With :attr:`chunked` the record is integrated in stretches of
-        at most :data:`CHUNK` steps, the state and its sensitivity carried across
+        at most ``chunk`` steps, the state and its sensitivity carried across
         the stretch boundaries, so that memory does not grow with the record
         length beyond the outputs themselves; otherwise in one pass.
         """
@@ -403,7 +418,7 @@ class Simulator:
 
         (y0, x_start), (J0, S0) = tangents(first, jnp.zeros(0), jnp.zeros((0, len(positions))))
         n_steps = t.shape[0] - 1
-        C = min(CHUNK, n_steps)
+        C = min(self.chunk, n_steps)
         n_chunks = -(-n_steps // C)
         pad = n_chunks * C - n_steps  # steps past the record's end, held input, masked out
         dt_end = t[-1] - t[-2]
@@ -419,7 +434,7 @@ class Simulator:
 
             def run(s, xs0):
                 p, _, by, _, _ = self._setup(full.at[idx].set(s), tc, uc)
-                later = self._later_states(p, xs0, tc, uc, zc)
+                later = self._later_states(p, xs0, tc, uc, zc, t[1] - t[0])
                 end = self._corrector(p, tc, uc, zc)(C, later[-1])[0] if predicted \
                     else later[-1]
                 return self._observe(p, by, tc[1:], later, uc[1:]), end
@@ -500,9 +515,6 @@ class Simulator:
                               positions=tuple(int(i) for i in positions), contract=_weighted)
         return np.asarray(y), np.asarray(M), np.asarray(g)
 
-
-#: longest stretch of samples [steps] whose sensitivities are held at once (``Simulator.chunked``)
-CHUNK = 2000
 
 _NO_WEIGHT = np.zeros(0)
 
