@@ -472,13 +472,15 @@ def output_error(
                "delay_convention": delay_convention}
     full_R = noise == "full"
     phase = None
+    finite = _finite(problem, problem.theta0)
     if stabilization is None and start_phase != "none" and (
-            start_phase == "stabilized" or not _finite(problem, problem.theta0)):
+            start_phase == "stabilized" or not finite):
         phase = _stabilized_start(model, data, parameters, setup, problem)
         if phase is not None:
             problem = build_problem(model, data, parameters=phase["parameters"], **setup)
             options["start_phase"] = phase
-    if not _finite(problem, problem.theta0):
+            finite = _finite(problem, problem.theta0)
+    if not finite:
         raise EstimationError(_divergence_message(problem, phase))
     if optimizer == "nelder-mead":
         return _nelder_mead(problem, weights, max_iter=max_iter, tol_cost=tol_cost,
