@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -105,38 +106,43 @@ class Problem(FreeParameters):
             groups.setdefault((m.time.size, m.positions), []).append(k)
         return list(groups.values())
 
+    @cached_property
+    def _stacked_groups(self) -> list[tuple[list[int], tuple]]:
+        """Each group of :meth:`_equal_length_groups` with its maneuvers' arrays stacked
+        (free-parameter index, full, time, inputs, measured), put on the simulator's
+        device once."""
+        out = []
+        for group in self._equal_length_groups():
+            ms = [self.maneuvers[k] for k in group]
+            out.append((group, self.simulator.on_device(*(np.stack(a) for a in zip(
+                *((m.theta_index, m.full, m.time, m.inputs, m.measured) for m in ms),
+                strict=True)))))
+        return out
+
     def output_moments(self, theta):
         """Outputs and the per-output moments ``(JᵀJ)_i``, ``(Jᵀe)_i`` over all maneuvers.
 
         Maneuvers of equal length (with the same free entries) are simulated
-        together in one vectorised pass (:meth:`Simulator.output_moments_batch`).
+        together in one vectorised pass that also sums their moments
+        (:meth:`Simulator.output_moments_batch`).
         """
         n, ny = len(self.free), len(self.model.outputs)
         JtJ, Jte = np.zeros((ny, n, n)), np.zeros((ny, n))
         ys: list = [None] * len(self.maneuvers)
-        theta = np.asarray(theta)
+        theta = np.asarray(theta, dtype=np.float64)
         sim = self.simulator
-        for group in self._equal_length_groups():
-            ms = [self.maneuvers[k] for k in group]
-            if not ms[0].positions:
-                for k, m in zip(group, ms, strict=True):
+        for group, (index, full, t, u, z) in self._stacked_groups:
+            positions = self.maneuvers[group[0]].positions
+            if not positions:
+                for k in group:
+                    m = self.maneuvers[k]
                     ys[k] = np.asarray(sim.outputs(m.full, m.time, m.inputs, m.measured))
                 continue
-            if len(ms) == 1:
-                m = ms[0]
-                y, A, b = sim.output_moments(theta[m.theta_index], m.full, m.time, m.inputs,
-                                             m.measured, m.positions)
-                y, A, b = y[None], np.asarray(A)[None], np.asarray(b)[None]
-            else:
-                y, A, b = sim.output_moments_batch(
-                    np.stack([theta[m.theta_index] for m in ms]), np.stack([m.full for m in ms]),
-                    np.stack([m.time for m in ms]), np.stack([m.inputs for m in ms]),
-                    np.stack([m.measured for m in ms]), ms[0].positions)
-            for j, (k, m) in enumerate(zip(group, ms, strict=True)):
-                ix = m.theta_index
-                np.add.at(JtJ, (slice(None), ix[:, None], ix[None, :]), A[j])
-                np.add.at(Jte, (slice(None), ix), b[j])
-                ys[k] = np.asarray(y[j])
+            y, A, b = sim.output_moments_batch(theta, index, full, t, u, z, positions)
+            JtJ += A
+            Jte += b
+            for j, k in enumerate(group):
+                ys[k] = y[j]
         return ys, JtJ, Jte
 
     def information(self, theta, weight, *, sensitivities: str = "exact"):

@@ -297,7 +297,7 @@ class Simulator:
         # the same pass with the moments summed inside (long records in stretches), and
         # over maneuvers of equal length at once (leading axis: maneuver)
         self._mom = jax.jit(self._moments, static_argnames=("positions", "contract"))
-        self._mom_batch = jax.jit(self._moments_batch, static_argnames=("positions", "contract"))
+        self._mom_joint = jax.jit(self._moments_joint, static_argnames=("positions",))
 
     # ---------------------------------------------------------------- pure kernels
     def _setup(self, full, t, u):
@@ -450,9 +450,17 @@ class Simulator:
         y = jnp.concatenate([y0, ys.reshape(n_chunks * C, -1)[:n_steps]], axis=0)
         return y, acc
 
-    def _moments_batch(self, sub, full, t, u, z, weight, positions, contract):
-        return jax.vmap(lambda *a: self._moments(*a, weight, positions, contract))(
+    def _moments_joint(self, theta, index, full, t, u, z, positions):
+        """Per-output moments of M maneuvers of equal length (leading axis), summed into the
+        free-parameter vector: maneuver m's entries at ``positions`` are ``theta[index[m]]``."""
+        sub = theta[index]
+        y, (A, b) = jax.vmap(lambda *a: self._moments(*a, _NO_WEIGHT, positions, _per_output))(
             sub, full, t, u, z)
+        n, ny = theta.shape[0], A.shape[1]
+        rows, cols = index[:, :, None], index[:, None, :]
+        JtJ = jnp.zeros((ny, n, n)).at[:, rows, cols].add(A.transpose(1, 0, 2, 3))
+        Jte = jnp.zeros((ny, n)).at[:, index].add(b.transpose(1, 0, 2))
+        return y, JtJ, Jte
 
     # ---------------------------------------------------------------- public API
     def jacobian(self, sub, full, t, u, z, positions, *, method: str = "exact", step=1e-6):
@@ -493,17 +501,26 @@ class Simulator:
                                   contract=_per_output)
         return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
 
-    def output_moments_batch(self, sub, full, t, u, z, positions):
-        """:meth:`output_moments` of M maneuvers of equal length in one vectorised pass.
+    def output_moments_batch(self, theta, index, full, t, u, z, positions):
+        """:meth:`output_moments` of M maneuvers of equal length, summed, in one vectorised pass.
 
-        Every argument has a leading maneuver axis (``sub`` (M, n), ``full``
-        (M, n_full), ``t`` (M, N), ``u`` (M, N, nu), ``z`` (M, N, ny)); returns
-        ``y`` (M, N, ny), ``(JᵀJ)_i`` (M, ny, n, n) and ``(Jᵀe)_i`` (M, ny, n).
+        ``theta`` (n,) is the free-parameter vector and ``index`` (M, n_sub) says
+        which of its entries maneuver m's ``positions`` take; ``full`` (M, n_full),
+        ``t`` (M, N), ``u`` (M, N, nu), ``z`` (M, N, ny) have a leading maneuver
+        axis. Returns ``y`` (M, N, ny) and the moments summed over the maneuvers
+        into ``theta``'s entries, ``(JᵀJ)_i`` (ny, n, n) and ``(Jᵀe)_i`` (ny, n),
+        all formed inside the compiled pass (numpy arrays). Arrays kept on the
+        device (:meth:`on_device`) across calls save their transfer.
         """
-        y, (JtJ, Jte) = self._mom_batch(*_device(sub, full, t, u, z), _NO_WEIGHT,
-                                        positions=tuple(int(i) for i in positions),
-                                        contract=_per_output)
+        y, JtJ, Jte = self._mom_joint(*_device(np.asarray(theta, dtype=np.float64), index,
+                                               full, t, u, z),
+                                      positions=tuple(int(i) for i in positions))
         return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
+
+    @staticmethod
+    def on_device(*arrays):
+        """The arrays as JAX arrays (float64; integer arrays int32), to keep across calls."""
+        return _device(*arrays)
 
     def information(self, sub, full, t, u, z, weight, positions):
         """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)`` (numpy).
@@ -520,7 +537,10 @@ _NO_WEIGHT = np.zeros(0)
 
 
 def _device(*arrays):
-    return tuple(jnp.asarray(a, dtype=jnp.float64) for a in arrays)
+    """The arrays as JAX arrays, float64 or (integer arrays) int32; JAX arrays as they are."""
+    return tuple(a if isinstance(a, jax.Array) else jnp.asarray(
+        a, dtype=jnp.int32 if np.issubdtype(np.asarray(a).dtype, np.integer) else jnp.float64)
+        for a in arrays)
 
 
 def _masked(J, e, keep):
