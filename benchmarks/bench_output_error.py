@@ -5,7 +5,7 @@ Run from the project root::
     python benchmarks/bench_output_error.py
 
 Prints iterations and seconds for (1) the first estimate in a fresh process
-(JAX compilation included), (2) repeated warm estimates (median of 20), and
+(JAX compilation included), (2) repeated warm estimates (median and best of 20), and
 (3) the CLI: a cold ``aerosid run --no-report`` of
 ``examples/hfb320_output_error.toml`` with an empty persistent compilation cache,
 again with the cache filled, and once more with the HTML report written.
@@ -97,6 +97,7 @@ def main() -> int:
         warm.append(time.perf_counter() - t0)
         warm_cpu.append(time.process_time() - c0)
     warm_s, warm_cpu_s = statistics.median(warm), statistics.median(warm_cpu)
+    best_cpu_s = min(warm_cpu)
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
         cli_cold = _cli_seconds(cache, out, "--no-report")
         cli_cached = _cli_seconds(cache, out, "--no-report")
@@ -114,7 +115,8 @@ def main() -> int:
     print(f"  aerosid run with HTML report, first     {cli_report_first:8.3f} s")
     print(f"  aerosid run with HTML report, cached    {cli_report:8.3f} s   "
           f"(report adds {cli_report - cli_cached:.1f} s)")
-    print(f"  CPU: first estimate {cold_cpu:.3f} s, warm (median/20) {warm_cpu_s * 1e3:.1f} ms")
+    print(f"  CPU: first estimate {cold_cpu:.3f} s, warm (median/20) {warm_cpu_s * 1e3:.1f} ms, "
+          f"best of 20 {best_cpu_s * 1e3:.1f} ms")
     peer, why = run_octave("AEROSID_FVSYSID", {"mDefCase04.m": PEER_CASE,
                                                "plots_TC04_oem_hfb.m": "function T = "
                                                "plots_TC04_oem_hfb(T, varargin)\nend\n",
@@ -130,8 +132,8 @@ def main() -> int:
           f"{peer.values['iterations'][0]:.0f} iterations, {cpu:.2f} s CPU "
           f"({peer.process_cpu_s:.1f} s CPU for the whole Octave process); max |aerosid - "
           f"FVSysID| = {max(z):.2g} std")
-    print(f"  peer CPU / aerosid CPU: {cpu / warm_cpu_s:,.0f}x warm, {cpu / cold_cpu:,.1f}x "
-          "first estimate")
+    print(f"  peer CPU / aerosid CPU: {cpu / warm_cpu_s:,.0f}x warm (median; best "
+          f"{cpu / best_cpu_s:,.0f}x), {cpu / cold_cpu:,.1f}x first estimate")
     return 0
 
 

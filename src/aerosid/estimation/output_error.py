@@ -74,13 +74,18 @@ def _evaluate(problem: Problem, theta, full_R: bool, ys=None):
 
 @dataclass(frozen=True)
 class _Point:
-    """Outputs, R, cost and the Gauss–Newton normal equations (M, g) at one θ."""
+    """Outputs, R, cost and the Gauss–Newton normal equations (M, g) at one θ.
+
+    ``finite``: the simulation and det R are finite (the cost is inf also when
+    only the sensitivities overflow).
+    """
 
     ys: list
     R: np.ndarray | None
     cost: float
     M: np.ndarray | None
     g: np.ndarray | None
+    finite: bool = True
 
 
 def _point(problem: Problem, theta, *, full_R: bool, sensitivities: str) -> _Point:
@@ -94,13 +99,13 @@ def _point(problem: Problem, theta, *, full_R: bool, sensitivities: str) -> _Poi
         ys, JtJ, Jte = problem.output_moments(theta)
         ys, R, cost = _evaluate(problem, theta, full_R, ys)
         if R is None or not math.isfinite(cost):
-            return _Point(ys, R, math.inf, None, None)
+            return _Point(ys, R, math.inf, None, None, finite=False)
         w = 1.0 / np.diag(R)
         with np.errstate(all="ignore"):
             return _usable(_Point(ys, R, cost, np.einsum("i,iab->ab", w, JtJ), w @ Jte))
     ys, R, cost = _evaluate(problem, theta, full_R)
     if R is None or not math.isfinite(cost):
-        return _Point(ys, R, math.inf, None, None)
+        return _Point(ys, R, math.inf, None, None, finite=False)
     _, M, g = problem.information(theta, np.linalg.inv(R), sensitivities=sensitivities)
     return _usable(_Point(ys, R, cost, M, g))
 
@@ -226,11 +231,14 @@ def _divergence_message(problem: Problem, phase) -> str:
 
 
 def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol_param, tol_step,
-                         full_R, progress, options) -> EstimationResult:
+                         full_R, progress, options, start: _Point | None = None
+                         ) -> EstimationResult:
+    """Gauss–Newton or Levenberg–Marquardt iterations from ``problem.theta0``
+    (``start``: its already evaluated :func:`_point`)."""
     theta = problem.theta0
     lo, hi = problem.lower, problem.upper
     evaluate = partial(_point, problem, full_R=full_R, sensitivities=options["sensitivities"])
-    pt = evaluate(theta)
+    pt = evaluate(theta) if start is None else start
     costs, thetas, steps = [pt.cost], [theta.copy()], []
     if not math.isfinite(pt.cost):
         raise EstimationError(_divergence_message(problem, None))
@@ -471,15 +479,23 @@ def output_error(
                "stabilization_convention": stabilization_convention,
                "delay_convention": delay_convention}
     full_R = noise == "full"
-    phase = None
-    finite = _finite(problem, problem.theta0)
-    if stabilization is None and start_phase != "none" and (
-            start_phase == "stabilized" or not finite):
+
+    def first(p):  # (start simulation finite, the Gauss-Newton family's first point)
+        if optimizer == "nelder-mead":
+            return _finite(p, p.theta0), None
+        pt = _point(p, p.theta0, full_R=full_R, sensitivities=sensitivities)
+        return pt.finite, pt
+
+    phase, finite, start = None, True, None
+    staged = stabilization is None and start_phase != "none"
+    if not (staged and start_phase == "stabilized"):
+        finite, start = first(problem)
+    if staged and (start_phase == "stabilized" or not finite):
         phase = _stabilized_start(model, data, parameters, setup, problem)
         if phase is not None:
             problem = build_problem(model, data, parameters=phase["parameters"], **setup)
             options["start_phase"] = phase
-            finite = _finite(problem, problem.theta0)
+        finite, start = first(problem)
     if not finite:
         raise EstimationError(_divergence_message(problem, phase))
     if optimizer == "nelder-mead":
@@ -488,7 +504,7 @@ def output_error(
     run = partial(_gauss_newton_family, optimizer=OPTIMIZERS[optimizer](), max_iter=max_iter,
                   tol_cost=tol_cost, tol_param=tol_param, tol_step=tol_step, full_R=full_R,
                   progress=progress)
-    result = run(problem, options=options)
+    result = run(problem, options=options, start=start)
     if result.converged or phase is not None or stabilization is not None \
             or start_phase != "auto":
         return result

@@ -45,6 +45,18 @@ are free. Sensitivities :math:`\\partial y / \\partial \\theta` are computed
 exactly by forward-mode automatic differentiation (``jax.jacfwd``) through the
 whole integration; central finite differences are available for comparison.
 
+Long records
+------------
+The Gauss–Newton moments (:meth:`Simulator.output_moments`) and the
+information matrix (:meth:`Simulator.information`) are summed inside the
+compiled pass. With a one-step integrator and no estimable delays the record is
+integrated in stretches of at most ``chunk`` steps (:data:`CHUNK` by default):
+each stretch carries the state and its sensitivity ∂x/∂θ on to the next and adds
+its samples' moments, so the memory of a pass does not grow with the record
+length beyond the outputs themselves (a 1-hour 100 Hz 6-DoF record: about
+115 MB instead of 2.3 GB; ``benchmarks/bench_memory.py``). The results equal
+those of the whole record at once to rounding.
+
 Caching
 -------
 One :class:`Simulator` is kept per (model, integrator, delay/stabilisation
