@@ -465,14 +465,18 @@ class Simulator:
     def _moments_joint(self, theta, index, full, t, u, z, positions):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
         free-parameter vector: maneuver m's entries at ``positions`` are ``theta[index[m]]``."""
+        def one(*a):
+            return self._moments(*a, _NO_WEIGHT, positions, _per_output)
+
         sub = theta[index]
-        y, (A, b) = jax.vmap(lambda *a: self._moments(*a, _NO_WEIGHT, positions, _per_output))(
-            sub, full, t, u, z)
-        n, ny = theta.shape[0], A.shape[1]
-        rows, cols = index[:, :, None], index[:, None, :]
-        JtJ = jnp.zeros((ny, n, n)).at[:, rows, cols].add(A.transpose(1, 0, 2, 3))
-        Jte = jnp.zeros((ny, n)).at[:, index].add(b.transpose(1, 0, 2))
-        return y, JtJ, Jte
+        if index.shape[0] == 1:  # one maneuver: the plain pass is faster than a vmap of one
+            y, (A, b) = jax.tree.map(lambda v: v[None], one(sub[0], full[0], t[0], u[0], z[0]))
+        else:
+            y, (A, b) = jax.vmap(one)(sub, full, t, u, z)
+        # P[m, s, a] = 1 where entry s of maneuver m is free parameter a
+        P = (index[:, :, None] == jnp.arange(theta.shape[0])[None, None, :]).astype(A.dtype)
+        return (y, jnp.einsum("msa,mist,mtb->iab", P, A, P),
+                jnp.einsum("msa,mis->ia", P, b))
 
     # ---------------------------------------------------------------- public API
     def jacobian(self, sub, full, t, u, z, positions, *, method: str = "exact", step=1e-6):
