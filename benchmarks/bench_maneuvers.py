@@ -11,9 +11,10 @@ what ``output_error`` does for maneuvers of equal length: the moments summed ins
 the pass, the maneuvers' arrays kept on the device) against one pass per maneuver in a
 Python loop (what it did before, each maneuver's moments added on the host), and the
 whole ``output_error`` estimate. Single-threaded XLA (unless ``XLA_FLAGS`` is set);
-prints milliseconds (the fastest of 20 repeats) and the ratio. Then, when JAX sees a
-GPU, a joint estimate over ``--gpu-maneuvers`` maneuvers on the CPU and on the GPU
-with the CPU/GPU ratio; without a GPU that part is skipped with the reason printed.
+prints milliseconds (the fastest of 50 repeats; of 5 for the estimate) and the ratio.
+Then, when JAX sees a GPU, a joint estimate over ``--gpu-maneuvers`` maneuvers on the
+CPU and on the GPU with the CPU/GPU ratio; without a GPU that part is skipped with the
+reason printed.
 """
 
 from __future__ import annotations
@@ -71,8 +72,8 @@ def main() -> int:
     def vectorised():
         problem.output_moments(theta)
 
-    loop = _best_ms(one_by_one)
-    batch = _best_ms(vectorised)
+    loop = _best_ms(one_by_one, repeat=50)
+    batch = _best_ms(vectorised, repeat=50)
     t0 = time.perf_counter()
     res = output_error(sp.model, data, parameters=sp.start, x0=[[0.0, 0.0]] * n,
                        per_maneuver=["Z0", "M0"], progress=False)
