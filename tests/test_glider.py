@@ -219,3 +219,13 @@ def test_simulating_on_the_sample_grid_biases_the_moment_coefficients(model):
                                  [t for t in truth if t != "const"])
         errors[oversample] = abs(fit["phat"] / truth["phat"] - 1)
     assert errors[1] > 1.5e-3 and errors[4] < 5e-4, errors
+
+
+def test_every_signal_and_parameter_of_the_glider_has_a_unit():
+    """`aerosid models glider` shows units (was '?'): coefficients per rad of the angle
+    they multiply, nondimensional for rates, Mach and the static terms."""
+    model = glider()
+    names = [*model.states, *model.inputs, *model.outputs, *model.parameter_names]
+    assert [n for n in names if model.unit(n) is None] == []
+    assert (model.unit("CL_alpha"), model.unit("CD_alpha2"), model.unit("Cm_q"),
+            model.unit("Cn_dr"), model.unit("qbar")) == ("1/rad", "1/rad^2", "", "1/rad", "Pa")

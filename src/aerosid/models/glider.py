@@ -93,6 +93,12 @@ _TERMS = {
            ("Cn_dr", "dr")),
 }
 
+#: unit of a coefficient multiplying each regressor term (angles in rad; rates and Mach
+#: nondimensional)
+_TERM_UNITS = {"const": "", "alpha": "1/rad", "beta": "1/rad", "de": "1/rad", "da": "1/rad",
+               "dr": "1/rad", "alpha^2": "1/rad^2", "delta2": "1/rad^2", "mach": "",
+               "phat": "", "qhat": "", "rhat": ""}
+
 
 def true_terms(parameters: Mapping[str, float] | None = None) -> dict[str, dict[str, float]]:
     """The true model of every coefficient as ``{coefficient: {term: value}}``.
@@ -266,6 +272,10 @@ def glider(
         outputs=["V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "ax", "ay", "az",
                  "de", "da", "dr", "mach", "qbar", "h"],
         parameters=p, f=f, h=h, name="glider",
+        units={**dict.fromkeys(("u", "v", "w"), "m/s"), "h": "m",
+               **dict.fromkeys(("theta_cmd", "phi_cmd", "de_d", "da_d", "dr_d"), "rad"),
+               **_UNITS,
+               **{name: _TERM_UNITS[term] for terms in _TERMS.values() for name, term in terms}},
         description="gliding vehicle, 6-DoF rigid body with attitude-hold AFCS (AIAA 2009-5724)",
         metadata={"x0": x0, "theta_trim": theta0, "de_trim": de0, "alpha_trim": alpha0,
                   "geometry": geometry, "afcs": afcs},
