@@ -1,26 +1,72 @@
-"""Benchmark: reading a PX4 ULog and aligning its standard channels vs plain pyulog parsing.
+"""Benchmark: reading a ~100 MB PX4 ULog and aligning its standard channels vs plain pyulog.
 
-Side by side in one run, on the shared logs (``../shared/data/px4``):
+The shared logs (``../shared/data/px4``, 0.9 and 1.6 MB) are far below the 100 MB
+the issue names, so the benchmark first writes a temporary large log: the shared
+log's header and definitions, its data section, then its data messages ('D')
+repeated with every time stamp shifted by the log's duration per copy, until the
+file reaches ``--mb`` megabytes (:func:`large_ulog`; deleted afterwards). Side by
+side on that file, in one run:
 
-* ``pyulog``: ``pyulog.ULog(path)`` (parse only);
-* ``aerosid read``: :func:`aerosid.read` (pyulog parse + FlightLog of topics);
-* ``read + align``: plus :func:`aerosid.preprocess.align` of every standard channel;
-* ``std + align``: the same reading only the standard-channel topics
-  (``aerosid.read(path, topics="standard")``, pyulog's message filter).
+* ``pyulog``: ``pyulog.ULog(path)`` (parse only, every topic);
+* ``read + align``: :func:`aerosid.read` (the standard-channel topics parsed at
+  once, the others on first access) and :func:`aerosid.preprocess.align` of every
+  standard channel;
+* ``all + align``: the same with every topic parsed up front
+  (``aerosid.read(path, topics="all")``).
 
-The shared logs are 0.9 and 1.6 MB, far below the 100 MB the issue names; the
-script prints throughput (MB/s) and the time scaled linearly to 100 MB. Run:
-``.venv/bin/python benchmarks/bench_ulog.py [--repeat N] [LOG.ulg ...]``.
+Run: ``.venv/bin/python benchmarks/bench_ulog.py [--mb 100] [--repeat 1] [LOG.ulg]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import struct
+import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
-LOGS = sorted((ROOT.parent / "shared" / "data" / "px4").glob("*.ulg"))
+LOG = ROOT.parent / "shared" / "data" / "px4" / "pyulog_sample_px4_events_sitl_v1.15.ulg"
+_HEADER = 16
+
+
+def _messages(raw: bytes):
+    """(offset, size, type) of every message after the file header."""
+    pos, out = _HEADER, []
+    while pos + 3 <= len(raw):
+        size, kind = struct.unpack_from("<HB", raw, pos)
+        if pos + 3 + size > len(raw):
+            break
+        out.append((pos, size, kind))
+        pos += 3 + size
+    return out
+
+
+def large_ulog(source: Path, target_mb: float, path: Path) -> float:
+    """Write ``path``: ``source`` with its data messages repeated to ``target_mb`` MB.
+
+    Each copy shifts the time stamp (the first field, uint64 µs) of every data
+    message by the log's span, so every topic stays monotonic. Returns the size [MB].
+    """
+    raw = source.read_bytes()
+    data = [(o, s) for o, s, k in _messages(raw) if k == ord("D") and s >= 10]
+    block = b"".join(raw[o:o + 3 + s] for o, s in data)
+    # offsets of the time stamps inside ``block``: 3-byte header + uint16 msg_id
+    starts = np.cumsum([0] + [3 + s for _, s in data[:-1]]) + 5
+    stamps = np.array([struct.unpack_from("<Q", raw, o + 5)[0] for o, _ in data], np.uint64)
+    span = int(stamps.max() - stamps.min()) + 1000
+    idx = starts[:, None] + np.arange(8)
+    base = np.frombuffer(block, np.uint8)
+    copies = max(0, int(np.ceil((target_mb * 1e6 - len(raw)) / len(block))))
+    with path.open("wb") as f:
+        f.write(raw)
+        for k in range(1, copies + 1):
+            out = base.copy()
+            out[idx] = (stamps + np.uint64(k * span)).view(np.uint8).reshape(-1, 8)
+            f.write(out.tobytes())
+    return path.stat().st_size / 1e6
 
 
 def best_of(fn, repeat: int) -> float:
@@ -34,27 +80,29 @@ def best_of(fn, repeat: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("logs", nargs="*", type=Path, default=LOGS)
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("log", nargs="?", type=Path, default=LOG)
+    parser.add_argument("--mb", type=float, default=100.0)
+    parser.add_argument("--repeat", type=int, default=1)
     args = parser.parse_args()
+    if not args.log.exists():
+        raise SystemExit(f"{args.log} is absent (../shared/data/px4)")
     from pyulog import ULog
 
     import aerosid
     from aerosid.preprocess.align import align
 
-    if not args.logs:
-        raise SystemExit("no ULog files given and ../shared/data/px4 is absent")
-    print(f"{'log':40s} {'MB':>5s} {'pyulog s':>9s} {'read s':>7s} {'read+align s':>12s} "
-          f"{'std+align s':>11s} {'ratio':>6s} {'100 MB s':>9s} {'std 100 MB s':>12s}")
-    for path in args.logs:
-        mb = path.stat().st_size / 1e6
-        t_py = best_of(lambda p=path: ULog(str(p)), args.repeat)
-        t_rd = best_of(lambda p=path: aerosid.read(p), args.repeat)
-        t_al = best_of(lambda p=path: align(aerosid.read(p)), args.repeat)
-        t_st = best_of(lambda p=path: align(aerosid.read(p, topics="standard")), args.repeat)
-        print(f"{path.name:40s} {mb:5.2f} {t_py:9.4f} {t_rd:7.4f} {t_al:12.4f} {t_st:11.4f} "
-              f"{t_al / t_py:6.2f} {100 * t_al / mb:9.2f} {100 * t_st / mb:12.2f}")
-    print("ratio = (read + align) / pyulog; '100 MB s' scales each time linearly with size")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "large.ulg"
+        mb = large_ulog(args.log, args.mb, path)
+        n = align(aerosid.read(path)).n_samples
+        t_py = best_of(lambda: ULog(str(path)), args.repeat)
+        t_rd = best_of(lambda: align(aerosid.read(path)), args.repeat)
+        t_all = best_of(lambda: align(aerosid.read(path, topics="all")), args.repeat)
+    print(f"{args.log.name} repeated to {mb:.1f} MB ({n} aligned samples), best of "
+          f"{args.repeat}:")
+    print(f"  pyulog parse (all topics)        {t_py:7.2f} s")
+    print(f"  aerosid read + align             {t_rd:7.2f} s   ratio {t_rd / t_py:5.2f}")
+    print(f"  aerosid read all topics + align  {t_all:7.2f} s   ratio {t_all / t_py:5.2f}")
 
 
 if __name__ == "__main__":

@@ -158,3 +158,21 @@ def test_missing_pymavlink_names_the_extra(monkeypatch, tmp_path):
     f.write_bytes(b"\xa3\x95" * 10)
     with pytest.raises(DependencyError, match=r"aerosid\[mavlink\]"):
         aerosid.read(f)
+
+
+def test_other_topics_are_parsed_on_first_access():
+    """By default only the standard-channel topics are parsed at once; any other topic
+    comes on first access, equal to pyulog's, and the full topic list to topics='all'."""
+    path = shared_file(V115)
+    log = aerosid.read(path)
+    assert object.__getattribute__(log, "rest") is not None      # nothing more parsed yet
+    assert log["p"].n_samples == log.topic("vehicle_angular_velocity").n_samples
+    assert object.__getattribute__(log, "rest") is not None      # standard channels: no pass
+    _, raw = _pyulog(path, "cpuload")
+    np.testing.assert_array_equal(log["cpuload.load"].values, raw["load"].astype(float))
+    assert object.__getattribute__(log, "rest") is None
+    full = aerosid.read(path, topics="all")
+    assert sorted(t.key for t in log.topics) == sorted(t.key for t in full.topics)
+    assert log.summary()["topics"] == full.summary()["topics"]
+    with pytest.raises(OptionError, match="'standard' or 'all'"):
+        aerosid.read(path, topics="most")

@@ -90,7 +90,7 @@ def _fly(plant, tr: dict, t, excitation, V_bat):
     p = {k: jnp.asarray(v) for k, v in plant.parameters.items()}
 
     def pilot(x, e, vb):
-        return jnp.stack([tr["da"] + e[0] + 0.5 * x[ix["phi"]] + 0.1 * x[ix["p"]],
+        return jnp.stack([tr["da"] + e[0] + 0.5 * (x[ix["phi"]] - tr["phi"]) + 0.1 * x[ix["p"]],
                           tr["de"] + e[1] + 0.8 * (tr["theta"] - x[ix["theta"]])
                           - 0.1 * x[ix["q"]],
                           0.0,

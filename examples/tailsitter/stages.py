@@ -37,6 +37,7 @@ from aerosid.models.tailsitter import (
     VARIABLES,
     tailsitter,
 )
+from aerosid.validation.staged import StagedCovariance, held_sensitivity
 
 #: the error channels of eq. 23, in the order of the weight vectors w_k
 CHANNELS = ("p", "q", "r", "ax_i", "ay_i", "az_i")
@@ -108,11 +109,17 @@ def initial_state(model, data: FlightData, n_x0: int = 10) -> dict:
 
 @dataclass(frozen=True)
 class StagedResult:
-    """Values after every stage, and each stage's EstimationResult."""
+    """Values after every stage, each stage's EstimationResult and the joint covariance.
+
+    ``covariance`` propagates the uncertainty of the values each stage held
+    (:class:`aerosid.validation.staged.StagedCovariance`); :meth:`std` gives its
+    bounds, :meth:`stage_std` the conditional ones of the stages themselves.
+    """
 
     values: Mapping[str, float]
     results: tuple = field(default_factory=tuple)
     stages: tuple = STAGES
+    covariance: StagedCovariance = field(default_factory=StagedCovariance)
 
     def summary(self) -> str:
         lines = []
@@ -125,7 +132,11 @@ class StagedResult:
         return "\n".join(lines)
 
     def std(self) -> dict:
-        """Cramér–Rao std of each coefficient from the last stage that estimated it."""
+        """Std of each coefficient with the uncertainty of the held values propagated."""
+        return self.covariance.std()
+
+    def stage_std(self) -> dict:
+        """Conditional Cramér–Rao std from the last stage that estimated each coefficient."""
         out = {}
         for st, r in zip(self.stages * (len(self.results) // len(self.stages)), self.results,
                          strict=True):
@@ -133,7 +144,7 @@ class StagedResult:
         return out
 
     def to_dict(self) -> dict:
-        return {"values": dict(self.values), "std": self.std()}
+        return {"values": dict(self.values), "std": self.std(), "stage_std": self.stage_std()}
 
 
 def stage_model(stage: Stage):
@@ -164,14 +175,18 @@ def run_stages(data: FlightData, *, start: Mapping[str, float] | None = None,
     values.update(start or {})
     values.update({n: 0.0 for n in FIXED_ZERO})
     data = prepare(data) if "de_cmd" not in data else data
-    results = []
+    results, cov = [], StagedCovariance()
     for _ in range(passes):
         for st in stages:
-            r = run_stage(st, data, values, optimizer=optimizer,
-                          model=(models or {}).get(st.number))
+            model = (models or {}).get(st.number) or stage_model(st)
+            r = run_stage(st, data, values, optimizer=optimizer, model=model)
+            held = [n for n in cov.names if n not in st.free]
+            S = held_sensitivity(r, model, data, held, values=values,
+                                 x0=initial_state(model, data))
+            cov = cov.update(r.free_names, r.covariance, held, S)
             values.update({n: float(r.values[n]) for n in st.free})
             results.append(r)
-    return StagedResult(values, tuple(results), tuple(stages))
+    return StagedResult(values, tuple(results), tuple(stages), cov)
 
 
 def fit_percent(measured: np.ndarray, simulated: np.ndarray) -> float:

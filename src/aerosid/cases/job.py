@@ -22,7 +22,12 @@ from aerosid.cases.schema import BiasSpec, Case, InitialStateSpec, MethodSpec, P
 from aerosid.data import FlightData
 from aerosid.errors import AerosidError, CaseFileError
 
-__all__ = ["PEER_CONVENTIONS", "Job", "call_estimator", "estimator_keywords", "run_adapter"]
+__all__ = ["PEER_CONVENTIONS", "PROBLEM_SETTINGS", "Job", "call_estimator", "estimator_keywords",
+           "run_adapter"]
+
+#: the estimator keywords that define an output-error problem (for its sensitivities)
+PROBLEM_SETTINGS = ("inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
+                    "output_bias", "input_delay", "output_delay", "integrator", "stabilization")
 
 # estimator keywords that come from other tables than [method]
 _FROM_TABLES = {"inputs": "[model] inputs", "outputs": "[model] outputs",

@@ -47,8 +47,8 @@ from aerosid.cases._check import (
 from aerosid.data import FlightData
 from aerosid.errors import AerosidError, CaseFileError, OptionError
 
-__all__ = ["StepEntry", "apply_pipeline", "clip_step", "filter_step", "inflight_step",
-           "register_step", "step_entry", "step_names", "time_slice"]
+__all__ = ["StepEntry", "apply_pipeline", "clip_step", "delay_step", "filter_step",
+           "inflight_step", "register_step", "step_entry", "step_names", "time_slice"]
 
 
 @dataclass(frozen=True)
@@ -172,6 +172,23 @@ def filter_step(data: FlightData, *, names: Sequence[str], kernel: str = "airshi
     return filter_channels(data, list(names), filt, ends=ends)
 
 
+def delay_step(data: FlightData, *, channels: Mapping[str, str], delay: float) -> FlightData:
+    """Channels delayed by ``delay`` [s]: ``new = source(t - delay)`` (``channels``: new = source).
+
+    Linear interpolation on the record; before ``t_0 + delay`` the first sample is
+    held (the source is not known earlier). For a known fixed delay of logged
+    commands, e.g. the servo delay τ_a of the UAV study.
+    """
+    import numpy as np
+
+    if not isinstance(channels, Mapping) or not all(
+            isinstance(v, str) for v in channels.values()):
+        raise OptionError("delay: channels must be a table new = source channel")
+    t = data.time
+    return data.with_channels({new: np.interp(t - float(delay), t, data[src])
+                               for new, src in channels.items()})
+
+
 def clip_step(data: FlightData, **options) -> list[FlightData]:
     """The portions of dynamic content (:func:`aerosid.clip`), each a maneuver.
 
@@ -225,6 +242,7 @@ register_step("derive", f"{_P}.derived:derive_channels",
               description="channels from safe expressions of channels and [constants]")
 register_step("slice", time_slice, description="keep a time window")
 register_step("filter", filter_step, description="zero-phase low-pass filter")
+register_step("delay", delay_step, description="channels delayed by a fixed time")
 register_step("smooth", f"{_P}.smoothing:smooth_channels",
               description="global Fourier smoothing with Wiener filter")
 register_step("differentiate", f"{_P}.differentiation:differentiate_channels",

@@ -30,7 +30,7 @@ from typing import Any
 
 from aerosid.cases._check import Where, did_you_mean
 from aerosid.cases.data import read_maneuvers
-from aerosid.cases.job import Job, estimator_keywords, run_adapter
+from aerosid.cases.job import PROBLEM_SETTINGS, Job, estimator_keywords, run_adapter
 from aerosid.cases.models import load_model
 from aerosid.cases.pipeline import apply_pipeline
 from aerosid.cases.registry import method_entry
@@ -41,8 +41,6 @@ from aerosid.errors import AerosidError
 __all__ = ["CaseRun", "StageFailed", "StageResult", "case_model", "prepare", "run_case"]
 
 # output-error settings that define the estimation problem (for the coloured-residual bounds)
-_PROBLEM_SETTINGS = ("inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
-                     "output_bias", "input_delay", "output_delay", "integrator", "stabilization")
 _IDENTIFICATION = "identification"
 
 
@@ -65,6 +63,9 @@ class CaseRun:
     validation : mapping
         Label -> :class:`~aerosid.estimation.results.EstimationResult` of the
         prediction of each validation maneuver.
+    stage_validation : tuple of mapping
+        Label -> prediction of each validation maneuver by each stage's model of the
+        last pass (staged cases whose stages fit different outputs), for the fit table.
     colored_bounds : CorrectedBounds or None
         Coloured-residual bounds (output error, when asked for).
     notes : tuple of str
@@ -80,6 +81,7 @@ class CaseRun:
     labels: tuple[str, ...] = ()
     stages: tuple[StageResult, ...] = ()
     validation: Mapping[str, Any] = field(default_factory=dict)
+    stage_validation: tuple[Mapping[str, Any], ...] = ()
     colored_bounds: Any = None
     notes: tuple[str, ...] = ()
     failed: str = ""
@@ -101,17 +103,27 @@ class CaseRun:
         return out
 
     def fit_table(self) -> dict[str, dict[str, dict[str, float]]]:
-        """Fit % and TIC per data set and output: ``table[set][output] = {fit_percent, tic}``."""
+        """Fit % and TIC per data set and output: ``table[set][output] = {fit_percent, tic}``.
+
+        With stages that fit different outputs, each output's row comes from the last
+        stage that fitted it (its sub-model at its estimate; the UAV study's Table 3).
+        """
         from aerosid.estimation.results import EstimationResult
         from aerosid.validation.metrics import result_metrics
 
-        sets = {_IDENTIFICATION: self.result, **self.validation}
+        sets = {_IDENTIFICATION: [self.result], **{k: [v] for k, v in self.validation.items()}}
+        if self.stage_validation:
+            sets = {_IDENTIFICATION: [s.result for s in self.stages]}
+            for per in self.stage_validation:
+                for label, r in per.items():
+                    sets.setdefault(label, []).append(r)
         table = {}
-        for label, r in sets.items():
-            if not isinstance(r, EstimationResult) or not r.maneuvers:
-                continue
-            table[label] = {o: {"fit_percent": m["fit_percent"], "tic": m["tic"]}
-                            for o, m in result_metrics(r).items()}
+        for label, results in sets.items():
+            for r in results:
+                if isinstance(r, EstimationResult) and r.maneuvers:
+                    table.setdefault(label, {}).update(
+                        {o: {"fit_percent": m["fit_percent"], "tic": m["tic"]}
+                         for o, m in result_metrics(r).items()})
         return table
 
     def reference_table(self) -> dict[str, dict]:
@@ -335,10 +347,25 @@ def _validate(job: Job, result, model) -> dict:
                            outputs=job.outputs or None) for label, d in job.validation}
 
 
+def _stage_validation(job: Job, stages) -> tuple[dict, ...]:
+    """Validation predictions by every model stage of the last pass, when the stages fit
+    different outputs (else the final stage's prediction has every row)."""
+    last = stages[-len(job.case.stages):]
+    outputs = [tuple(s.result.outputs) for s in last if hasattr(s.result, "outputs")]
+    if len(set(outputs)) < 2:
+        return ()
+    out = []
+    for k, st in enumerate(last):
+        if method_entry(st.method).needs_model and hasattr(st.result, "outputs"):
+            sjob = stage_job(job, k, {})
+            out.append(_validate(sjob, st.result, sjob.model))
+    return tuple(out)
+
+
 def _colored_bounds(job: Job, result):
     from aerosid.validation.bounds import corrected_bounds
 
-    settings = {k: v for k, v in estimator_keywords(job).items() if k in _PROBLEM_SETTINGS}
+    settings = {k: v for k, v in estimator_keywords(job).items() if k in PROBLEM_SETTINGS}
     try:
         return corrected_bounds(result, job.model, list(job.data), **settings), ()
     except AerosidError as exc:  # an unusual setting: the run stands, the column is left out
@@ -373,8 +400,8 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
         if not stages:
             raise StageFailed(failed, CaseRun(case=case, result=None, model=job.model,
                                               data=job.data, labels=job.labels, failed=failed))
-        final_job = stage_job(job, len(stages) - 1, {})
-        method = case.stages[len(stages) - 1].method.name
+        final_job = stage_job(job, (len(stages) - 1) % len(case.stages), {})
+        method = case.stages[(len(stages) - 1) % len(case.stages)].method.name
     else:
         try:
             result = run_adapter(job, overrides)
@@ -385,7 +412,7 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
                   stages=stages, failed=failed)
     if failed:
         raise StageFailed(failed, run)
-    validation, notes = {}, ()
+    validation, notes, per_stage = {}, (), ()
     if job.validation:
         if not method_entry(method).needs_model:
             notes = (f"validation files not predicted: the final method {method!r} has no "
@@ -393,6 +420,7 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
         else:
             try:
                 validation = _validate(final_job, result, final_job.model)
+                per_stage = _stage_validation(job, stages) if case.stages else ()
             except AerosidError as exc:
                 message = f"{case.path}: [validation] prediction failed: {exc}"
                 raise StageFailed(message, replace(run, failed=message)) from None
@@ -401,4 +429,5 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
         bounds, more = _colored_bounds(final_job, result)
         notes = (*notes, *more)
     return replace(run, model=final_job.model, validation=validation, colored_bounds=bounds,
+                   stage_validation=per_stage,
                    notes=notes)

@@ -30,7 +30,8 @@ __all__ = ["SCHEMA", "BiasSpec", "Case", "DataFile", "InitialStateSpec", "Method
            "schema_markdown"]
 
 _TOP = ("name", "description", "output", "data", "validation", "model", "parameters",
-        "initial_state", "biases", "method", "stage", "pipeline", "constants", "reference")
+        "initial_state", "biases", "method", "stage", "stage_passes", "pipeline", "constants",
+        "reference")
 _FILE_KEYS = ("path", "preset", "channel_map", "units", "variable", "t_start", "t_end",
               "label", "segments")
 _STAGE_KEYS = ("name", "method", "free", "assign", "outputs", "weights", "pseudo_inputs",
@@ -55,6 +56,8 @@ SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
         "output": ("string, default \"out/<file stem>\"",
                    "output folder of result.json and report.html, relative to the case file "
                    "(not an existing file)"),
+        "stage_passes": ("integer, default 1", "times the [[stage]] sequence runs, each pass "
+                                               "from the values the previous one left"),
     },
     "data": {
         "files": ("array of strings or tables, required", "the maneuvers, one per file"),
@@ -288,6 +291,7 @@ class Case:
     validation: tuple[DataFile, ...] = ()
     description: str = ""
     stages: tuple[StageSpec, ...] = ()
+    stage_passes: int = 1
     pipeline: tuple[PipelineStep, ...] = ()
     constants: Mapping[str, float] = field(default_factory=dict)
     reference: Mapping[str, float] = field(default_factory=dict)
@@ -626,6 +630,9 @@ def parse_case(doc: Mapping, path) -> Case:
     stages = _stages(doc, where) if "stage" in doc else ()
     if stages and "method" in doc:
         raise where.error("method", "give either [method] or [[stage]] tables, not both")
+    passes = where.integer(doc.get("stage_passes", 1), "stage_passes", minimum=1)
+    if passes > 1 and not stages:
+        raise where.error("stage_passes", "applies to [[stage]] tables only")
     method = _method(doc, where) if not stages else stages[-1].method
     entry = method_entry(method.name)
     for key in sorted(extra - set(entry.tables)):
@@ -676,6 +683,7 @@ def parse_case(doc: Mapping, path) -> Case:
                 method=method, model=model, parameters=parameters, initial_state=x0,
                 biases=biases, validation=validation,
                 description=str(doc.get("description", "")), stages=stages,
+                stage_passes=passes,
                 pipeline=_pipeline(doc, where) if "pipeline" in doc else (),
                 constants=_constants(_subtable(doc, "constants", where),
                                      where.at("constants")) if "constants" in doc else {},

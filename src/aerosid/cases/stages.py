@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from aerosid.cases._check import Where
-from aerosid.cases.job import Job, run_adapter
+from aerosid.cases.job import PROBLEM_SETTINGS, Job, estimator_keywords, run_adapter
 from aerosid.cases.schema import Case, MethodSpec, ParameterSpec
 from aerosid.errors import AerosidError
 
@@ -33,10 +33,21 @@ class StageResult:
     free: tuple[str, ...]
     result: Any
     assigned: Mapping[str, float] = field(default_factory=dict)
+    covariance: Any = None
+
+    @property
+    def propagated_std(self) -> dict[str, float]:
+        """Std of this stage's estimates with the held values' uncertainty propagated
+        (:mod:`aerosid.validation.staged`; empty for stages other than output error)."""
+        if self.covariance is None:
+            return {}
+        std = self.covariance.std()
+        return {n: std[n] for n in self.free if n in std}
 
     def to_dict(self) -> dict:
         return {"name": self.name, "method": self.method, "free": list(self.free),
-                "assigned": dict(self.assigned), "result": self.result.to_dict()}
+                "assigned": dict(self.assigned), "propagated_std": self.propagated_std,
+                "result": self.result.to_dict()}
 
 
 def delay_names(case: Case) -> set[str]:
@@ -62,10 +73,15 @@ def _stage_model(job: Job, stage, where: Where):
         if stage.pseudo_inputs:
             model = substitute_states(model, list(stage.pseudo_inputs))
             inputs.update(stage.pseudo_inputs)
+            kept = model.states
             if isinstance(x0.values, tuple):
                 full = job.model.states
                 x0 = replace(x0, values=tuple(v for s, v in zip(full, x0.values, strict=True)
-                                              if s in model.states))
+                                              if s in kept))
+            elif isinstance(x0.values, Mapping):
+                x0 = replace(x0, values={s: v for s, v in x0.values.items() if s in kept})
+            if isinstance(x0.free, tuple):
+                x0 = replace(x0, free=tuple(s for s in x0.free if s in kept))
         if stage.outputs:
             model = select_outputs(model, stage.outputs)
             outputs = {o: c for o, c in outputs.items() if o in model.outputs}
@@ -114,8 +130,28 @@ def _assigned(stage, result, known) -> dict[str, float]:
     return {n: float(v) for n, v in values.items() if n in known and n in free}
 
 
+def _propagated(sjob: Job, result, covariance):
+    """The joint covariance after an output-error stage (:mod:`aerosid.validation.staged`)."""
+    from aerosid.validation.staged import held_sensitivity
+
+    if sjob.method.name != "output_error" or sjob.model is None:
+        return covariance
+    free = tuple(result.free_names)
+    held = [n for n in covariance.names if n not in free and n in sjob.model.parameter_names]
+    keywords = estimator_keywords(sjob)
+    values = keywords.pop("parameters")
+    settings = {k: v for k, v in keywords.items() if k in PROBLEM_SETTINGS}
+    S = held_sensitivity(result, sjob.model, list(sjob.data), held, values=values, **settings)
+    return covariance.update(free, result.covariance, held, S)
+
+
 def run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]:
-    """Run the case's stages in order from its start values.
+    """Run the case's stages in order from its start values (``stage_passes`` times).
+
+    After each output-error stage the joint covariance of the estimates so far
+    is propagated with the sensitivity of the stage's estimates to the values it
+    held (:class:`aerosid.validation.staged.StagedCovariance`, in
+    :attr:`StageResult.covariance`).
 
     Returns
     -------
@@ -126,21 +162,30 @@ def run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]:
     failed : str
         The message naming the stage that failed ("" when all finished).
     """
+    from aerosid.validation.staged import StagedCovariance
+
     case = job.case
     current = {p.name: p.value for p in case.parameters if p.value is not None}
     known = {*(job.model.parameter_names if job.model is not None else ()), *delay_names(case)}
     done: list[StageResult] = []
-    for k, stage in enumerate(case.stages):
-        try:
-            sjob = stage_job(job, k, current)
-            result = run_adapter(sjob, overrides)
-            assigned = _assigned(stage, result, known)
-        except AerosidError as exc:
-            text = str(exc).removeprefix(f"{case.path}: ")
-            message = f"{case.path}: [[stage]] {k + 1} ({stage.name!r}, {stage.method.name}) " \
-                      f"failed: {text}"
-            return (done[-1].result if done else None), tuple(done), message
-        current.update(assigned)
-        free = tuple(result.free_names) if hasattr(result, "free_names") else ()
-        done.append(StageResult(stage.name, stage.method.name, free, result, assigned))
+    covariance = StagedCovariance()
+    passes = case.stage_passes
+    for p in range(passes):
+        for k, stage in enumerate(case.stages):
+            label = stage.name if passes == 1 else f"{stage.name} (pass {p + 1})"
+            try:
+                sjob = stage_job(job, k, current)
+                result = run_adapter(sjob, overrides)
+                assigned = _assigned(stage, result, known)
+                if hasattr(result, "covariance") and hasattr(result, "R"):
+                    covariance = _propagated(sjob, result, covariance)
+            except AerosidError as exc:
+                text = str(exc).removeprefix(f"{case.path}: ")
+                message = f"{case.path}: [[stage]] {k + 1} ({label!r}, {stage.method.name}) " \
+                          f"failed: {text}"
+                return (done[-1].result if done else None), tuple(done), message
+            current.update(assigned)
+            free = tuple(result.free_names) if hasattr(result, "free_names") else ()
+            done.append(StageResult(label, stage.method.name, free, result, assigned,
+                                    covariance if covariance.names else None))
     return done[-1].result, tuple(done), ""

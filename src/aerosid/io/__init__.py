@@ -120,9 +120,10 @@ def read(
         Keep NaN/inf channel values (for later gap handling) instead of raising.
     variable : str, optional
         MATLAB variable holding the matrix (``.mat`` only).
-    topics : sequence of str or 'standard', optional
+    topics : sequence of str, 'standard' or 'all', optional
         PX4 ULog only: parse just these topics (``'standard'``: those of the
-        standard-channel map), faster on large logs.
+        standard-channel map; ``'all'``: every topic at once). Default: the
+        standard-channel topics at once, the others on first access.
 
     Returns
     -------

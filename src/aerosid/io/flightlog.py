@@ -23,7 +23,7 @@ given it.
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -155,6 +155,10 @@ class FlightLog:
     metadata : mapping
         ``format``, ``version_text``, ``hardware``, ``parameters``,
         ``messages`` (logged text), ``time_origin_us``, ``duration`` [s].
+    rest : callable, optional
+        Returns the log's other topics, parsed on first need (a topic or field
+        not among ``topics``, the ``topics`` attribute, :meth:`summary`): the
+        reader parses the standard-channel topics first.
     """
 
     source: str
@@ -162,12 +166,30 @@ class FlightLog:
     version: tuple[int, int, int] | None
     topics: tuple[Topic, ...]
     metadata: Mapping[str, Any] = field(default_factory=dict)
+    rest: Callable[[], Any] | None = field(default=None, repr=False)
 
     def __post_init__(self):
-        object.__setattr__(self, "topics", tuple(self.topics))
+        topics = tuple(object.__getattribute__(self, "topics"))
+        object.__setattr__(self, "topics", topics)
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
-        object.__setattr__(self, "_topics", {t.key: t for t in self.topics})
+        object.__setattr__(self, "_topics", {t.key: t for t in topics})
         object.__setattr__(self, "_map", by_name(channel_map(self.firmware)))
+
+    def __getattribute__(self, name: str):
+        if name == "topics" and object.__getattribute__(self, "rest") is not None:
+            object.__getattribute__(self, "_complete")()
+        return object.__getattribute__(self, name)
+
+    def _complete(self) -> None:
+        """Parse the topics ``rest`` gives (once), after those read first."""
+        rest = object.__getattribute__(self, "rest")
+        if rest is None:
+            return
+        object.__setattr__(self, "rest", None)
+        eager = object.__getattribute__(self, "topics")
+        more = tuple(t for t in rest() if t.key not in self._topics)
+        object.__setattr__(self, "topics", eager + more)
+        self._topics.update({t.key: t for t in more})
 
     # ------------------------------------------------------------------ topics
     @property
@@ -176,7 +198,10 @@ class FlightLog:
         return MappingProxyType(self._map)
 
     def has_topic(self, name: str, instance: int = 0) -> bool:
-        return (name if instance == 0 else f"{name}[{instance}]") in self._topics
+        key = name if instance == 0 else f"{name}[{instance}]"
+        if key not in self._topics:
+            self._complete()
+        return key in self._topics
 
     def topic(self, name: str, instance: int = 0) -> Topic:
         """Topic ``name`` (instance ``instance``); ``name`` may be a key ``'topic[1]'``."""
@@ -184,6 +209,8 @@ class FlightLog:
         if m:
             name, instance = m.group(1), int(m.group(2))
         key = name if instance == 0 else f"{name}[{instance}]"
+        if key not in self._topics:
+            self._complete()
         try:
             return self._topics[key]
         except KeyError:
@@ -218,8 +245,9 @@ class FlightLog:
     # ------------------------------------------------------------------ channels
     def _resolve(self, name: str) -> tuple[Source, Topic] | None:
         spec = self._map[name]
-        for src in spec.sources:
-            if not src.applies_to(self.version) or not self.has_topic(src.topic, src.instance):
+        for src in spec.sources:   # the topics read first hold every topic of the map
+            key = src.topic if src.instance == 0 else f"{src.topic}[{src.instance}]"
+            if not src.applies_to(self.version) or key not in self._topics:
                 continue
             topic = self.topic(src.topic, src.instance)
             if topic.n_samples == 0 or not all(f in topic.fields for f in src.fields):

@@ -28,16 +28,37 @@ def px4_version(info) -> tuple[int, int, int] | None:
     return (rel >> 24) & 0xFF, (rel >> 16) & 0xFF, (rel >> 8) & 0xFF
 
 
+def _parse(path: Path, names):
+    from pyulog import ULog
+
+    try:
+        return ULog(str(path), None if names is None else list(names))
+    except Exception as exc:  # pyulog raises bare exceptions on corrupt files
+        raise DataFileError(f"{path}: not a readable PX4 ULog file ({exc})") from None
+
+
+def _topics(ulog, t0: int) -> tuple[Topic, ...]:
+    out = []
+    for d in ulog.data_list:
+        stamps = d.data["timestamp"]
+        fields = {k: v for k, v in d.data.items() if k != "timestamp"}
+        out.append(Topic(d.name, int(d.multi_id), (stamps.astype("int64") - t0) * 1e-6, fields))
+    return tuple(out)
+
+
 def read_ulog(path, *, topics: Sequence[str] | str | None = None) -> FlightLog:
     """Read a PX4 ULog file.
 
     Parameters
     ----------
     path : str or Path
-    topics : sequence of str or 'standard', optional
+    topics : sequence of str, 'standard' or 'all', optional
         Parse only these topics (pyulog's message filter: faster on large logs);
         ``'standard'`` = the topics of the standard-channel map
-        (:data:`~aerosid.io.topics.PX4_CHANNELS`). Default: all.
+        (:data:`~aerosid.io.topics.PX4_CHANNELS`); ``'all'``: every topic at once.
+        Default: the standard topics at once and the others on first access
+        (``log["other_topic.field"]``, ``log.topics``, ``summary()``: one more
+        pass over the file, then kept).
 
     Returns
     -------
@@ -52,25 +73,25 @@ def read_ulog(path, *, topics: Sequence[str] | str | None = None) -> FlightLog:
     DataFileError
         The file is not a readable ULog.
     """
-    from pyulog import ULog
-
     path = Path(path)
-    if topics == "standard":
-        topics = sorted({src.topic for c in PX4_CHANNELS for src in c.sources})
+    standard = sorted({src.topic for c in PX4_CHANNELS for src in c.sources})
+    if topics is None or topics == "standard":
+        names = standard
+    elif topics == "all":
+        names = None
     elif isinstance(topics, str):
-        raise OptionError(f"{path}: topics must be a list of topic names or 'standard', "
-                          f"got {topics!r}")
-    try:
-        ulog = ULog(str(path), None if topics is None else list(topics))
-    except Exception as exc:  # pyulog raises bare exceptions on corrupt files
-        raise DataFileError(f"{path}: not a readable PX4 ULog file ({exc})") from None
+        raise OptionError(f"{path}: topics must be a list of topic names, 'standard' or "
+                          f"'all', got {topics!r}")
+    else:
+        names = list(topics)
+    ulog = _parse(path, names)
     t0 = int(ulog.start_timestamp)
-    topics = []
-    for d in ulog.data_list:
-        stamps = d.data["timestamp"]
-        fields = {k: v for k, v in d.data.items() if k != "timestamp"}
-        topics.append(Topic(d.name, int(d.multi_id), (stamps.astype("int64") - t0) * 1e-6,
-                            fields))
+    rest = None
+    if topics is None:
+        others = sorted(set(ulog.message_formats) - set(standard))
+
+        def rest():
+            return _topics(_parse(path, others), t0) if others else ()
     info = ulog.msg_info_dict
     meta = {
         "format": "ulog",
@@ -83,4 +104,4 @@ def read_ulog(path, *, topics: Sequence[str] | str | None = None) -> FlightLog:
         "time_origin_us": t0,
         "duration": (int(ulog.last_timestamp) - t0) * 1e-6,
     }
-    return FlightLog(str(path), "PX4", px4_version(info), tuple(topics), meta)
+    return FlightLog(str(path), "PX4", px4_version(info), _topics(ulog, t0), meta, rest)
