@@ -83,8 +83,11 @@ def _fly(plant, tr: dict, t, excitation, V_bat):
     k + 1 from the state at sample k (a one-sample computation delay), so the
     command is known at both ends of every RK4 step and varies linearly in
     between, exactly as the estimator interpolates the logged commands:
-    da = da0 + e_a + 0.5 φ + 0.1 p (C_lδa < 0), de = de0 + e_e + 0.8 (θ0 − θ) − 0.1 q,
-    dr = 0, dt = dt0 + 0.05 (V0 − V).
+    da = da0 + e_a + 0.5 (φ − φ0) + 0.1 p (C_lδa < 0), de = de0 + e_e + 0.8 (θ0 − θ) − 0.1 q,
+    dr = 0, dt = dt0 + 0.05 (V0 − V). Every term is a deviation from the trim
+    point (φ0 is the trim bank angle), so the flight starts steady: the commands
+    logged before the first sample the servos see (τ_a) are then the trim ones,
+    and the initial state is the level-flight mean.
     """
     ix = {s: i for i, s in enumerate(plant.states)}
     p = {k: jnp.asarray(v) for k, v in plant.parameters.items()}

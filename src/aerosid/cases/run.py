@@ -112,7 +112,7 @@ class CaseRun:
         from aerosid.validation.metrics import result_metrics
 
         sets = {_IDENTIFICATION: [self.result], **{k: [v] for k, v in self.validation.items()}}
-        if self.stage_validation:
+        if _fit_different_outputs(self.case, self.stages):
             sets = {_IDENTIFICATION: [s.result for s in self.stages]}
             for per in self.stage_validation:
                 for label, r in per.items():
@@ -347,15 +347,19 @@ def _validate(job: Job, result, model) -> dict:
                            outputs=job.outputs or None) for label, d in job.validation}
 
 
+def _fit_different_outputs(case: Case, stages) -> bool:
+    """True when the stages of the last pass fit different sets of outputs."""
+    last = stages[-len(case.stages):] if stages else ()
+    return len({tuple(s.result.outputs) for s in last if hasattr(s.result, "outputs")}) > 1
+
+
 def _stage_validation(job: Job, stages) -> tuple[dict, ...]:
     """Validation predictions by every model stage of the last pass, when the stages fit
     different outputs (else the final stage's prediction has every row)."""
-    last = stages[-len(job.case.stages):]
-    outputs = [tuple(s.result.outputs) for s in last if hasattr(s.result, "outputs")]
-    if len(set(outputs)) < 2:
+    if not _fit_different_outputs(job.case, stages):
         return ()
     out = []
-    for k, st in enumerate(last):
+    for k, st in enumerate(stages[-len(job.case.stages):]):
         if method_entry(st.method).needs_model and hasattr(st.result, "outputs"):
             sjob = stage_job(job, k, {})
             out.append(_validate(sjob, st.result, sjob.model))

@@ -251,12 +251,14 @@ class CorrectedBounds:
                 for n, a, b in zip(self.names, self.std, self.std_corrected, strict=True)}
 
 
-def sensitivities(result, model, data, **settings):
+def sensitivities(result, model, data, *, method: str = "exact", **settings):
     """Outputs, sensitivities and residuals of every maneuver at the estimate of ``result``.
 
     ``settings`` are the keyword arguments the estimation was run with (those of
     :func:`aerosid.output_error` that define the problem: ``inputs``, ``outputs``,
     ``fixed``, ``x0``, ``x0_free``, ``per_maneuver``, ``output_bias``, ...).
+    ``method='fd'``: central finite differences through the compiled simulation
+    (no new compilation for another set of parameters; ``'exact'``: forward mode).
 
     Returns
     -------
@@ -290,7 +292,7 @@ def sensitivities(result, model, data, **settings):
     for m in problem.maneuvers:
         sub = theta[m.theta_index]
         y, J = problem.simulator.jacobian(sub, problem.full_vector(m, theta), m.time, m.inputs,
-                                          m.measured, m.positions)
+                                          m.measured, m.positions, method=method)
         J = np.asarray(J)
         full_J = np.zeros((m.time.size, J.shape[1], len(names)))
         np.add.at(full_J, (slice(None), slice(None), m.theta_index), J)

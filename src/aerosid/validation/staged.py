@@ -69,6 +69,12 @@ def held_sensitivity(result, model, data, held: Sequence[str], *,
     -------
     ndarray, shape (n_free, n_held)
         Rows in the order of ``result.free_names``, columns in that of ``held``.
+
+    Notes
+    -----
+    The output sensitivities are central finite differences through the stage's
+    compiled simulation (:func:`aerosid.validation.sensitivities` with
+    ``method='fd'``): no compilation for the enlarged parameter set.
     """
     held = tuple(held)
     free = tuple(result.free_names)
@@ -82,7 +88,7 @@ def held_sensitivity(result, model, data, held: Sequence[str], *,
     at = SimpleNamespace(values=point, free_names=free + held)
     settings = dict(settings)
     fixed = {*settings.pop("fixed", ()), *model.parameter_names} - set(at.free_names)
-    names, S, _ = sensitivities(at, model, data, fixed=sorted(fixed), **settings)
+    names, S, _ = sensitivities(at, model, data, fixed=sorted(fixed), method="fd", **settings)
     W = np.linalg.inv(np.asarray(result.R, dtype=float))
     M = sum(np.einsum("nia,ij,njb->ab", J, W, J) for J in S)
     f = [names.index(n) for n in free]
