@@ -1,6 +1,6 @@
 """The UAV study's staged output error on simulated tail-sitter flights (examples/tailsitter):
-seeded, every estimate within 3 Cramér–Rao bounds of the truth; the full 7 stages and a
-Monte-Carlo check of the bounds are slow."""
+seeded, every estimate within 3 Cramér–Rao bounds of the truth (with the uncertainty of the
+held values propagated); the full 7 stages and Monte-Carlo checks of the bounds are slow."""
 
 from __future__ import annotations
 
@@ -18,7 +18,9 @@ sys.path.insert(0, str(EXAMPLE))
 import simulate_flights as sf  # noqa: E402
 import stages as st  # noqa: E402
 
-START = {n: 1.1 * v for n, v in COEFFICIENTS.items()}      # 10 % off the truth
+#: 10 % off the truth: the 19 coefficients the stages estimate; the others (CD_alpha2 from
+#: CFD in the study, the fixed zeros) are known
+START = {n: 1.1 * COEFFICIENTS[n] for s in st.STAGES for n in s.free}
 
 
 @pytest.fixture(scope="module")
@@ -56,18 +58,18 @@ def test_longitudinal_stage_within_three_bounds(flight, models, number):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "not yet met: after two passes CD0, Cl_p and Cn_da end 3.3-3.9 Cramér–Rao std from the "
-    "truth. The sub-models integrate substituted measurements (noisy, linearly interpolated "
-    "between samples), a bias the bounds do not contain (stage 7 alone: z = -4.0 at 91 Hz, "
-    "-0.3 at 182 Hz, -15.9 with a tenth of the noise at 91 Hz)"))
 def test_seven_stages_within_three_bounds(flight, models):
+    """Two passes from 10 % off: every coefficient within 3 bounds of the truth, the bounds
+    of each stage with the uncertainty of the estimates it held propagated (a stage's own
+    bounds assume them exact; they are up to 2.3 times smaller, Cl0 of stage 5)."""
     for s in st.STAGES:
         _model(models, s)
     staged = st.run_stages(flight, start=START, passes=2, models=models)
-    std = staged.std()
-    z = {n: (staged.values[n] - COEFFICIENTS[n]) / std[n] for n in std}
+    std, own = staged.std(), staged.stage_std()
+    assert set(std) >= set(own) and len(own) == 19
+    z = {n: (staged.values[n] - COEFFICIENTS[n]) / std[n] for n in own}
     assert all(abs(v) < 3 for v in z.values()), z
+    assert all(std[n] >= own[n] * (1 - 1e-9) for n in own)
     fits = st.stage_fits(staged, flight, models=models)
     assert all(f > 20 for f in fits.values()), fits
 
@@ -85,6 +87,32 @@ def test_monte_carlo_bounds_of_stage_4(models):
         bounds.append([r.std[n] for n in stage.free])
     ratio = np.std(est, axis=0, ddof=1) / np.mean(bounds, axis=0)
     assert np.all((ratio > 0.5) & (ratio < 2.0)), dict(zip(stage.free, ratio, strict=True))
+
+
+@pytest.mark.slow
+def test_monte_carlo_of_the_propagated_bounds(models):
+    """Stage 5 (C_l from p, with β integrated) holds the C_Y of stage 3 (a_y): over seeds
+    the spread of its estimates matches the bounds with that uncertainty propagated."""
+    third, fifth = st.STAGES[2], st.STAGES[4]
+    m3, m5 = _model(models, third), _model(models, fifth)
+    est, own, prop = [], [], []
+    for seed in range(30, 38):
+        data = st.prepare(sf.simulate_flight(seed))
+        values = dict(COEFFICIENTS)
+        r3 = st.run_stage(third, data, values, model=m3)
+        values.update({n: float(r3.values[n]) for n in third.free})
+        r5 = st.run_stage(fifth, data, values, model=m5)
+        held = list(third.free)
+        S = st.held_sensitivity(r5, m5, data, held, values=values,
+                                x0=st.initial_state(m5, data))
+        cov = st.StagedCovariance().update(r3.free_names, r3.covariance)
+        std = cov.update(r5.free_names, r5.covariance, held, S).std()
+        est.append([r5.values[n] for n in fifth.free])
+        own.append([r5.std[n] for n in fifth.free])
+        prop.append([std[n] for n in fifth.free])
+    ratio = np.std(est, axis=0, ddof=1) / np.mean(prop, axis=0)
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), dict(zip(fifth.free, ratio, strict=True))
+    assert np.all(np.mean(prop, axis=0) >= np.mean(own, axis=0))
 
 
 @pytest.mark.slow

@@ -30,7 +30,13 @@ from typing import Any
 
 from aerosid.cases._check import Where, did_you_mean
 from aerosid.cases.data import read_maneuvers
-from aerosid.cases.job import PROBLEM_SETTINGS, Job, estimator_keywords, run_adapter
+from aerosid.cases.job import (
+    PROBLEM_SETTINGS,
+    Job,
+    estimator_keywords,
+    initial_state,
+    run_adapter,
+)
 from aerosid.cases.models import load_model
 from aerosid.cases.pipeline import apply_pipeline
 from aerosid.cases.registry import method_entry
@@ -341,10 +347,14 @@ def _naming_the_case(exc: AerosidError, prefix: str) -> AerosidError:
 
 
 def _validate(job: Job, result, model) -> dict:
+    """Predictions of the validation maneuvers; an [initial_state] table (state = value or
+    channel) gives their start x0 as it does for the identification maneuvers."""
     from aerosid.validation import predict
 
+    x0 = initial_state(job)[0]
+    x0 = x0 if isinstance(x0, Mapping) else "measured"
     return {label: predict(result, d, model=model, inputs=job.inputs or None,
-                           outputs=job.outputs or None) for label, d in job.validation}
+                           outputs=job.outputs or None, x0=x0) for label, d in job.validation}
 
 
 def _fit_different_outputs(case: Case, stages) -> bool:
