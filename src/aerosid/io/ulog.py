@@ -10,6 +10,7 @@ the topic map (:mod:`aerosid.io.topics`).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -44,6 +45,11 @@ def _topics(ulog, t0: int) -> tuple[Topic, ...]:
         fields = {k: v for k, v in d.data.items() if k != "timestamp"}
         out.append(Topic(d.name, int(d.multi_id), (stamps.astype("int64") - t0) * 1e-6, fields))
     return tuple(out)
+
+
+def _other_topics(path: Path, names: tuple[str, ...], t0: int) -> tuple[Topic, ...]:
+    """The topics ``names`` of the log (a second pass over the file, on first need)."""
+    return _topics(_parse(path, names), t0)
 
 
 def read_ulog(path, *, topics: Sequence[str] | str | None = None) -> FlightLog:
@@ -86,12 +92,8 @@ def read_ulog(path, *, topics: Sequence[str] | str | None = None) -> FlightLog:
         names = list(topics)
     ulog = _parse(path, names)
     t0 = int(ulog.start_timestamp)
-    rest = None
-    if topics is None:
-        others = sorted(set(ulog.message_formats) - set(standard))
-
-        def rest():
-            return _topics(_parse(path, others), t0) if others else ()
+    others = sorted(set(ulog.message_formats) - set(standard)) if topics is None else ()
+    rest = functools.partial(_other_topics, path, tuple(others), t0) if others else None
     info = ulog.msg_info_dict
     meta = {
         "format": "ulog",
