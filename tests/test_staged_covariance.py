@@ -94,7 +94,7 @@ outputs = ["alpha"]
 
 def test_stage_passes_x0_of_sub_models_and_propagated_std(tmp_path):
     run = run_case(load_case(_sp_case(tmp_path, STAGED, "stage_passes = 2\n")),
-                   progress=False)
+                   colored_bounds=False, progress=False)     # propagate the plain bounds
     assert [s.name for s in run.stages] == ["pitch (pass 1)", "heave (pass 1)",
                                             "pitch (pass 2)", "heave (pass 2)"]
     first, _, pitch, heave = run.stages

@@ -1,6 +1,7 @@
 """The UAV study's 7-stage case files (examples/tailsitter/*.toml) on the simulated flights:
-Table 3 as [[stage]] tables, every estimate within 3 (propagated) Cramér–Rao bounds of the
-truth, fit % per output on both flights, the CFD comparison of Table 4."""
+Table 3 as [[stage]] tables, every estimate within 3 bounds of the truth (each stage's
+coloured-residual bounds with the uncertainty of the values it held propagated), fit % per
+output on both flights, the CFD comparison of Table 4."""
 
 from __future__ import annotations
 
@@ -62,8 +63,6 @@ def test_seven_stage_case_within_three_bounds(staged):
         propagated.update(s.propagated_std)
     z = {n: (e["value"] - COEFFICIENTS[n]) / propagated[n] for n, e in estimates.items()}
     assert all(abs(v) < 3 for v in z.values()), z
-    for n, e in estimates.items():      # propagation only widens the stage's own bounds
-        assert propagated[n] >= e["std"] * (1 - 1e-9), n
 
 
 @pytest.mark.slow

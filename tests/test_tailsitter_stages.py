@@ -92,7 +92,9 @@ def test_monte_carlo_bounds_of_stage_4(models):
 @pytest.mark.slow
 def test_monte_carlo_of_the_propagated_bounds(models):
     """Stage 5 (C_l from p, with β integrated) holds the C_Y of stage 3 (a_y): over seeds
-    the spread of its estimates matches the bounds with that uncertainty propagated."""
+    the spread of its estimates matches its coloured-residual bounds with that uncertainty
+    propagated (its plain Cramér–Rao bounds are 2–3.4 times too small: the noise of the
+    substituted q, r, φ, θ colours the residuals)."""
     third, fifth = st.STAGES[2], st.STAGES[4]
     m3, m5 = _model(models, third), _model(models, fifth)
     est, own, prop = [], [], []
@@ -102,11 +104,8 @@ def test_monte_carlo_of_the_propagated_bounds(models):
         r3 = st.run_stage(third, data, values, model=m3)
         values.update({n: float(r3.values[n]) for n in third.free})
         r5 = st.run_stage(fifth, data, values, model=m5)
-        held = list(third.free)
-        S = st.held_sensitivity(r5, m5, data, held, values=values,
-                                x0=st.initial_state(m5, data))
-        cov = st.StagedCovariance().update(r3.free_names, r3.covariance)
-        std = cov.update(r5.free_names, r5.covariance, held, S).std()
+        cov = st.stage_covariance(third, r3, m3, data, values, st.StagedCovariance())
+        std = st.stage_covariance(fifth, r5, m5, data, values, cov).std()
         est.append([r5.values[n] for n in fifth.free])
         own.append([r5.std[n] for n in fifth.free])
         prop.append([std[n] for n in fifth.free])

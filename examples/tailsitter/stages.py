@@ -37,6 +37,7 @@ from aerosid.models.tailsitter import (
     VARIABLES,
     tailsitter,
 )
+from aerosid.validation.bounds import corrected_bounds
 from aerosid.validation.staged import StagedCovariance, held_sensitivity
 
 #: the error channels of eq. 23, in the order of the weight vectors w_k
@@ -112,8 +113,9 @@ class StagedResult:
     """Values after every stage, each stage's EstimationResult and the joint covariance.
 
     ``covariance`` propagates the uncertainty of the values each stage held
-    (:class:`aerosid.validation.staged.StagedCovariance`); :meth:`std` gives its
-    bounds, :meth:`stage_std` the conditional ones of the stages themselves.
+    (:class:`aerosid.validation.staged.StagedCovariance`) from each stage's
+    coloured-residual bounds; :meth:`std` gives its bounds, :meth:`stage_std` the
+    conditional Cramér–Rao ones of the stages themselves.
     """
 
     values: Mapping[str, float]
@@ -151,25 +153,45 @@ def stage_model(stage: Stage):
     return tailsitter(dynamic=stage.dynamic, outputs=stage.outputs)
 
 
+def _settings(stage: Stage, model, data: FlightData) -> dict:
+    """The problem settings of a stage: its subset free, x0 from the data."""
+    return {"fixed": [n for n in model.parameter_names if n not in stage.free],
+            "x0": initial_state(model, data)}
+
+
 def run_stage(stage: Stage, data: FlightData, values: Mapping[str, float], *,
               optimizer: str = "gauss-newton", model=None, max_iter: int = 30):
     """One stage: its coefficient subset free, everything else held at ``values``."""
     model = stage_model(stage) if model is None else model
-    fixed = [n for n in model.parameter_names if n not in stage.free]
     start = {n: v for n, v in values.items() if n in model.parameters}
     options = {"weights": [w for w in stage.weights if w]} if optimizer == "nelder-mead" else {}
-    return aerosid.output_error(model, data, parameters=start, fixed=fixed,
-                                x0=initial_state(model, data), optimizer=optimizer,
-                                max_iter=max_iter, progress=False, **options)
+    return aerosid.output_error(model, data, parameters=start, optimizer=optimizer,
+                                max_iter=max_iter, progress=False,
+                                **_settings(stage, model, data), **options)
+
+
+def stage_covariance(stage: Stage, result, model, data: FlightData, values, covariance, *,
+                     colored: bool = True) -> StagedCovariance:
+    """``covariance`` after ``stage``: its bounds (coloured-residual corrected, Morelli–Klein:
+    the noise of the substituted measurements colours the residuals) with the uncertainty
+    of the estimates it held propagated."""
+    settings = _settings(stage, model, data)
+    held = [n for n in covariance.names if n not in stage.free]
+    S = held_sensitivity(result, model, data, held, values=values, **settings)
+    C = corrected_bounds(result, model, data, **settings).covariance if colored \
+        else result.covariance
+    return covariance.update(result.free_names, C, held, S)
 
 
 def run_stages(data: FlightData, *, start: Mapping[str, float] | None = None,
                stages: Sequence[Stage] = STAGES, passes: int = 1,
-               optimizer: str = "gauss-newton", models=None) -> StagedResult:
+               optimizer: str = "gauss-newton", models=None,
+               colored: bool = True) -> StagedResult:
     """Run ``stages`` in order (``passes`` times); returns the final values and the results.
 
     ``start`` overrides the coefficients' start values (default: Table 4);
-    ``models`` (stage number -> model) reuses compiled stage models.
+    ``models`` (stage number -> model) reuses compiled stage models; ``colored``:
+    propagate the coloured-residual bounds of each stage (else its Cramér–Rao ones).
     """
     values = dict(COEFFICIENTS)
     values.update(start or {})
@@ -180,10 +202,7 @@ def run_stages(data: FlightData, *, start: Mapping[str, float] | None = None,
         for st in stages:
             model = (models or {}).get(st.number) or stage_model(st)
             r = run_stage(st, data, values, optimizer=optimizer, model=model)
-            held = [n for n in cov.names if n not in st.free]
-            S = held_sensitivity(r, model, data, held, values=values,
-                                 x0=initial_state(model, data))
-            cov = cov.update(r.free_names, r.covariance, held, S)
+            cov = stage_covariance(st, r, model, data, values, cov, colored=colored)
             values.update({n: float(r.values[n]) for n in st.free})
             results.append(r)
     return StagedResult(values, tuple(results), tuple(stages), cov)

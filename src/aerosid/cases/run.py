@@ -410,7 +410,7 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
     job = prepare(case, allow_external_model=allow_external_model)
     stages, failed = (), ""
     if case.stages:
-        result, stages, failed = run_stages(job, overrides)
+        result, stages, failed = run_stages(job, overrides, colored=colored_bounds)
         if not stages:
             raise StageFailed(failed, CaseRun(case=case, result=None, model=job.model,
                                               data=job.data, labels=job.labels, failed=failed))

@@ -37,7 +37,8 @@ class StageResult:
 
     @property
     def propagated_std(self) -> dict[str, float]:
-        """Std of this stage's estimates with the held values' uncertainty propagated
+        """Std of this stage's estimates (coloured-residual bounds unless the run was told
+        otherwise) with the held values' uncertainty propagated
         (:mod:`aerosid.validation.staged`; empty for stages other than output error)."""
         if self.covariance is None:
             return {}
@@ -130,8 +131,10 @@ def _assigned(stage, result, known) -> dict[str, float]:
     return {n: float(v) for n, v in values.items() if n in known and n in free}
 
 
-def _propagated(sjob: Job, result, covariance):
-    """The joint covariance after an output-error stage (:mod:`aerosid.validation.staged`)."""
+def _propagated(sjob: Job, result, covariance, colored: bool):
+    """The joint covariance after an output-error stage (:mod:`aerosid.validation.staged`),
+    from the stage's coloured-residual bounds (``colored``) or its Cramér–Rao ones."""
+    from aerosid.validation.bounds import corrected_bounds
     from aerosid.validation.staged import held_sensitivity
 
     if sjob.method.name != "output_error" or sjob.model is None:
@@ -141,17 +144,22 @@ def _propagated(sjob: Job, result, covariance):
     keywords = estimator_keywords(sjob)
     values = keywords.pop("parameters")
     settings = {k: v for k, v in keywords.items() if k in PROBLEM_SETTINGS}
-    S = held_sensitivity(result, sjob.model, list(sjob.data), held, values=values, **settings)
-    return covariance.update(free, result.covariance, held, S)
+    data = list(sjob.data)
+    S = held_sensitivity(result, sjob.model, data, held, values=values, **settings)
+    C = corrected_bounds(result, sjob.model, data, **settings).covariance if colored \
+        else result.covariance
+    return covariance.update(free, C, held, S)
 
 
-def run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]:
+def run_stages(job: Job, overrides, *,
+               colored: bool = True) -> tuple[Any, tuple[StageResult, ...], str]:
     """Run the case's stages in order from its start values (``stage_passes`` times).
 
     After each output-error stage the joint covariance of the estimates so far
     is propagated with the sensitivity of the stage's estimates to the values it
     held (:class:`aerosid.validation.staged.StagedCovariance`, in
-    :attr:`StageResult.covariance`).
+    :attr:`StageResult.covariance`), from each stage's coloured-residual bounds
+    (``colored``) or its Cramér–Rao ones.
 
     Returns
     -------
@@ -178,7 +186,7 @@ def run_stages(job: Job, overrides) -> tuple[Any, tuple[StageResult, ...], str]:
                 result = run_adapter(sjob, overrides)
                 assigned = _assigned(stage, result, known)
                 if hasattr(result, "covariance") and hasattr(result, "R"):
-                    covariance = _propagated(sjob, result, covariance)
+                    covariance = _propagated(sjob, result, covariance, colored)
             except AerosidError as exc:
                 text = str(exc).removeprefix(f"{case.path}: ")
                 message = f"{case.path}: [[stage]] {k + 1} ({label!r}, {stage.method.name}) " \
