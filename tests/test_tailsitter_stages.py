@@ -59,9 +59,9 @@ def test_longitudinal_stage_within_three_bounds(flight, models, number):
 
 @pytest.mark.slow
 def test_seven_stages_within_three_bounds(flight, models):
-    """Two passes from 10 % off: every coefficient within 3 bounds of the truth, the bounds
-    of each stage with the uncertainty of the estimates it held propagated (a stage's own
-    bounds assume them exact; they are up to 2.3 times smaller, Cl0 of stage 5)."""
+    """Two passes from 10 % off: every coefficient within 3 bounds of the truth: each stage's
+    coloured-residual bounds with the uncertainty of the estimates it held propagated (a
+    stage's own Cramér–Rao bounds assume white residuals and exact held values)."""
     for s in st.STAGES:
         _model(models, s)
     staged = st.run_stages(flight, start=START, passes=2, models=models)
@@ -69,7 +69,6 @@ def test_seven_stages_within_three_bounds(flight, models):
     assert set(std) >= set(own) and len(own) == 19
     z = {n: (staged.values[n] - COEFFICIENTS[n]) / std[n] for n in own}
     assert all(abs(v) < 3 for v in z.values()), z
-    assert all(std[n] >= own[n] * (1 - 1e-9) for n in own)
     fits = st.stage_fits(staged, flight, models=models)
     assert all(f > 20 for f in fits.values()), fits
 

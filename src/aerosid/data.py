@@ -533,6 +533,7 @@ class FlightData:
         units = dict(units or {})
         values = self.values.copy()
         chans = list(self.channels)
+        added = []
         for name, col in channels.items():
             col = np.asarray(col, dtype=np.float64).reshape(-1)
             if col.size != self.n_samples:
@@ -544,8 +545,10 @@ class FlightData:
                 values[:, self._index[name]] = col
                 chans[self._index[name]] = ch
             else:
-                values = np.column_stack([values, col])
+                added.append(col)
                 chans.append(ch)
+        if added:                           # one copy for all new columns
+            values = np.column_stack([values, *added])
         return self._replace(self.time, values, chans)
 
     def slice(self, t_start: float | None = None, t_end: float | None = None) -> FlightData:
