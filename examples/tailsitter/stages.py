@@ -37,6 +37,8 @@ from aerosid.models.tailsitter import (
     VARIABLES,
     tailsitter,
 )
+from aerosid.validation.bounds import corrected_bounds
+from aerosid.validation.staged import StagedCovariance, held_sensitivity
 
 #: the error channels of eq. 23, in the order of the weight vectors w_k
 CHANNELS = ("p", "q", "r", "ax_i", "ay_i", "az_i")
@@ -108,11 +110,18 @@ def initial_state(model, data: FlightData, n_x0: int = 10) -> dict:
 
 @dataclass(frozen=True)
 class StagedResult:
-    """Values after every stage, and each stage's EstimationResult."""
+    """Values after every stage, each stage's EstimationResult and the joint covariance.
+
+    ``covariance`` propagates the uncertainty of the values each stage held
+    (:class:`aerosid.validation.staged.StagedCovariance`) from each stage's
+    coloured-residual bounds; :meth:`std` gives its bounds, :meth:`stage_std` the
+    conditional Cramér–Rao ones of the stages themselves.
+    """
 
     values: Mapping[str, float]
     results: tuple = field(default_factory=tuple)
     stages: tuple = STAGES
+    covariance: StagedCovariance = field(default_factory=StagedCovariance)
 
     def summary(self) -> str:
         lines = []
@@ -125,7 +134,11 @@ class StagedResult:
         return "\n".join(lines)
 
     def std(self) -> dict:
-        """Cramér–Rao std of each coefficient from the last stage that estimated it."""
+        """Std of each coefficient with the uncertainty of the held values propagated."""
+        return self.covariance.std()
+
+    def stage_std(self) -> dict:
+        """Conditional Cramér–Rao std from the last stage that estimated each coefficient."""
         out = {}
         for st, r in zip(self.stages * (len(self.results) // len(self.stages)), self.results,
                          strict=True):
@@ -133,45 +146,66 @@ class StagedResult:
         return out
 
     def to_dict(self) -> dict:
-        return {"values": dict(self.values), "std": self.std()}
+        return {"values": dict(self.values), "std": self.std(), "stage_std": self.stage_std()}
 
 
 def stage_model(stage: Stage):
     return tailsitter(dynamic=stage.dynamic, outputs=stage.outputs)
 
 
+def _settings(stage: Stage, model, data: FlightData) -> dict:
+    """The problem settings of a stage: its subset free, x0 from the data."""
+    return {"fixed": [n for n in model.parameter_names if n not in stage.free],
+            "x0": initial_state(model, data)}
+
+
 def run_stage(stage: Stage, data: FlightData, values: Mapping[str, float], *,
               optimizer: str = "gauss-newton", model=None, max_iter: int = 30):
     """One stage: its coefficient subset free, everything else held at ``values``."""
     model = stage_model(stage) if model is None else model
-    fixed = [n for n in model.parameter_names if n not in stage.free]
     start = {n: v for n, v in values.items() if n in model.parameters}
     options = {"weights": [w for w in stage.weights if w]} if optimizer == "nelder-mead" else {}
-    return aerosid.output_error(model, data, parameters=start, fixed=fixed,
-                                x0=initial_state(model, data), optimizer=optimizer,
-                                max_iter=max_iter, progress=False, **options)
+    return aerosid.output_error(model, data, parameters=start, optimizer=optimizer,
+                                max_iter=max_iter, progress=False,
+                                **_settings(stage, model, data), **options)
+
+
+def stage_covariance(stage: Stage, result, model, data: FlightData, values, covariance, *,
+                     colored: bool = True) -> StagedCovariance:
+    """``covariance`` after ``stage``: its bounds (coloured-residual corrected, Morelli–Klein:
+    the noise of the substituted measurements colours the residuals) with the uncertainty
+    of the estimates it held propagated."""
+    settings = _settings(stage, model, data)
+    held = [n for n in covariance.names if n not in stage.free]
+    S = held_sensitivity(result, model, data, held, values=values, **settings)
+    C = corrected_bounds(result, model, data, **settings).covariance if colored \
+        else result.covariance
+    return covariance.update(result.free_names, C, held, S)
 
 
 def run_stages(data: FlightData, *, start: Mapping[str, float] | None = None,
                stages: Sequence[Stage] = STAGES, passes: int = 1,
-               optimizer: str = "gauss-newton", models=None) -> StagedResult:
+               optimizer: str = "gauss-newton", models=None,
+               colored: bool = True) -> StagedResult:
     """Run ``stages`` in order (``passes`` times); returns the final values and the results.
 
     ``start`` overrides the coefficients' start values (default: Table 4);
-    ``models`` (stage number -> model) reuses compiled stage models.
+    ``models`` (stage number -> model) reuses compiled stage models; ``colored``:
+    propagate the coloured-residual bounds of each stage (else its Cramér–Rao ones).
     """
     values = dict(COEFFICIENTS)
     values.update(start or {})
     values.update({n: 0.0 for n in FIXED_ZERO})
     data = prepare(data) if "de_cmd" not in data else data
-    results = []
+    results, cov = [], StagedCovariance()
     for _ in range(passes):
         for st in stages:
-            r = run_stage(st, data, values, optimizer=optimizer,
-                          model=(models or {}).get(st.number))
+            model = (models or {}).get(st.number) or stage_model(st)
+            r = run_stage(st, data, values, optimizer=optimizer, model=model)
+            cov = stage_covariance(st, r, model, data, values, cov, colored=colored)
             values.update({n: float(r.values[n]) for n in st.free})
             results.append(r)
-    return StagedResult(values, tuple(results), tuple(stages))
+    return StagedResult(values, tuple(results), tuple(stages), cov)
 
 
 def fit_percent(measured: np.ndarray, simulated: np.ndarray) -> float:
