@@ -172,14 +172,9 @@ def _startup(label: str, base_env: dict, repeat: int) -> None:
 def measured_peers() -> dict[str, tuple[str, float]]:
     """Case name -> (peer, CPU s) of the peers run here (FVSysID ml_oem2 on HFB-320)."""
     sys.path.insert(0, str(Path(__file__).parent))
-    from bench_output_error import DATA, PEER_CASE, PEER_DRIVER
-    from peers import run_octave
+    from bench_output_error import run_fvsysid
 
-    peer, why = run_octave("AEROSID_FVSYSID", {"mDefCase04.m": PEER_CASE,
-                                               "plots_TC04_oem_hfb.m": "function T = "
-                                               "plots_TC04_oem_hfb(T, varargin)\nend\n",
-                                               "driver.m": PEER_DRIVER}, "driver.m",
-                           env={"AEROSID_DATA": str(DATA)})
+    peer, why = run_fvsysid()
     if peer is None:
         print(f"peer FVSysID not run: {why}")
         return {}

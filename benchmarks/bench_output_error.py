@@ -75,6 +75,16 @@ def _cli_seconds(cache_dir: str, out_dir: str, *extra: str) -> float:
     return time.perf_counter() - t0
 
 
+def run_fvsysid():
+    """FVSysID ``ml_oem2`` on HFB-320 test case 4 under Octave: ``(PeerRun, None)``, or
+    ``(None, why)`` when the peer is not available."""
+    return run_octave("AEROSID_FVSYSID", {"mDefCase04.m": PEER_CASE,
+                                        "plots_TC04_oem_hfb.m": "function T = "
+                                        "plots_TC04_oem_hfb(T, varargin)\nend\n",
+                                        "driver.m": PEER_DRIVER}, "driver.m",
+                      env={"AEROSID_DATA": str(DATA)})
+
+
 def main() -> int:
     if not DATA.is_file():
         print(f"skipped: {DATA} not found")
@@ -117,11 +127,7 @@ def main() -> int:
           f"(report adds {cli_report - cli_cached:.1f} s)")
     print(f"  CPU: first estimate {cold_cpu:.3f} s, warm (median/20) {warm_cpu_s * 1e3:.1f} ms, "
           f"best of 20 {best_cpu_s * 1e3:.1f} ms")
-    peer, why = run_octave("AEROSID_FVSYSID", {"mDefCase04.m": PEER_CASE,
-                                               "plots_TC04_oem_hfb.m": "function T = "
-                                               "plots_TC04_oem_hfb(T, varargin)\nend\n",
-                                               "driver.m": PEER_DRIVER}, "driver.m",
-                           env={"AEROSID_DATA": str(DATA)})
+    peer, why = run_fvsysid()
     if peer is None:
         print(f"  peer FVSysID ml_oem2 not measured: {why}")
         return 0

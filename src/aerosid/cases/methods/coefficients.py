@@ -29,9 +29,8 @@ with R², fit error, PRESS, prediction intervals, the notes and the fit figures)
 
 from __future__ import annotations
 
-from aerosid.cases._check import Where
 from aerosid.cases.job import Job
-from aerosid.cases.methods.equation_error import _REGRESSION_KEYS, regression_data
+from aerosid.cases.methods.equation_error import regression_data, regression_table
 
 __all__ = ["run_coefficients"]
 
@@ -41,13 +40,7 @@ def run_coefficients(job: Job, **overrides):
     from aerosid.errors import OptionError
     from aerosid.estimation.coefficients import regress_coefficients
 
-    w = Where(job.case.path, "regression" if job.stage is None else
-              f"stage {job.stage + 1} regression")
-    table = job.case.tables.get("regression")
-    if table is None:
-        raise w.error(None, "method 'coefficients' needs a [regression] table with "
-                            "[regression.coefficients.NAME] tables (terms = [...] or pool = {...})")
-    w.keys(table, _REGRESSION_KEYS["coefficients"])
+    table, w = regression_table(job, "coefficients")
     coefs = w.mapping(table.get("coefficients", {}), "coefficients")
     if not coefs:
         raise w.error("coefficients", "missing: give [regression.coefficients.NAME] tables")

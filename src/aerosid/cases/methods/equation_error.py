@@ -39,27 +39,34 @@ __all__ = ["regression_data", "regression_table", "regression_terms", "run_least
 
 _REGRESSION_KEYS = {"least_squares": ("output", "terms", "constant", "channels"),
                     "stepwise": ("output", "pool", "channels"),
-                    "coefficients": ("coefficients", "defaults", "channels")}
+                    "coefficients": ("coefficients", "defaults", "channels"),
+                    "orthogonal": ("output", "variables", "channels")}
+#: what each kind's [regression] table must hold, for the error of a missing table
+_REGRESSION_NEEDS = {
+    "least_squares": "output = \"CHANNEL\" and terms = [...]",
+    "stepwise": "output = \"CHANNEL\" and pool = { families = [...], variables = {...}, "
+                "extra = [...] }",
+    "coefficients": "[regression.coefficients.NAME] tables (terms = [...] or pool = {...})",
+    "orthogonal": "output = \"CHANNEL\" and variables = [\"alpha\", ...]"}
 _POOL_KEYS = ("families", "variables", "extra", "pitch_rate")
 _LS_OPTIONS = ("variant", "colored", "confidence", "exact", "error_scale", "tls_std", "r2")
 
 
 def regression_table(job: Job, kind: str) -> tuple[dict, Where]:
-    """The checked [regression] table for ``kind`` "least_squares" or "stepwise"."""
-    method = job.method.name
+    """The [regression] table of a ``kind`` of regression (a key of ``_REGRESSION_KEYS``),
+    its keys checked, and the ``Where`` naming it (with the stage in a staged case)."""
     w = Where(job.case.path, "regression" if job.stage is None else
               f"stage {job.stage + 1} regression")
     table = job.case.tables.get("regression")
     if table is None:
-        raise w.error(None, f"method {method!r} needs a [regression] table with output = "
-                            "\"CHANNEL\" and " + ("terms = [...]" if kind == "least_squares"
-                                                  else "pool = { families = [...], variables "
-                                                       "= {...}, extra = [...] }"))
+        raise w.error(None, f"method {job.method.name!r} needs a [regression] table with "
+                            + _REGRESSION_NEEDS[kind])
     w.keys(table, _REGRESSION_KEYS[kind])
-    if "output" not in table:
-        raise w.error("output", "missing: give output = \"CHANNEL\" (the dependent variable, "
-                                "e.g. \"Cn\")")
-    w.string(table["output"], "output")
+    if "output" in _REGRESSION_KEYS[kind]:
+        if "output" not in table:
+            raise w.error("output", "missing: give output = \"CHANNEL\" (the dependent "
+                                    "variable, e.g. \"Cn\")")
+        w.string(table["output"], "output")
     return table, w
 
 

@@ -22,29 +22,18 @@ time vector, e.g. SIDPAC's ``offit_demo_data.mat``). The result is an
 
 from __future__ import annotations
 
-from aerosid.cases._check import Where
 from aerosid.cases.job import Job
-from aerosid.cases.methods.equation_error import regression_data
+from aerosid.cases.methods.equation_error import regression_data, regression_table
 
 __all__ = ["run_orthogonal"]
-
-_KEYS = ("output", "variables", "channels")
-
 
 def run_orthogonal(job: Job, **overrides):
     """``[method] name = "orthogonal"``: polynomial model by orthogonal functions."""
     from aerosid.estimation.orthogonal import orthogonal_fit_data
 
-    w = Where(job.case.path, "regression" if job.stage is None else
-              f"stage {job.stage + 1} regression")
-    table = job.case.tables.get("regression")
-    if table is None:
-        raise w.error(None, "method 'orthogonal' needs a [regression] table with output = "
-                            "\"CHANNEL\" and variables = [\"alpha\", ...]")
-    w.keys(table, _KEYS)
-    for key in ("output", "variables"):
-        if key not in table:
-            raise w.error(key, "missing: give output = \"CHANNEL\" and variables = [...]")
+    table, w = regression_table(job, "orthogonal")
+    if "variables" not in table:
+        raise w.error("variables", "missing: give variables = [\"alpha\", ...]")
     output = w.string(table["output"], "output")
     variables = list(w.strings(table["variables"], "variables", allow_empty=False))
     options = {**job.method.options, **{k: v for k, v in overrides.items() if k != "progress"}}
