@@ -16,7 +16,10 @@ as CSV. Then, side by side in this one run:
    cache is emptied first).
 
 Prints per-item CPU, total wall time and the speed-up of the batch over the
-serial loop (serial seconds per item × items / batch wall).
+serial loop (serial seconds per item × items / batch wall). The workers run JAX on the
+CPU; when JAX also sees a GPU, the batch is run again with the workers on the GPU
+(``JAX_PLATFORMS=cuda``) and the CPU/GPU ratio of the wall times is printed, otherwise
+that part is skipped with JAX's reason.
 """
 
 from __future__ import annotations
@@ -77,9 +80,15 @@ def main() -> int:
         print(f"skipped: {DATA} not found")
         return 0
     os.environ["AEROSID_CACHE_DIR"] = tempfile.mkdtemp(prefix="aerosid-bench-cache-")
+    import jax
+    from peers import visible_gpus
+
+    gpus, reason = visible_gpus()              # before the workers are told "cpu only"
+    os.environ["JAX_PLATFORMS"] = "cpu"        # the workers inherit it
     from aerosid.batch.case_items import batch_items, run_case_batch
 
-    with tempfile.TemporaryDirectory(prefix="aerosid-bench-batch-") as tmp:
+    with (tempfile.TemporaryDirectory(prefix="aerosid-bench-batch-") as tmp,
+          jax.default_device(jax.devices("cpu")[0])):   # this process too (serial loop)
         folder = Path(tmp)
         t0 = time.perf_counter()
         _write_items(folder, args.items)
@@ -105,7 +114,23 @@ def main() -> int:
               f"{sorted(cpu)[len(cpu) // 2]:.3f} s, max {max(cpu):.2f} s)")
         print(f"speed-up over the serial loop: {per_item * len(items) / wall:.2f}x "
               f"(budget: {len(items)} items in < 120 s: {'met' if wall < 120 else 'NOT met'})")
+        if gpus:
+            _gpu_batch(folder, items, args.workers, wall, gpus[0])
+        else:
+            print(f"GPU batch skipped: JAX sees no GPU ({reason or 'no GPU device'})")
     return 0
+
+
+def _gpu_batch(folder: Path, items, workers: int, cpu_wall: float, gpu) -> None:
+    """The same batch with the workers' JAX on the GPU."""
+    from aerosid.batch.case_items import run_case_batch
+
+    os.environ["JAX_PLATFORMS"] = "cuda"
+    t0 = time.perf_counter()
+    batch = run_case_batch(folder / "case.toml", items, output=folder / "gpu", workers=workers)
+    wall = time.perf_counter() - t0
+    print(f"GPU batch: {batch.n_ok} identified, {batch.n_failed} failed in {wall:.1f} s wall "
+          f"on {workers} workers sharing {gpu}; CPU/GPU wall {cpu_wall / wall:.2f}")
 
 
 if __name__ == "__main__":

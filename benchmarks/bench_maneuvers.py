@@ -94,16 +94,12 @@ def main() -> int:
 def _gpu_check(n: int) -> None:
     """A joint estimate over ``n`` maneuvers on the CPU and, when JAX sees one, the GPU."""
     import jax
+    from peers import visible_gpus
 
     from aerosid.estimation.output_error import output_error
     from aerosid.testing import short_period_problem
 
-    try:
-        gpus = jax.devices("gpu")
-    except RuntimeError as exc:
-        gpus, reason = [], str(exc).splitlines()[0]
-    else:
-        reason = ""
+    gpus, reason = visible_gpus()
     if not gpus:
         print(f"GPU check skipped: JAX sees no GPU ({reason or 'no GPU device'}); "
               f"devices: {jax.devices()}")

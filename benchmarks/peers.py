@@ -110,3 +110,13 @@ def limit_threads(threads: int) -> None:
                                f" intra_op_parallelism_threads={threads}")
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, set(list(os.sched_getaffinity(0))[:threads]))
+
+
+def visible_gpus() -> tuple[list, str]:
+    """The GPU devices JAX sees and, when there are none, why (JAX's own message)."""
+    import jax
+
+    try:
+        return jax.devices("gpu"), ""
+    except RuntimeError as exc:
+        return [], str(exc).splitlines()[0]
