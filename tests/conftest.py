@@ -26,3 +26,38 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.skip(f"reference data folder {SHARED_DATA} not found")
     return SHARED_DATA
+
+
+#: environment variables that aerosid.cli._cache.enable_compilation_cache sets before JAX loads
+_CACHE_VARIABLES = ("JAX_COMPILATION_CACHE_DIR", "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS",
+                    "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _cache_folder(tmp_path_factory):
+    """The CLI's compilation cache and kernel store of the tests: a session folder, never
+    the user's ``~/.cache/aerosid``."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("AEROSID_CACHE_DIR", str(tmp_path_factory.mktemp("aerosid_cache")))
+        yield
+
+
+@pytest.fixture(autouse=True)
+def _no_cache_after_cli():
+    """An in-process ``aerosid run``/``modes``/``compat`` switches JAX's persistent cache and
+    the kernel store on for the whole process; switch them off after the test, so that the
+    other tests of the worker compile as a library user's code does (no cache writes)."""
+    yield
+    import sys
+
+    for name in _CACHE_VARIABLES:
+        os.environ.pop(name, None)
+    store = sys.modules.get("aerosid.models._store")
+    if store is not None:
+        store.set_store(None)
+    jax = sys.modules.get("jax")
+    if jax is not None and jax.config.jax_compilation_cache_dir is not None:
+        from jax._src import compilation_cache
+
+        jax.config.update("jax_compilation_cache_dir", None)
+        compilation_cache.reset_cache()
