@@ -162,6 +162,8 @@ SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
         "coefficients": ("table of tables", "coefficients: NAME = {terms or pool, reference, "
                                             "options} per coefficient"),
         "defaults": ("table, default {}", "coefficients: options (or pool) shared by all"),
+        "variables": ("array of strings", "orthogonal: the independent variables (one entry "
+                                          "each in [method] max_orders)"),
     },
 })
 
