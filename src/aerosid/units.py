@@ -11,6 +11,7 @@ through silently.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -211,17 +212,16 @@ def unit_powers(unit: str, *, where: str = "") -> dict[str, int]:
     return {s: n for s, n in powers.items() if n}
 
 
-def format_unit(powers: dict[str, int]) -> str:
-    """The unit string of ``{symbol: exponent}`` (``{'m': 1, 's': -2}`` -> ``'m/s^2'``)."""
+def format_unit(powers: dict[str, int], *, symbols: Sequence[str] = _SYMBOLS) -> str:
+    """The unit string of ``{symbol: exponent}`` (``{'m': 1, 's': -2}`` -> ``'m/s^2'``),
+    the symbols in the order of ``symbols``."""
     def term(sym, n):
         return sym if n == 1 else f"{sym}^{n}"
 
-    order = sorted(powers, key=_SYMBOLS.index)
+    order = sorted(powers, key=symbols.index)
     num = "*".join(term(s, powers[s]) for s in order if powers[s] > 0)
     den = "/".join(term(s, -powers[s]) for s in order if powers[s] < 0)
-    if not den:
-        return num
-    return f"{num or '1'}/{den}"
+    return f"{num or '1'}/{den}" if den else num
 
 
 def unit_quotient(numerator: str, denominator: str) -> str:
@@ -265,15 +265,4 @@ def angle_display(value, unit: str, angles: str = "rad", *, system: str = "si"):
         shown["deg"] = shown.pop("rad")
     if shown == powers:
         return value, unit
-    return (None if value is None else value * scale), _format_display(shown)
-
-
-def _format_display(powers: dict[str, int]) -> str:
-    """:func:`format_unit` for display symbols (SI, deg, ft, slug, lbf)."""
-    def term(sym, n):
-        return sym if n == 1 else f"{sym}^{n}"
-
-    order = sorted(powers, key=_DISPLAY_ORDER.index)
-    num = "*".join(term(s, powers[s]) for s in order if powers[s] > 0)
-    den = "/".join(term(s, -powers[s]) for s in order if powers[s] < 0)
-    return f"{num or '1'}/{den}" if den else num
+    return (None if value is None else value * scale), format_unit(shown, symbols=_DISPLAY_ORDER)
