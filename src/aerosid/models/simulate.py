@@ -483,8 +483,10 @@ class Simulator:
         """Outputs ``y`` (N, ny) and sensitivities ``dy/dsub`` (N, ny, n_sub).
 
         ``positions`` are the indices of ``sub`` inside ``full``. ``method='fd'``
-        uses central finite differences with relative step ``step`` instead of
-        forward-mode differentiation (for comparison only).
+        uses central finite differences with relative step ``step`` through the
+        compiled simulation instead of forward-mode differentiation (for
+        comparison, and for the held-value sensitivities of
+        :mod:`aerosid.validation.staged`, where a new exact pass would compile again).
         """
         positions = tuple(int(i) for i in positions)
         sub = jnp.asarray(sub, dtype=jnp.float64)
