@@ -180,3 +180,29 @@ def test_prefilter_bounds_option_scales_the_bounds_and_validation_starts_at_the_
         with pytest.raises(CaseFileError, match=match):
             run_case(_short_period_case(tmp_path, bad, validation=False),
                      colored_bounds=False)
+
+
+def test_multistart_option_reports_the_same_optimum_in_result_summary_and_report(tmp_path):
+    """[method] multistart runs n more estimates from scattered starts after the estimate
+    (6.5.3): on the short-period case all reach the estimate's optimum, the estimate itself
+    is unchanged, and the outcome stands in result.json, the summary and the HTML report."""
+    import json
+
+    from aerosid.report.html import render_report
+
+    plain = run_case(_short_period_case(tmp_path, ""), colored_bounds=False)
+    run = run_case(_short_period_case(tmp_path, "multistart = { n = 3, spread = 0.3, seed = 1 }"),
+                   colored_bounds=False)
+    for n in plain.result.free_names:
+        assert run.result.values[n] == plain.result.values[n]
+    ms = run.result.extras["multistart"]
+    assert ms["n_runs"] == 4 and ms["n_reached"] == 4 and ms["same_optimum"] is True
+    assert ms["costs"][0] == plain.result.cost and ms["best"] in range(4)
+    assert ms["max_deviation_std"] < 0.1 and ms["cost_spread"] < 1e-6
+    assert set(ms["deviation_std"]) == set(plain.result.free_names)
+    starts = {s["M_alpha"] for s in ms["starts"]}
+    assert len(starts) == 4                         # the starts really differ
+    assert json.loads(json.dumps(run.to_dict()))["extras"]["multistart"]["n_reached"] == 4
+    assert "4 at the best optimum: same optimum" in run.summary()
+    page = render_report(run.result)
+    assert "<h2>Multi-start</h2>" in page and "4 of 4 runs at the best optimum" in page

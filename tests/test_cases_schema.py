@@ -62,6 +62,16 @@ BAD = [
     (_replace("tol_cost = 1e-4", "tol_cost = 0.0"), "[method] tol_cost", "must be positive"),
     (_replace("max_iter = 5", "max_iter = -1"), "[method] max_iter", "at least 0"),
     (_replace("max_iter = 5", "max_iter = 2.5"), "[method] max_iter", "integer"),
+    (_replace("max_iter = 5", "multistart = { n = 0 }"), "[method] multistart.n", "at least 1"),
+    (_replace("max_iter = 5", "multistart = { n = 2, spread = -0.3 }"),
+     "[method] multistart.spread", "must be positive"),
+    (_replace("max_iter = 5", "multistart = { n = 2, sprad = 0.3 }"),
+     "[method] multistart.sprad", "did you mean 'multistart.spread'"),
+    (_replace("max_iter = 5", "multistart = { spread = 0.3 }"), "[method] multistart",
+     "needs n"),
+    (_replace("max_iter = 5", "multistart = 5"), "[method] multistart", "must be a table"),
+    (_replace('name = "output_error"', 'name = "ekf"\nmultistart = { n = 2 }'),
+     "[method] multistart", "does not apply to method 'ekf'"),
     (_replace("CD0 = 5.67516e-3", 'CD0 = { value = "x" }'), "[parameters] CD0.value",
      "must be a number"),
     (_replace("CD0 = 5.67516e-3", 'CD0 = { value = 0.1, free = "no" }'),
@@ -224,7 +234,7 @@ _KEYS = {
     "parameters": ["CD0", "Cm_q"],
     "initial_state": ["values", "free", "from_maneuver"],
     "biases": ["per_maneuver", "outputs"],
-    "method": ["name", "tol_cost", "max_iter", "tol_param", "optimizer"],
+    "method": ["name", "tol_cost", "max_iter", "tol_param", "optimizer", "multistart"],
 }
 
 
@@ -263,6 +273,9 @@ def _check_document(doc) -> None:
     for key in ("tol_cost", "tol_param"):
         if key in case.method.options:
             assert case.method.options[key] > 0 and math.isfinite(case.method.options[key])
+    if "multistart" in case.method.options:       # parsed: n a positive integer
+        n = case.method.options["multistart"]["n"]
+        assert isinstance(n, int) and not isinstance(n, bool) and n >= 1
 
 
 @settings(max_examples=_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])

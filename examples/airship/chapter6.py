@@ -12,8 +12,8 @@ Run from the project root:  ``.venv/bin/python examples/airship/chapter6.py [OUT
 3. prints, per case, the a priori against the identified derivatives with the Cramér–Rao
    bounds corrected for the prefilter (1/(2 f_c Δt)) and draws them (``*_a_priori.png``),
    the a priori and identified eigenvalues (named modes), the nondimensional coefficients
-   (B.60-B.63) of both, and checks the global optimum of the full model from scattered
-   starts (6.5.3).
+   (B.60-B.63) of both, and the full model's multi-start check of the global optimum
+   (6.5.3, ``[method] multistart`` in ``lon_output_error.toml``).
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ sys.path.insert(0, str(HERE))
 
 from flight import FLIGHTS, write_flights  # noqa: E402
 
-import aerosid  # noqa: E402
 from aerosid.analysis import modal_analysis  # noqa: E402
 from aerosid.analysis.airship import lotte_a_priori, study_derivatives, trim_sweep  # noqa: E402
 from aerosid.analysis.derivatives import (  # noqa: E402
@@ -39,7 +38,6 @@ from aerosid.analysis.derivatives import (  # noqa: E402
     to_nondimensional,
 )
 from aerosid.cases import load_case, run_case  # noqa: E402
-from aerosid.estimation.multistart import multistart  # noqa: E402
 from aerosid.models.airship import LONGITUDINAL_NAMES, airship_longitudinal, lotte  # noqa: E402
 from aerosid.report.airship import plot_a_priori_comparison, plot_airship_root_loci  # noqa: E402
 from aerosid.report.figures import save_figure  # noqa: E402
@@ -141,12 +139,11 @@ def main(out: Path) -> None:
     print("\nnondimensional coefficients (B.60-B.63)   a priori   identified")
     for k in c_prior:
         print(f"  {k:<12}{c_prior[k]:>12.4f}{c_id[k]:>12.4f}")
-    ms = multistart(aerosid.output_error, full.model, list(full.data), n=4, spread=0.3, seed=0,
-                    parameters={n: full.result.values[n] for n in full.model.parameter_names},
-                    perturb=[n for n in full.result.free_names if n in prior],
-                    x0=np.zeros(4), output_bias=list(full.model.outputs),
-                    fixed=["Mth", "Zth"], tol_cost=1e-10, max_iter=100)
-    print("\n" + ms.summary())
+    ms = full.result.extras["multistart"]        # [method] multistart of the case file
+    print(f"\nmulti-start (6.5.3): {ms['n_reached']} of {ms['n_runs']} runs at the same optimum"
+          f" ({'same' if ms['same_optimum'] else 'DIFFERENT'} optimum); costs "
+          + ", ".join(f"{c:.6e}" for c in ms["costs"])
+          + f"; largest parameter deviation {ms['max_deviation_std']:.3g} std")
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ checks the method options against the estimator's signature and calls it.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
 from collections.abc import Callable, Mapping
@@ -18,7 +19,14 @@ from typing import Any
 
 from aerosid.cases._check import Where, check_signature_options
 from aerosid.cases.registry import method_entry
-from aerosid.cases.schema import BiasSpec, Case, InitialStateSpec, MethodSpec, ParameterSpec
+from aerosid.cases.schema import (
+    BiasSpec,
+    Case,
+    InitialStateSpec,
+    MethodSpec,
+    ParameterSpec,
+    multistart_options,
+)
 from aerosid.data import FlightData
 from aerosid.errors import AerosidError, CaseFileError
 
@@ -35,6 +43,8 @@ _FROM_TABLES = {"inputs": "[model] inputs", "outputs": "[model] outputs",
                 "bounds": "[parameters] <name>.lower/upper", "x0": "[initial_state] values",
                 "x0_free": "[initial_state] free", "per_maneuver": "[biases] per_maneuver",
                 "output_bias": "[biases] outputs"}
+# method options that act on the estimate (call_estimator), not estimator keywords
+_AFTER_ESTIMATE = ("prefilter_bounds", "multistart")
 
 
 @dataclass(frozen=True)
@@ -146,7 +156,8 @@ def estimator_keywords(job: Job) -> dict:
         if key in options:
             raise job.at.error(key, f"is set in {table}, not in the method table")
     _delays(job, options, values, bounds)
-    options.pop("prefilter_bounds", None)     # a result transform (call_estimator)
+    for key in _AFTER_ESTIMATE:               # run by call_estimator after the estimate
+        options.pop(key, None)
     if "stabilization" in options:
         import numpy as np
 
@@ -173,20 +184,43 @@ def call_estimator(job: Job, function: Callable, keywords: Mapping[str, Any],
     ``conventions = "fvsysid" | "sidpac" | "aerosid"`` in the method table sets the
     peer's conventions (:data:`PEER_CONVENTIONS`) as defaults of the options that
     ``function`` takes; options given explicitly keep their values.
+    ``multistart = { n, ... }`` repeats the estimate from scattered starts
+    (:func:`_multistart`) and ``prefilter_bounds`` scales the bounds, in this order.
     """
     options = dict(job.method.options)
     peer = options.pop("conventions", None)
     prefilter = options.pop("prefilter_bounds", None)
+    starts = options.pop("multistart", None)
     check_signature_options(job.at, "", function, options, skip=("model", "data"))
-    keywords = {k: v for k, v in keywords.items() if k not in ("conventions", "prefilter_bounds")}
+    keywords = {k: v for k, v in keywords.items() if k not in ("conventions", *_AFTER_ESTIMATE)}
     if peer is not None:
         peer = job.at.string(peer, "conventions", choices=tuple(PEER_CONVENTIONS))
         accepted = inspect.signature(function).parameters
         for name, value in PEER_CONVENTIONS[peer].items():
             if name in accepted:
                 keywords.setdefault(name, value)
-    result = function(job.model, list(job.data), **{**keywords, **overrides})
+    if starts is not None:
+        starts = multistart_options(starts, job.at)      # checked before the estimate
+    keywords = {**keywords, **overrides}
+    result = function(job.model, list(job.data), **keywords)
+    if starts is not None:
+        result = _multistart(job, function, keywords, result, starts)
     return result if prefilter is None else _prefilter_bounds(job, result, prefilter)
+
+
+def _multistart(job: Job, function: Callable, keywords: Mapping[str, Any], result, table):
+    """``multistart = { n, spread, seed, ... }``: ``result`` with the outcome of n more
+    estimates from scattered start values of the free model parameters
+    (:func:`aerosid.estimation.multistart.multistart`, airship study 6.5.3) in
+    ``extras['multistart']``; the bounds it compares with are the estimator's own."""
+    from aerosid.estimation.multistart import multistart
+
+    keywords = dict(keywords)
+    nominal = keywords.pop("parameters", None)
+    outcome = multistart(function, job.model, list(job.data), parameters=nominal,
+                         nominal_result=result, **table, **keywords)
+    record = {**outcome.to_dict(), "spread": table["spread"], "seed": table["seed"]}
+    return dataclasses.replace(result, extras={**result.extras, "multistart": record})
 
 
 def _prefilter_bounds(job: Job, result, table):

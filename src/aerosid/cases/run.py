@@ -181,10 +181,11 @@ class CaseRun:
         lines = [f"case: {self.case.name}"]
         for k, st in enumerate(self.stages):
             lines += ["", f"stage {k + 1}: {st.name} ({st.method})",
-                      _table(st.result, angles=angles, system=system)]
+                      _table(st.result, angles=angles, system=system), *_multistart(st.result)]
         if not self.stages and self.result is not None:
             lines.append(_table(self.result, angles=angles, system=system,
                                 corrected=self.colored_bounds))
+            lines += _multistart(self.result)
         if self.stages:
             lines += ["", "final parameters (stage that estimated each):"]
             lines += [f"  {n:<16} {e['value']:>14.6g}  {_std(e['std'])}  {e['stage']}"
@@ -202,6 +203,22 @@ class CaseRun:
                 err = "" if r["abs_error"] is None else f"{r['abs_error']:.4g}"
                 lines.append(f"  {n:<16} {est:>12} {r['reference']:>12.6g} {err:>12} {rel:>12}")
         return "\n".join(lines)
+
+
+def _multistart(result) -> list[str]:
+    """The ``[method] multistart`` outcome of ``result`` (none when it was not asked for)."""
+    ms = getattr(result, "extras", {}).get("multistart")
+    if not ms:
+        return []
+    worst = max(ms["deviation_std"], key=ms["deviation_std"].get, default=None)
+    verdict = "same optimum" if ms["same_optimum"] else "DIFFERENT optima"
+    return ["", f"multi-start: {ms['n_runs']} runs (the estimate and {ms['n_runs'] - 1} from "
+                f"starts scattered by {ms['spread']:g}, seed {ms['seed']}): "
+                f"{ms['n_converged']} converged, {ms['n_reached']} at the best optimum: "
+                f"{verdict}",
+            f"  cost spread {ms['cost_spread']:.3g} (tolerance {ms['rtol_cost']:g}), largest "
+            f"parameter deviation {ms['max_deviation_std']:.3g} std"
+            + (f" ({worst})" if worst else "") + f" (tolerance {ms['tol_std']:g})"]
 
 
 def _std(s) -> str:

@@ -46,6 +46,9 @@ _BIAS_KEYS = ("per_maneuver", "outputs")
 # method options checked here for every method (the adapter checks the rest)
 _TOLERANCES = ("tol_cost", "tol_param", "tol_gradient", "tol")
 _COUNTS = ("max_iter",)
+#: keys of ``[method] multistart = { ... }`` and the methods that take it
+MULTISTART_KEYS = ("n", "spread", "seed", "tol_std", "rtol_cost")
+MULTISTART_METHODS = ("output_error", "filter_error")
 _MAX_BYTES = 16 * 2**20
 
 #: table -> {key: (type and default, meaning)}: every key a case file may hold
@@ -151,6 +154,12 @@ SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
         "prefilter_bounds": ("table {cutoff_hz}, optional",
                              "output_error, filter_error: Cramér–Rao std times 1/(2 f_c Δt) for "
                              "data low-passed at cutoff_hz [Hz] (airship study eq. 4.38)"),
+        "multistart": ("table {n, spread, seed, tol_std, rtol_cost}, optional",
+                       "output_error, filter_error: after the estimate, n more runs from the "
+                       "free parameters' start values scattered by θ₀(1 + spread·N(0, 1)) "
+                       "(default 0.3, seed 0): do they reach the same optimum (cost within "
+                       "rtol_cost, default 1e-6; parameters within tol_std std, default 0.1)? "
+                       "(airship study 6.5.3)"),
     },
     "regression": {
         "output": ("string, required", "dependent channel"),
@@ -508,14 +517,37 @@ def _initial_state(table: dict, where: Where) -> InitialStateSpec:
     return InitialStateSpec(values, free, k)
 
 
-def check_method_options(options: Mapping, where: Where, *, prefix: str = "") -> None:
-    """Common checks of method options: tolerances finite and positive, counts positive."""
+def check_method_options(options: Mapping, where: Where, method: str, *,
+                         prefix: str = "") -> None:
+    """Common checks of method options: tolerances finite and positive, counts positive,
+    the ``multistart`` table."""
     for key in _TOLERANCES:
         if key in options:
             where.number(options[key], prefix + key, positive=True)
     for key in _COUNTS:
         if key in options:
             where.integer(options[key], prefix + key, minimum=0)
+    if "multistart" in options:
+        if method not in MULTISTART_METHODS:
+            raise where.error(prefix + "multistart", f"does not apply to method {method!r} "
+                                                     f"(only {', '.join(MULTISTART_METHODS)})")
+        multistart_options(options["multistart"], where, prefix + "multistart")
+
+
+def multistart_options(value, where: Where, key: str = "multistart") -> dict:
+    """The checked ``multistart = { n, spread, seed, tol_std, rtol_cost }`` table with its
+    defaults (keywords of :func:`aerosid.estimation.multistart.multistart`)."""
+    table = where.mapping(value, key)
+    where.keys({f"{key}.{k}": v for k, v in table.items()},
+               [f"{key}.{k}" for k in MULTISTART_KEYS])
+    if "n" not in table:
+        raise where.error(key, "needs n = <number of scattered starts>")
+    return {"n": where.integer(table["n"], f"{key}.n", minimum=1),
+            "spread": where.number(table.get("spread", 0.3), f"{key}.spread", positive=True),
+            "seed": where.integer(table.get("seed", 0), f"{key}.seed", minimum=0),
+            "tol_std": where.number(table.get("tol_std", 0.1), f"{key}.tol_std", positive=True),
+            "rtol_cost": where.number(table.get("rtol_cost", 1e-6), f"{key}.rtol_cost",
+                                      positive=True)}
 
 
 def _method_name(value, w: Where, key: str) -> str:
@@ -537,7 +569,7 @@ def _method(doc: dict, where: Where) -> MethodSpec:
         raise w.error("name", "missing: give name = \"output_error\" (or another method: "
                               f"{', '.join(method_names())})")
     name = _method_name(table.pop("name"), w, "name")
-    check_method_options(table, w)
+    check_method_options(table, w, name)
     return MethodSpec(name, table)
 
 
@@ -561,7 +593,7 @@ def _stages(doc: dict, where: Where) -> tuple[StageSpec, ...]:
         name = w.string(table.get("name", f"stage {k + 1}"), "name")
         method = _method_name(table["method"], w, "method")
         options = w.mapping(table.get("options", {}), "options")
-        check_method_options(options, w, prefix="options.")
+        check_method_options(options, w, method, prefix="options.")
         free = w.strings(table["free"], "free") if "free" in table else None
         weights = {o: w.number(v, f"weights.{o}")
                    for o, v in w.mapping(table.get("weights", {}), "weights").items()}

@@ -10,7 +10,7 @@ within ``tol_std`` Cramér–Rao standard deviations of the best run.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,7 +34,13 @@ class MultistartResult:
     same_optimum : bool
         All converged runs agree with ``best`` (cost and parameters).
     max_deviation_std : float
-        Largest |θ_run − θ_best| / σ_best over runs and parameters.
+        Largest |θ_run − θ_best| / σ_best over converged runs and parameters.
+    reached : tuple of bool
+        Per run: converged to the optimum of ``best`` (cost within ``rtol_cost``,
+        every free parameter within ``tol_std`` std).
+    deviation_std : dict
+        Per free parameter of ``best``: the largest |θ_run − θ_best| / σ_best over the
+        converged runs (the spread of the parameters in std).
     """
 
     best: object
@@ -44,33 +50,52 @@ class MultistartResult:
     max_deviation_std: float
     rtol_cost: float
     tol_std: float
+    reached: tuple = ()
+    deviation_std: dict = field(default_factory=dict)
 
     @property
     def costs(self) -> np.ndarray:
         return np.array([r.cost for r in self.results])
 
+    @property
+    def n_reached(self) -> int:
+        """Number of runs (the nominal one included) that reached the optimum of ``best``."""
+        return int(sum(self.reached))
+
+    @property
+    def cost_spread(self) -> float:
+        """(max − min) / min of the converged runs' costs (0 when one converged)."""
+        c = np.array([r.cost for r in self.results if r.converged and np.isfinite(r.cost)])
+        return float((c.max() - c.min()) / abs(c.min())) if c.size and c.min() != 0 else 0.0
+
     def summary(self) -> str:
         lines = [f"multi-start: {len(self.results)} runs, "
-                 f"{sum(r.converged for r in self.results)} converged, "
-                 f"{'same optimum' if self.same_optimum else 'DIFFERENT optima'} "
-                 f"(max deviation {self.max_deviation_std:.3g} std, tolerance {self.tol_std:g})",
-                 f"{'run':>4} {'converged':>10} {'iterations':>10} {'cost':>14}"]
+                 f"{sum(r.converged for r in self.results)} converged, {self.n_reached} at "
+                 f"the best optimum: {'same optimum' if self.same_optimum else 'DIFFERENT optima'}"
+                 f" (cost spread {self.cost_spread:.3g}, max deviation "
+                 f"{self.max_deviation_std:.3g} std, tolerance {self.tol_std:g})",
+                 f"{'run':>4} {'converged':>10} {'iterations':>10} {'cost':>14} {'at best':>8}"]
         for i, r in enumerate(self.results):
-            lines.append(f"{i:>4} {str(r.converged):>10} {r.iterations:>10} {r.cost:>14.6e}")
+            lines.append(f"{i:>4} {str(r.converged):>10} {r.iterations:>10} {r.cost:>14.6e} "
+                         f"{str(self.reached[i]):>8}")
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
-        return {"same_optimum": self.same_optimum, "max_deviation_std": self.max_deviation_std,
-                "rtol_cost": self.rtol_cost, "tol_std": self.tol_std,
-                "costs": self.costs.tolist(), "starts": [dict(s) for s in self.starts],
-                "converged": [r.converged for r in self.results],
-                "best": self.best.to_dict()}
+        """JSON-ready outcome (without the runs' own results; ``best`` is the run index)."""
+        return {"n_runs": len(self.results), "n_converged": sum(r.converged for r in self.results),
+                "n_reached": self.n_reached, "same_optimum": self.same_optimum,
+                "max_deviation_std": self.max_deviation_std, "cost_spread": self.cost_spread,
+                "deviation_std": dict(self.deviation_std), "rtol_cost": self.rtol_cost,
+                "tol_std": self.tol_std, "best": self.results.index(self.best),
+                "costs": self.costs.tolist(), "iterations": [r.iterations for r in self.results],
+                "converged": [r.converged for r in self.results], "reached": list(self.reached),
+                "starts": [dict(s) for s in self.starts]}
 
 
 def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 0.3,
                seed=0, parameters: Mapping[str, float] | None = None,
                perturb: Sequence[str] | None = None, rtol_cost: float = 1e-6,
-               tol_std: float = 0.1, **options) -> MultistartResult:
+               tol_std: float = 0.1, nominal_result=None, **options) -> MultistartResult:
     """Repeat ``estimator(model, data, parameters=start, **options)`` from varied starts.
 
     Parameters
@@ -92,6 +117,9 @@ def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 
         Parameters to perturb (default: every model parameter not in ``options['fixed']``).
     rtol_cost, tol_std : float
         Agreement criteria (relative cost difference; parameter difference in std).
+    nominal_result : EstimationResult, optional
+        The estimate from the nominal start when it is already known (it is then not
+        run again).
     **options
         Passed to the estimator unchanged.
     """
@@ -120,18 +148,20 @@ def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 
             s[p] = v * (1.0 + spread * rng.standard_normal()) if v != 0 else (
                 spread * rng.standard_normal())
         starts.append(s)
-    results = tuple(estimator(model, data, parameters=s, **options) for s in starts)
+    first = (nominal_result if nominal_result is not None
+             else estimator(model, data, parameters=starts[0], **options))
+    results = (first, *(estimator(model, data, parameters=s, **options) for s in starts[1:]))
     best = min(results, key=lambda r: r.cost if np.isfinite(r.cost) else np.inf)
     std, vb = best.std, best.values
-    ok, worst = True, 0.0
+    deviation = {p: 0.0 for p in best.free_names if std[p] > 0}
+    reached = []
     for r in results:
-        if not r.converged:
-            continue
-        if abs(r.cost - best.cost) > rtol_cost * abs(best.cost):
-            ok = False
-        for p in best.free_names:
-            if std[p] > 0:
-                worst = max(worst, abs(r.values[p] - vb[p]) / std[p])
-    ok = ok and worst <= tol_std and any(r.converged for r in results)
-    return MultistartResult(best, results, tuple(starts), bool(ok), float(worst),
-                            float(rtol_cost), float(tol_std))
+        dev = {p: abs(r.values[p] - vb[p]) / std[p] for p in deviation}
+        if r.converged:
+            deviation = {p: max(deviation[p], d) for p, d in dev.items()}
+        reached.append(bool(r.converged and abs(r.cost - best.cost) <= rtol_cost * abs(best.cost)
+                            and max(dev.values(), default=0.0) <= tol_std))
+    ok = all(a for a, r in zip(reached, results, strict=True) if r.converged) and any(reached)
+    return MultistartResult(best, results, tuple(starts), bool(ok),
+                            float(max(deviation.values(), default=0.0)), float(rtol_cost),
+                            float(tol_std), tuple(reached), deviation)

@@ -6,7 +6,7 @@ bounds) into one HTML page with every figure embedded as a base64 PNG, inline
 CSS and no scripts or external resources, so it opens offline in any browser
 and can be mailed or archived as it is. Sections: case summary, data
 provenance, settings, warnings, parameter table (value, std, std %, bound hit,
-fixed), correlations, fit metrics for identification and validation data,
+fixed), multi-start outcome, correlations, fit metrics for identification and validation data,
 figures (:mod:`aerosid.report.figures`), software version.
 :func:`write_report` writes it atomically.
 """
@@ -254,6 +254,26 @@ def _stages_html(stages, estimates) -> str:
     return "<h2>Stages</h2>" + "".join(parts)
 
 
+def _multistart_html(ms) -> str:
+    """The ``[method] multistart`` outcome (airship study 6.5.3): one row per run."""
+    verdict = "same optimum" if ms["same_optimum"] else "DIFFERENT optima"
+    rows = [[str(k), "nominal" if k == 0 else "scattered", str(c), str(i), _num(cost),
+             "yes" if r else "no"]
+            for k, (c, i, cost, r) in enumerate(zip(ms["converged"], ms["iterations"],
+                                                    ms["costs"], ms["reached"], strict=True))]
+    spread = [[n, f"{d:.3g}"] for n, d in ms["deviation_std"].items()]
+    return ("<h2>Multi-start</h2>"
+            f"<div class='{'ok' if ms['same_optimum'] else 'warn'}'>{_e(verdict)}: "
+            f"{ms['n_reached']} of {ms['n_runs']} runs at the best optimum (starts scattered "
+            f"by θ₀(1 + {ms['spread']:g}·N(0, 1)), seed {ms['seed']}); cost spread "
+            f"{ms['cost_spread']:.3g}, largest parameter deviation "
+            f"{ms['max_deviation_std']:.3g} std</div>"
+            + _table(["run", "start", "converged", "iterations", "cost", "at best"], rows)
+            + _table(["parameter", "largest deviation [std]"], spread, left=1)
+            + f"<p class='note'>at best: cost within {ms['rtol_cost']:g} (relative) and every "
+            f"free parameter within {ms['tol_std']:g} Cramér–Rao std of the best run.</p>")
+
+
 def render_report(result, *, case: Mapping | None = None, model=None,
                   validation: Mapping | None = None, reference: Mapping | None = None,
                   corrected=None, title: str | None = None, dpi: int = 80,
@@ -340,6 +360,8 @@ def render_report(result, *, case: Mapping | None = None, model=None,
                  "or on a bound.</p>")
     if stages:
         parts.append(_stages_html(stages, estimates))
+    if result.extras.get("multistart"):
+        parts.append(_multistart_html(result.extras["multistart"]))
     hc = result.high_correlations(_CORR)
     parts.append("<h2>Correlations</h2>" + (
         _table(["parameter", "parameter", "ρ"], [[a, b, f"{r:+.3f}"] for a, b, r in hc], left=2)
