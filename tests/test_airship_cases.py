@@ -86,6 +86,15 @@ def test_cross_validation_re_estimates_only_biases_and_initial_state(runs):
     assert np.isfinite(fit["q"]["tic"])
 
 
+@pytest.mark.slow
+def test_full_model_multistart_reaches_the_same_optimum(runs):
+    """lon_output_error.toml's [method] multistart (6.5.3): the estimate and four runs from
+    the a priori derivatives scattered by 30 % end at one optimum."""
+    ms = runs["lon_output_error"].result.extras["multistart"]
+    assert ms["n_runs"] == 5 and ms["n_converged"] == 5 and ms["n_reached"] == 5
+    assert ms["same_optimum"] and ms["max_deviation_std"] < 0.1 and ms["cost_spread"] < 1e-6
+
+
 @pytest.fixture(scope="module")
 def compatibility(folder):
     """The compatibility case on the noisy sensor flight and on its noise-free twin."""
