@@ -4,6 +4,7 @@ the simulated flights start in)."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import shutil
 import sys
@@ -14,6 +15,7 @@ import pytest
 
 from aerosid.analysis.airship import lotte_a_priori, study_derivatives
 from aerosid.cases import load_case, run_case
+from aerosid.cases.schema import MethodSpec
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "airship"
 CASES = ("lon_output_error", "lon_reduced_sin_theta", "lon_filter_error",
@@ -84,6 +86,52 @@ def test_cross_validation_re_estimates_only_biases_and_initial_state(runs):
     fit = run.fit_table()["lon_doublet.csv"]
     assert fit["theta"]["fit_percent"] > 90.0
     assert np.isfinite(fit["q"]["tic"])
+
+
+def _without_prefilter(case):
+    """The case on the raw flights: no FIR step, conventional Cramér–Rao bounds."""
+    options = {k: v for k, v in case.method.options.items()
+               if k not in ("prefilter_bounds", "multistart")}
+    return dataclasses.replace(case, pipeline=tuple(s for s in case.pipeline
+                                                    if s.name != "filter"),
+                               method=MethodSpec(case.method.name, options), validation=())
+
+
+PLAIN = ("lon_output_error", "lateral_output_error")
+
+
+@pytest.fixture(scope="module")
+def plain_runs(folder):
+    """The cases of PLAIN without the prefilter on the noisy flights and on their noise-free
+    twins (same inputs and sensor offsets)."""
+    quiet = folder / "noise_free"
+    _flight_module().write_flights(quiet / "data", ["lon_3211_a", "lon_3211_b", "lat_3211"],
+                                   noise_free=True)
+    for c in PLAIN:
+        shutil.copy(EXAMPLE / f"{c}.toml", quiet / f"{c}.toml")
+    shutil.copy(EXAMPLE / "model.py", quiet / "model.py")
+    return {c: tuple(run_case(_without_prefilter(load_case(f / f"{c}.toml")),
+                              colored_bounds=False).result for f in (folder, quiet))
+            for c in PLAIN}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", PLAIN)
+def test_without_prefilter_derivatives_within_3_conventional_bounds_of_the_maneuver_linearisation(
+        plain_runs, name):
+    """On the unfiltered flights with the conventional bounds, every free derivative lies
+    within 3 bounds of the linear model fitted to the same flight without sensor noise (the
+    linearisation a maneuver of this amplitude sees). The tangent linearisation at the trim
+    is further off: the cross-flow drag of hull and fins, v|v| and w|w|, has no slope at
+    v = 0 but a maneuver feels it (noise-free lateral fit: N_dr 7.6 % off the tangent at 3°,
+    3.8 % at 1.5°; README)."""
+    noisy, quiet = plain_runs[name]
+    assert noisy.converged and quiet.converged, (noisy.message, quiet.message)
+    assert "bound_factor" not in noisy.extras
+    free = [n for n in noisy.free_names if not n.startswith(("bias_", "x0_"))]
+    assert len(free) == {"lateral_output_error": 17}.get(name, 13)
+    z = {n: (noisy.values[n] - quiet.values[n]) / noisy.std[n] for n in free}
+    assert max(abs(v) for v in z.values()) < 3.0, z
 
 
 @pytest.mark.slow

@@ -167,15 +167,19 @@ FLIGHTS = {
 }
 
 
-def write_flights(folder, names=None) -> dict:
+def write_flights(folder, names=None, *, noise_free=False) -> dict:
     """Fly the chapter's flights (:data:`FLIGHTS`) and write each as ``folder/<name>.csv``.
 
-    Returns name -> :class:`Flight`.
+    ``noise_free=True`` flies them without sensor noise (offsets kept; the turbulence stays
+    too): the linear model fitted to such a flight is the linearisation that a maneuver of
+    that amplitude sees, which the estimate from the noisy flight is compared with when its
+    bounds are checked (README: the maneuver linearisation). Returns name -> :class:`Flight`.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = {}
     for name in names or FLIGHTS:
-        out[name] = simulate_flight(**FLIGHTS[name])
+        out[name] = simulate_flight(**{**FLIGHTS[name], **({"noise": False} if noise_free
+                                                             else {})})
         aerosid.write_csv(folder / f"{name}.csv", out[name].data)
     return out
