@@ -135,6 +135,31 @@ def test_without_prefilter_derivatives_within_3_conventional_bounds_of_the_maneu
 
 
 @pytest.mark.slow
+def test_filter_error_without_prefilter_within_3_bounds_with_process_noise_on_u(folder):
+    """Filter error on the unfiltered turbulent flight: with process noise on w and q only
+    (eq. 6.7) the X row lies 3.9 conventional bounds off, because the gusts also drive the
+    surge through the drag terms quadratic in w_a (fin induced drag, hull cross-flow), which
+    the linear model has not; with process noise on u as well every free derivative lies
+    within 3 bounds of the tangent linearisation and F_u is positive, F_q insignificant
+    (README)."""
+    case = _without_prefilter(load_case(folder / "lon_filter_error.toml"))
+    noise = {"u": 0.005, **case.method.options["process_noise"]}
+    case = dataclasses.replace(case, method=MethodSpec(case.method.name, {
+        **case.method.options, "process_noise": noise}))
+    from aerosid.errors import ProcessNoiseWarning
+
+    with pytest.warns(ProcessNoiseWarning, match="F_q"):   # the gusts act through w
+        r = run_case(case, colored_bounds=False).result
+    assert r.converged, r.message
+    truth = study_derivatives(lotte_a_priori(9.5, 0.98))
+    free = [n for n in r.free_names if n in truth]
+    assert len(free) == 13
+    z = {n: (r.values[n] - truth[n]) / r.std[n] for n in free}
+    assert max(abs(v) for v in z.values()) < 3.0, z
+    assert r.values["F_u"] > 2.0 * r.std["F_u"]
+
+
+@pytest.mark.slow
 def test_full_model_multistart_reaches_the_same_optimum(runs):
     """lon_output_error.toml's [method] multistart (6.5.3): the estimate and four runs from
     the a priori derivatives scattered by 30 % end at one optimum."""
