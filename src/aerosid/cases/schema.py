@@ -157,8 +157,9 @@ SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
         "multistart": ("table {n, spread, seed, tol_std, rtol_cost}, optional",
                        "output_error, filter_error: after the estimate, n more runs from the "
                        "free parameters' start values scattered by θ₀(1 + spread·N(0, 1)) "
-                       "(default 0.3, seed 0): do they reach the same optimum (cost within "
-                       "rtol_cost, default 1e-6; parameters within tol_std std, default 0.1)? "
+                       "(spread default 0.3, seed default 0): do they reach the same optimum "
+                       "(cost within rtol_cost, default 1e-6; parameters within tol_std std, "
+                       "default 0.1)? "
                        "(airship study 6.5.3)"),
     },
     "regression": {
@@ -517,7 +518,7 @@ def _initial_state(table: dict, where: Where) -> InitialStateSpec:
     return InitialStateSpec(values, free, k)
 
 
-def check_method_options(options: Mapping, where: Where, method: str, *,
+def check_method_options(options: Mapping, where: Where, method: str | None = None, *,
                          prefix: str = "") -> None:
     """Common checks of method options: tolerances finite and positive, counts positive,
     the ``multistart`` table."""
@@ -528,7 +529,7 @@ def check_method_options(options: Mapping, where: Where, method: str, *,
         if key in options:
             where.integer(options[key], prefix + key, minimum=0)
     if "multistart" in options:
-        if method not in MULTISTART_METHODS:
+        if method is not None and method not in MULTISTART_METHODS:
             raise where.error(prefix + "multistart", f"does not apply to method {method!r} "
                                                      f"(only {', '.join(MULTISTART_METHODS)})")
         multistart_options(options["multistart"], where, prefix + "multistart")
