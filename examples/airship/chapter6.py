@@ -140,8 +140,8 @@ def main(out: Path) -> None:
     for k in c_prior:
         print(f"  {k:<12}{c_prior[k]:>12.4f}{c_id[k]:>12.4f}")
     ms = full.result.extras["multistart"]        # [method] multistart of the case file
-    print(f"\nmulti-start (6.5.3): {ms['n_reached']} of {ms['n_runs']} runs at the same optimum"
-          f" ({'same' if ms['same_optimum'] else 'DIFFERENT'} optimum); costs "
+    print(f"\nmulti-start (6.5.3): {ms['n_reached']} of {ms['n_runs']} runs at the best optimum"
+          f" ({'same optimum' if ms['same_optimum'] else 'DIFFERENT optima'}); costs "
           + ", ".join(f"{c:.6e}" for c in ms["costs"])
           + f"; largest parameter deviation {ms['max_deviation_std']:.3g} std")
 
