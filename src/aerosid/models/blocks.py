@@ -20,19 +20,26 @@ Library blocks (the UAV study, sec. 3.3, eqs. 10–12, 18–19):
   (eq. 12), states Ω and Ω̇;
 * :func:`propeller` — :math:`T = \\rho D^4 (\\Omega/2\\pi)^2 C_T`,
   :math:`Q = \\rho D^5 (\\Omega/2\\pi)^2 C_Q` (eqs. 18–19).
+
+Behind a model, :func:`delay_outputs` delays outputs by Padé approximants of
+:math:`e^{-s\\tau}` (finite states, so the delay :math:`\\tau` is an ordinary
+parameter that every estimator, filter error included, estimates with exact
+sensitivities; e.g. the GPS latency of a compatibility check).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from math import factorial
 from types import MappingProxyType
 
 from aerosid.errors import ModelError
 from aerosid.models._jax import jnp
 from aerosid.models.model import Model, check_names
 
-__all__ = ["Block", "compose", "esc", "hammerstein_motor", "propeller", "servo"]
+__all__ = ["Block", "compose", "delay_outputs", "esc", "hammerstein_motor", "pade_coefficients",
+           "propeller", "servo"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -221,3 +228,115 @@ def compose(model: Model, blocks: Sequence[Block], *, extra_outputs: Sequence[st
         metadata={**dict(model.metadata), "input_delay": delays,
                   "blocks": [b.name for b in blocks]},
     )
+
+
+def pade_coefficients(order: int) -> tuple[float, ...]:
+    """Coefficients :math:`c_k` of the Padé denominator :math:`P(s) = \\sum_k c_k (s\\tau)^k`.
+
+    :math:`e^{-s\\tau} \\approx P(-s)/P(s)` with
+    :math:`c_k = (2n-k)!\\,n! / ((2n)!\\,k!\\,(n-k)!)`, k = 0 … n (order 2: 1, 1/2, 1/12).
+    """
+    n = int(order)
+    return tuple(factorial(2 * n - k) * factorial(n) / (factorial(2 * n) * factorial(k)
+                                                        * factorial(n - k))
+                 for k in range(n + 1))
+
+
+def delay_outputs(model: Model, delays: Mapping[str, str], values: Mapping[str, float], *,
+                  order: int = 2, name: str | None = None) -> Model:
+    """Delay outputs of ``model`` by Padé approximants of order ``order``.
+
+    Each delayed output :math:`y` passes through
+    :math:`P(-s\\tau)/P(s\\tau)` (:func:`pade_coefficients`), realised with the states
+    :math:`\\zeta_k = \\tau^k\\,\\mathrm d^k w/\\mathrm dt^k`, :math:`w = y/P(s\\tau)`,
+    k = 0 … n−1 (all in the unit of y):
+
+    .. math::
+
+        \\dot\\zeta_k = \\zeta_{k+1}/\\tau, \\qquad
+        \\dot\\zeta_{n-1} = \\Bigl(y - \\sum_{k<n} c_k \\zeta_k\\Bigr) / (c_n \\tau), \\qquad
+        y_\\tau = (-1)^n y + \\sum_{k<n} c_k\\bigl((-1)^k - (-1)^n\\bigr)\\zeta_k .
+
+    In a steady state :math:`\\zeta_0 = y` and the other states are zero (the initial state
+    of a record that starts in trim). The phase error at frequency ω is of order
+    :math:`(\\omega\\tau)^{2n+1}`: order 2 delays signals below ω ≈ 1/τ to a few 10⁻⁵ of τ.
+    The poles lie at :math:`|s| \\approx 2n/\\tau` (order 2: :math:`\\sqrt{12}/\\tau`), so
+    the RK4 simulation on a grid of step Δt stays stable for τ above about 0.7 Δt (order
+    1) or 1.4 Δt (order 2): bound the delay from below in an estimate.
+
+    Parameters
+    ----------
+    model : Model
+    delays : mapping output -> parameter name
+        The outputs to delay and the delay parameter [s] of each (outputs may share one).
+    values : mapping parameter name -> float
+        Start value [s] of each delay parameter (positive).
+    order : int
+        Padé order n ≥ 1 (n states per delayed output, named ``<output>_pade<k>``).
+    name : str, optional
+
+    Returns
+    -------
+    Model
+        The model's states, then the Padé states of each delayed output in the order of
+        ``delays``; inputs and output names unchanged; ``metadata['output_delay']`` maps
+        each delayed output to its parameter.
+
+    Raises
+    ------
+    ModelError
+        An unknown output, a delay parameter without a positive start value, an unused
+        start value, a delay parameter that clashes with a model parameter, an order below 1.
+    """
+    n = int(order)
+    if n < 1 or n != order:
+        raise ModelError(f"delay_outputs: order must be an integer >= 1, got {order!r}")
+    unknown = sorted(set(delays) - set(model.outputs))
+    if unknown:
+        raise ModelError(f"delay_outputs: {model.name} has no output(s) {unknown}; outputs: "
+                         f"{', '.join(model.outputs)}")
+    taus = dict(values)
+    missing = sorted(set(delays.values()) - set(taus))
+    idle = sorted(set(taus) - set(delays.values()))
+    if missing or idle:
+        raise ModelError(f"delay_outputs: values must give the start value of each delay "
+                         f"parameter and no other (missing {missing}, unused {idle})")
+    bad = {k: v for k, v in taus.items() if not float(v) > 0.0}
+    if bad:
+        raise ModelError(f"delay_outputs: delay start values must be positive, got {bad}")
+    clash = sorted(set(taus) & set(model.parameters))
+    if clash:
+        raise ModelError(f"delay_outputs: delay parameter(s) {clash} clash with parameters "
+                         f"of {model.name}")
+    c = pade_coefficients(n)
+    sign = (-1.0) ** n
+    weights = jnp.asarray([ck * ((-1.0) ** k - sign) for k, ck in enumerate(c[:-1])])
+    lower = jnp.asarray(c[:-1])
+    index = [model.outputs.index(o) for o in delays]
+    keys = list(delays.values())
+    m = model.n_states
+
+    def f(t, x, u, p):
+        y = model.h(t, x[:m], u, p)[jnp.asarray(index)]
+        tau = jnp.stack([p[k] for k in keys])
+        z = x[m:].reshape(len(index), n)
+        last = (y - z @ lower) / (c[-1] * tau)
+        dz = jnp.concatenate([z[:, 1:] / tau[:, None], last[:, None]], axis=1)
+        parts = [model.f(t, x[:m], u, p)] if m else []
+        return jnp.concatenate([*parts, dz.reshape(-1)])
+
+    def h(t, x, u, p):
+        y = jnp.asarray(model.h(t, x[:m], u, p))
+        z = x[m:].reshape(len(index), n)
+        return y.at[jnp.asarray(index)].set(sign * y[jnp.asarray(index)] + z @ weights)
+
+    states = [f"{o}_pade{k}" for o in delays for k in range(n)]
+    units = {**dict(model.units), **dict.fromkeys(taus, "s")}
+    units.update({f"{o}_pade{k}": model.units[o] for o in delays for k in range(n)
+                  if o in model.units})
+    return Model(states=[*model.states, *states], inputs=list(model.inputs),
+                 outputs=list(model.outputs),
+                 parameters={**dict(model.parameters), **{k: float(v) for k, v in taus.items()}},
+                 f=f, h=h, name=name or f"{model.name} (Padé-{n} output delay)",
+                 description=model.description, units=units,
+                 metadata={**dict(model.metadata), "output_delay": dict(delays)})
