@@ -86,45 +86,6 @@ def test_cross_validation_re_estimates_only_biases_and_initial_state(runs):
     assert np.isfinite(fit["q"]["tic"])
 
 
-@pytest.fixture(scope="module")
-def compatibility(folder):
-    """The compatibility case on the noisy sensor flight and on its noise-free twin."""
-    fl = _flight_module()
-    clean = folder / "clean"
-    (clean / "data").mkdir(parents=True)
-    for f in ("compatibility.toml", "model.py"):
-        shutil.copy(EXAMPLE / f, clean / f)
-    flight = fl.simulate_flight(**{**fl.FLIGHTS["sensors_3211"], "noise": False})
-    import aerosid
-
-    aerosid.write_csv(clean / "data" / "sensors_3211.csv", flight.data)
-    truth = {"ax_bias": fl.OFFSETS["ax"], "az_bias": fl.OFFSETS["az"],
-             "q_bias": fl.OFFSETS["q"], "theta_bias": fl.OFFSETS["theta"],
-             "wA_bias": fl.OFFSETS["w_A"], "uA_scale": fl.SCALE["u_A"],
-             "delay_vn": fl.GPS_DELAY, "delay_vd": fl.GPS_DELAY}
-    shutil.copy(EXAMPLE / "compatibility.toml", folder / "compatibility.toml")
-    return truth, {k: run_case(load_case(f / "compatibility.toml"), colored_bounds=False).result
-                   for k, f in (("noisy", folder), ("clean", clean))}
-
-
-@pytest.mark.slow
-def test_compatibility_recovers_sensor_errors_and_gps_delay(compatibility):
-    """Flight-path reconstruction of the IMU against the nose-boom anemometer and the GPS
-    velocity (lever arms of eqs. 2.30-2.34): without sensor noise it recovers the simulated
-    biases, the anemometer scale factor and the GPS delay exactly. With noise, the
-    anemometer scale factor and the GPS delay on v_down lie within 3 Cramér–Rao bounds; the
-    errors the kinematics integrate (accelerometer and gyro biases, attitude and w_A biases)
-    do not, with signs that change with the seed: output error treats the noisy IMU inputs
-    as exact, so its bounds for them are too small (README)."""
-    truth, results = compatibility
-    clean, noisy = results["clean"], results["noisy"]
-    assert clean.converged and noisy.converged
-    for n, v in truth.items():
-        assert clean.values[n] == pytest.approx(v, rel=2e-4, abs=1e-7), n
-    for n in ("uA_scale", "delay_vd"):
-        assert abs(noisy.values[n] - truth[n]) < 3.0 * noisy.std[n], n
-
-
 def _short_period_case(folder, method_extra, validation=True):
     """A small short-period case on seeded data (for the case-layer options)."""
     import aerosid

@@ -15,6 +15,7 @@ from aerosid import Model, model_factory
 from aerosid.analysis.airship import lotte_a_priori, study_derivatives
 from aerosid.atmosphere import G0
 from aerosid.models.airship import airship_lateral, airship_longitudinal
+from aerosid.models.blocks import delay_outputs
 
 
 @model_factory
@@ -37,16 +38,19 @@ def lateral(*, u0: float = 9.5, heaviness: float = 0.98):
 
 @model_factory
 def sensors(*, r_CI=(0.11, 0.0, 1.88), r_CS=(8.13, 0.0, -0.2), r_GPS=(0.11, 0.0, 1.88),
-            g: float = G0):
+            g: float = G0, pade_order: int = 2):
     """Longitudinal kinematics of Lotte's sensors for the compatibility check (eqs. 2.30-2.34).
 
     States: ``u, w`` [m/s] inertial velocity of the hull centre CR in body axes, ``theta``
-    [rad]. Inputs: the measured specific force ``ax, az`` [m/s²] of the IMU at ``r_CI``, the
-    pitch rate ``q`` [rad/s] and its derivative ``q_dot`` [rad/s²] (the IMU's lever arm).
-    Outputs: the nose-boom anemometer ``u_A`` (scale factor ``uA_scale``), ``w_A`` (bias
-    ``wA_bias``) at ``r_CS`` in calm air, the pitch attitude (bias ``theta_bias``) and the GPS
-    velocity ``vn, vd`` [m/s] of the antenna at ``r_GPS`` (a time delay is the case's
-    ``output_delay``). Instrument errors: ``ax_bias, az_bias, q_bias`` of the IMU.
+    [rad], then the Padé states of the GPS delay (``vn_pade0, vn_pade1, vd_pade0,
+    vd_pade1``: :func:`aerosid.models.blocks.delay_outputs`; in trim ``*_pade0`` is the
+    velocity, the others zero). Inputs: the measured specific force ``ax, az`` [m/s²] of the
+    IMU at ``r_CI``, the pitch rate ``q`` [rad/s] and its derivative ``q_dot`` [rad/s²] (the
+    IMU's lever arm). Outputs: the nose-boom anemometer ``u_A`` (scale factor ``uA_scale``),
+    ``w_A`` (bias ``wA_bias``) at ``r_CS`` in calm air, the pitch attitude (bias
+    ``theta_bias``) and the GPS velocity ``vn, vd`` [m/s] of the antenna at ``r_GPS``,
+    both delayed by the receiver's latency ``gps_delay`` [s] (start 0.1 s; Padé order
+    ``pade_order``). Instrument errors: ``ax_bias, az_bias, q_bias`` of the IMU.
     """
     x_ci, _, z_ci = map(float, r_CI)
     x_cs, _, z_cs = map(float, r_CS)
@@ -72,11 +76,14 @@ def sensors(*, r_CI=(0.11, 0.0, 1.88), r_CS=(8.13, 0.0, -0.2), r_GPS=(0.11, 0.0,
                           ct * ub + st * wb, -st * ub + ct * wb])
 
     errors = ("ax_bias", "az_bias", "q_bias", "theta_bias", "uA_scale", "wA_bias")
-    return Model(states=["u", "w", "theta"], inputs=["ax", "az", "q", "q_dot"],
+    kinematics = Model(states=["u", "w", "theta"], inputs=["ax", "az", "q", "q_dot"],
                  outputs=["u_A", "w_A", "theta", "vn", "vd"],
-                 parameters=dict.fromkeys(errors, 0.0), f=f, h=h, name="Lotte sensors",
+                 parameters=dict.fromkeys(errors, 0.0), f=f, h=h, name="Lotte sensor kinematics",
                  units={"u": "m/s", "w": "m/s", "theta": "rad", "ax": "m/s^2",
                         "az": "m/s^2", "q": "rad/s", "q_dot": "rad/s^2", "u_A": "m/s",
                         "w_A": "m/s", "vn": "m/s", "vd": "m/s", "ax_bias": "m/s^2",
                         "az_bias": "m/s^2", "q_bias": "rad/s", "theta_bias": "rad",
                         "uA_scale": "", "wA_bias": "m/s"})
+    return delay_outputs(kinematics, {"vn": "gps_delay", "vd": "gps_delay"},
+                         {"gps_delay": 0.1}, order=int(pade_order),
+                         name="Lotte sensors")
