@@ -6,7 +6,6 @@ generated the data."""
 from __future__ import annotations
 
 import importlib.util
-import math
 import shutil
 import sys
 from pathlib import Path
@@ -46,16 +45,6 @@ def truth():
 
 
 @pytest.fixture(scope="module")
-def imu_noise():
-    """The process noise the IMU's white noise puts on u, w, θ: σ √Δt (ax; az and the
-    gyro's noise times u0 through q u in dw/dt; the gyro)."""
-    fl = _flight_module()
-    n, root_dt = fl.NOISE, fl.DT ** 0.5
-    return {"F_u": n["ax"] * root_dt, "F_w": math.hypot(n["az"], 9.5 * n["q"]) * root_dt,
-            "F_theta": n["q"] * root_dt}
-
-
-@pytest.fixture(scope="module")
 def flights(tmp_path_factory):
     """Case files on the noise-free sensor flight and on the noisy one for each seed."""
     fl = _flight_module()
@@ -70,34 +59,33 @@ def flights(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_noise_free_flight_recovers_every_error(flights, truth, imu_noise):
-    """Without sensor noise the output-error stage recovers the biases, the anemometer
-    scale factor and the GPS latency of the simulation to 2e-4 (the kinematics and the
-    Padé delay are exact); the filter-error stage then finds next to no process noise
-    (below 2 % of the IMU's) and keeps every error within 3 of its bounds."""
-    run = run_case(load_case(flights["clean"]), colored_bounds=False)
-    oe, fe = (s.result for s in run.stages)
-    assert [s.method for s in run.stages] == ["output_error", "filter_error"]
-    assert oe.converged, oe.message
+def test_noise_free_flight_recovers_every_error_exactly(flights, truth):
+    """Without sensor noise there is no process noise, so only the case's first stage
+    applies (output error; the filter-error stage holds the IMU's noise): it recovers the
+    biases, the anemometer scale factor and the GPS latency of the simulation to 2e-4, so
+    the kinematics, the lever arms and the Padé delay are exact."""
+    case = flights["clean"]
+    head, first, _ = case.read_text(encoding="utf-8").split("[[stage]]")
+    case.write_text(head + "[[stage]]" + first, encoding="utf-8")
+    run = run_case(load_case(case), colored_bounds=False)
+    assert [s.method for s in run.stages] == ["output_error"]
+    r = run.result
+    assert r.converged, r.message
     for n, v in truth.items():
-        assert oe.values[n] == pytest.approx(v, rel=2e-4), n
-    assert fe.converged, fe.message
-    for n, v in imu_noise.items():
-        assert abs(fe.values[n]) < 0.02 * v, n
-    z = {n: (fe.values[n] - v) / fe.std[n] for n, v in truth.items()}
-    assert max(abs(v) for v in z.values()) < 3.0, z
+        assert r.values[n] == pytest.approx(v, rel=2e-4), n
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
-def test_noisy_flight_every_error_within_3_cramer_rao_bounds(flights, truth, imu_noise, seed):
-    """With the IMU's noise (0.02 m/s², 0.1°/s) integrating into u, w, θ, filter error
-    puts every instrument error and the GPS latency within 3 Cramér–Rao bounds of the
-    simulated truth, and the process noise it finds is the IMU's (within a factor 2)."""
+def test_noisy_flight_every_error_within_3_cramer_rao_bounds(flights, truth, seed):
+    """With the IMU's noise (0.02 m/s², 0.1°/s) integrating into u, w, θ, the filter-error
+    stage (process noise of the IMU's data sheet) puts every instrument error and the GPS
+    latency within 3 Cramér–Rao bounds of the simulated truth, with white innovations
+    (Ljung–Box p > 0.001 on every output)."""
     run = run_case(load_case(flights[seed]), colored_bounds=False)
+    assert [s.method for s in run.stages] == ["output_error", "filter_error"]
     r = run.result
-    assert r.method == "filter_error" and r.converged, r.message
+    assert r.converged, r.message
     z = {n: (r.values[n] - v) / r.std[n] for n, v in truth.items()}
     assert max(abs(v) for v in z.values()) < 3.0, z
-    for n, v in imu_noise.items():
-        assert 0.5 * v < abs(r.values[n]) < 2.0 * v, (n, r.values[n], v)
+    assert min(r.extras["whiteness"]["p_value"]) > 1e-3, r.extras["whiteness"]["p_value"]
