@@ -72,26 +72,40 @@ def test_delayed_sine_lags_and_trim_start_stays():
     assert m.metadata["output_delay"] == {"a": "tau_a", "b": "tau_b"}
 
 
-def test_output_error_recovers_a_delay_within_its_bound():
-    """A first-order lag whose measured output lags by 0.3 s (exact shift on the grid),
-    with noise: the Padé delay parameter is estimated with exact sensitivities and lands
-    within 3 Cramér–Rao bounds of the truth."""
-    dt, tau = 0.05, 0.3
-    t = np.arange(0.0, 40.0, dt)
-    rng = np.random.default_rng(4)
-    lag = Model(states=["x"], inputs=["v"], outputs=["x"], parameters={"a": -1.5},
-                f=lambda t, x, u, p: p["a"] * x + u, h=lambda t, x, u, p: x)
-    v = np.sign(np.sin(2 * np.pi * t / 7.0)) * (t > 2.0)
-    _, y = simulate(lag, t, v[:, None], x0=[0.0])
+def _lag(a):
+    """The first-order lag ẋ = a x + v."""
+    return Model(states=["x"], inputs=["v"], outputs=["x"], parameters={"a": a},
+                 f=lambda t, x, u, p: p["a"] * x + u, h=lambda t, x, u, p: x)
+
+
+def _delayed_record(d_sigma, z_sigma, seed, *, dt=0.05, tau=0.3, a=-1.5, duration=40.0):
+    """A lag driven by a multisine below ωτ = 0.6 (inside the Padé band) and a white
+    disturbance of std ``d_sigma`` per sample; the measured output lags by ``tau`` (an
+    exact shift on the grid) with noise ``z_sigma``."""
+    t = np.arange(0.0, duration, dt)
+    rng = np.random.default_rng(seed)
+    plant = Model(states=["x"], inputs=["v", "d"], outputs=["x"], parameters={"a": a},
+                  f=lambda t, x, u, p: p["a"] * x + u[0] + u[1], h=lambda t, x, u, p: x)
+    v = np.sin(0.5 * t) + np.sin(1.1 * t) + np.sin(1.9 * t)
+    _, y = simulate(plant, t, np.column_stack([v, d_sigma * rng.standard_normal(t.size)]),
+                    x0=[0.0])
     shift = round(tau / dt)
-    z = np.concatenate([np.zeros(shift), y[:-shift, 0]]) + 0.01 * rng.standard_normal(t.size)
-    data = FlightData.from_arrays(t, {"v": v, "x": z})
-    model = delay_outputs(lag, {"x": "tau"}, {"tau": 0.1})
-    r = output_error(model, data, x0=[0.0, 0.0, 0.0], bounds={"tau": (0.1, 1.0)})
+    z = np.concatenate([np.zeros(shift), y[:-shift, 0]]) + z_sigma * rng.standard_normal(t.size)
+    return FlightData.from_arrays(t, {"v": v, "x": z})
+
+
+def test_output_error_recovers_a_delay_within_its_bound():
+    """A first-order lag whose measured output lags by 0.3 s, with noise: the Padé delay
+    parameter is estimated with exact sensitivities and lands within 3 Cramér–Rao bounds
+    of the truth (seeds 1-10: RMS z 1.0; a square-wave input instead, whose corners put
+    information at ωτ > 1 where the approximant is no delay, biases it by +2σ)."""
+    model = delay_outputs(_lag(-1.0), {"x": "tau"}, {"tau": 0.1})
+    r = output_error(model, _delayed_record(0.0, 0.01, 1), x0=[0.0, 0.0, 0.0],
+                     bounds={"tau": (0.1, 1.0)})
     assert r.converged, r.message
-    assert abs(r.values["tau"] - tau) < 3.0 * r.std["tau"]
+    assert abs(r.values["tau"] - 0.3) < 3.0 * r.std["tau"]
     assert abs(r.values["a"] + 1.5) < 3.0 * r.std["a"]
-    assert r.std["tau"] < 0.01
+    assert r.std["tau"] < 0.002
 
 
 @pytest.mark.parametrize("delays, values, order, match", [
@@ -111,3 +125,17 @@ def test_delay_parameter_clash():
               h=lambda t, x, u, p: u)
     with pytest.raises(ModelError, match="clash"):
         delay_outputs(m, {"a": "tau"}, {"tau": 0.1})
+
+
+def test_filter_error_recovers_a_delay_with_process_noise():
+    """The same lag driven by a white disturbance as well (process noise): filter error,
+    whose Kalman filter carries the Padé states, recovers the delay and the lag within 3
+    Cramér–Rao bounds (seeds 1-10: τ RMS z 1.2, mean +0.35)."""
+    from aerosid import filter_error
+
+    model = delay_outputs(_lag(-1.0), {"x": "tau"}, {"tau": 0.1})
+    r = filter_error(model, _delayed_record(0.05, 0.02, 1, duration=60.0), x0=[0.0, 0.0, 0.0],
+                     process_noise={"x": 0.02}, bounds={"tau": (0.1, 1.0)})
+    assert r.converged, r.message
+    assert abs(r.values["tau"] - 0.3) < 3.0 * r.std["tau"], (r.values["tau"], r.std["tau"])
+    assert abs(r.values["a"] + 1.5) < 3.0 * r.std["a"], (r.values["a"], r.std["a"])

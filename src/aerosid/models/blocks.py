@@ -259,7 +259,13 @@ def delay_outputs(model: Model, delays: Mapping[str, str], values: Mapping[str, 
 
     In a steady state :math:`\\zeta_0 = y` and the other states are zero (the initial state
     of a record that starts in trim). The phase error at frequency ω is of order
-    :math:`(\\omega\\tau)^{2n+1}`: order 2 delays signals below ω ≈ 1/τ to a few 10⁻⁵ of τ.
+    :math:`(\\omega\\tau)^{2n+1}`: order 2 delays a sine of ωτ = 0.25, 0.5, 1 by τ to 5·10⁻⁶,
+    9·10⁻⁵, 1.3·10⁻³ of τ (order 1: 0.5 %, 2 %, 7 %).
+    Above ωτ ≈ 1 the approximant is an all-pass whose phase is no longer -ωτ, so an
+    estimate of τ is only as good as the data's content there is small: steps and corners
+    in the delayed signal, or broadband process noise above the measurement noise, bias it
+    (a square wave through a lag: about +2 Cramér–Rao bounds at order 2); raise the order
+    or prefer smooth inputs.
     The poles lie at :math:`|s| \\approx 2n/\\tau` (order 2: :math:`\\sqrt{12}/\\tau`), so
     the RK4 simulation on a grid of step Δt stays stable for τ above about 0.7 Δt (order
     1) or 1.4 Δt (order 2): bound the delay from below in an estimate.
