@@ -6,6 +6,7 @@ generated the data."""
 from __future__ import annotations
 
 import importlib.util
+import math
 import shutil
 import sys
 from pathlib import Path
@@ -56,6 +57,20 @@ def flights(tmp_path_factory):
         cases[seed] = _case_folder(root / f"seed{seed}",
                                    fl.simulate_flight(**{**sensors, "seed": seed}))
     return cases
+
+
+def test_held_process_noise_is_the_imus():
+    """The filter-error stage holds F = σ √Δt of the simulated IMU (flight.NOISE at
+    flight.DT; on w the accelerometer's and u0 times the gyro's), to the case's 4 digits."""
+    fl = _flight_module()
+    (fe,) = [s for s in load_case(EXAMPLE / "compatibility.toml").stages
+             if s.method.name == "filter_error"]
+    options = fe.method.options
+    n, root_dt = fl.NOISE, fl.DT ** 0.5
+    imu = {"u": n["ax"] * root_dt, "w": math.hypot(n["az"], 9.5 * n["q"]) * root_dt,
+           "theta": n["q"] * root_dt}
+    assert options["process_noise"] == pytest.approx(imu, rel=1e-4)
+    assert sorted(options["noise_fixed"]) == sorted(f"F_{k}" for k in imu)
 
 
 @pytest.mark.slow
