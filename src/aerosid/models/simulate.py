@@ -171,24 +171,6 @@ def _rk2_midpoint(f, tk, dt, x, fk, uk, uk1, p):
     return x + dt * f(tk + 0.5 * dt, x + 0.5 * dt * fk, 0.5 * (uk + uk1), p)
 
 
-def _one_step_states(advance):
-    """Integrator from a one-step map ``advance(f, tk, dt, x, uk, uk1, p)``.
-
-    ``correct(k, x)`` returns (state carried on, state stored) after step k
-    (artificial stabilisation, see :class:`Simulator`); the stored states of
-    samples 1..N-1 are returned, shape (N-1, n_states).
-    """
-    def states(f, t, u, x0, p, correct):
-        def step(x, k_inputs):
-            tk, dt, uk, uk1, k1 = k_inputs
-            return correct(k1, advance(f, tk, dt, x, uk, uk1, p))
-
-        ks = jnp.arange(1, t.shape[0])
-        return jax.lax.scan(step, x0, (t[:-1], jnp.diff(t), u[:-1], u[1:], ks))[1]
-
-    return states
-
-
 def _rk2_step(f, tk, dt, x, uk, uk1, p):
     return _rk2_midpoint(f, tk, dt, x, f(tk, x, uk, p), uk, uk1, p)
 
@@ -215,31 +197,32 @@ def _ab3_states(f, t, u, x0, p, correct):
     return jax.lax.scan(step, (x0, f0, f0), (ks, t[:-1], jnp.diff(t), u[:-1], u[1:]))[1]
 
 
-#: integrators for any model: name -> states(f, t, u, x0, p, correct), samples 1..N-1
+#: one-step integrators: name -> step(f, tk, dt, x, uk, uk1, p), the state at tk + dt
 #: ("rk2": SIDPAC's midpoint scheme of lsims/nldyn, input mean at the midpoint)
-INTEGRATORS = {"rk4": _one_step_states(rk4_step), "rk2": _one_step_states(_rk2_step),
-               "ab3": _ab3_states}
+ONE_STEP = {"rk4": rk4_step, "rk2": _rk2_step}
+INTEGRATOR_NAMES = ("rk4", "exact", "rk2", "ab3")
 
 
-def _exact_linear_states(matrices, biases, t, u, x0, p, correct, dt):
-    """Exact discretisation for inputs linear between samples (first-order hold), step dt."""
+def _exact_linear_step(matrices, biases, p, dt):
+    """Exact discretisation for inputs linear between samples (first-order hold), step dt:
+    ``advance(tk, dtk, x, uk, uk1)`` -> x_{k+1} = Φ x_k + Γ1 u_k + Γ2 (u_{k+1} − u_k)
+    (the state bias acting as an input held at 1)."""
     A, B, _, _ = matrices(p)
     bx, _ = biases(p)
     n, m = A.shape[0], B.shape[1] + 1
     Bb = jnp.concatenate([B, bx[:, None]], axis=1)
-    ub = jnp.concatenate([u, jnp.ones((u.shape[0], 1))], axis=1)
     big = jnp.zeros((n + 2 * m, n + 2 * m))
     big = big.at[:n, :n].set(A * dt).at[:n, n:n + m].set(Bb * dt)
     big = big.at[n:n + m, n + m:].set(jnp.eye(m))
     E = jax.scipy.linalg.expm(big)
     Phi, G1, G2 = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
-    # x_{k+1} = Phi x_k + G1 u_k + G2 (u_{k+1} - u_k)
-    def step(x, k_inputs):
-        uk, uk1, k1 = k_inputs
-        return correct(k1, Phi @ x + G1 @ uk + G2 @ (uk1 - uk))
+    one = jnp.ones(1)
 
-    ks = jnp.arange(1, t.shape[0])
-    return jax.lax.scan(step, x0, (ub[:-1], ub[1:], ks))[1]
+    def advance(tk, dtk, x, uk, uk1):
+        ub, ub1 = jnp.concatenate([uk, one]), jnp.concatenate([uk1, one])
+        return Phi @ x + G1 @ ub + G2 @ (ub1 - ub)
+
+    return advance
 
 
 class Simulator:
@@ -278,8 +261,8 @@ class Simulator:
         if chunk is not None and not (isinstance(chunk, int) and chunk >= 1):
             raise ModelError(f"chunk must be a positive integer or None, got {chunk!r}")
         self.chunk = chunk
-        if integrator not in (*INTEGRATORS, "exact"):
-            raise ModelError(f"integrator must be one of {[*INTEGRATORS, 'exact']}, "
+        if integrator not in INTEGRATOR_NAMES:
+            raise ModelError(f"integrator must be one of {list(INTEGRATOR_NAMES)}, "
                              f"got {integrator!r}")
         if stabilization_convention not in ("aerosid", "fvsysid"):
             raise ModelError("stabilization_convention must be 'aerosid' or 'fvsysid', "
@@ -340,16 +323,47 @@ class Simulator:
             return self._corrector(p, t, u, z)(0, x0)[0]
         return x0
 
-    def _later_states(self, p, x_start, t, u, z, dt):
-        """Stored states of samples 1..len(t)-1, integrating from ``x_start`` at ``t[0]``.
+    def _advance(self, p, t, u, z, dt):
+        """``advance(x, step)``: (state carried on, state stored) at sample k + 1 of this
+        stretch from the state ``x`` carried on at sample k, ``step`` = (k, t_k, Δt_k, u_k,
+        u_{k+1}) (one-step integrators; the steps of a stretch: :func:`_steps`)."""
+        if self.integrator == "exact":
+            one = _exact_linear_step(self.model.spec["matrices"], self.model.biases, p, dt)
+        else:
+            rk, f = ONE_STEP[self.integrator], self.model.f
+
+            def one(tk, dtk, x, uk, uk1):
+                return rk(f, tk, dtk, x, uk, uk1, p)
+
+        correct = self._corrector(p, t, u, z)
+
+        def advance(x, step):
+            k, tk, dtk, uk, uk1 = step
+            return correct(k + 1, one(tk, dtk, x, uk, uk1))
+
+        return advance
+
+    @property
+    def _stores_carried(self) -> bool:
+        """True when the state stored at a sample is the one carried on (no artificial
+        stabilisation, or the corrected state is stored)."""
+        return self.stabilization is None or self.stabilization_convention != "fvsysid"
+
+    def _later_states(self, p, x_start, t, u, z, dt, *, carried: bool = False):
+        """Stored states of samples 1..len(t)-1, integrating from ``x_start`` at ``t[0]``
+        (``carried``: the pair (states carried on, states stored)).
 
         ``dt`` is the record's step (the exact discretisation's, the same in every stretch).
         """
-        correct = self._corrector(p, t, u, z)
-        if self.integrator == "exact":
-            return _exact_linear_states(self.model.spec["matrices"], self.model.biases, t, u,
-                                        x_start, p, correct, dt)
-        return INTEGRATORS[self.integrator](self.model.f, t, u, x_start, p, correct)
+        if self.integrator == "ab3":
+            return _ab3_states(self.model.f, t, u, x_start, p, self._corrector(p, t, u, z))
+        advance = self._advance(p, t, u, z, dt)
+
+        def step(x, k_inputs):
+            xn, xs = advance(x, k_inputs)
+            return xn, ((xn, xs) if carried else xs)
+
+        return jax.lax.scan(step, x_start, _steps(t, u), )[1]
 
     def _observe(self, p, by, t, xs, u):
         """Outputs ``h`` plus the output bias at every sample (no output delays)."""
@@ -414,21 +428,14 @@ class Simulator:
             y, J = self._jacobian(sub, full, t, u, z, positions)
             return y, contract(J, z - y, weight, jnp.ones(t.shape[0], dtype=bool))
         idx = jnp.array(positions, dtype=jnp.int32)
-        basis = jnp.eye(len(positions))
-        predicted = self.stabilization_convention == "fvsysid"
-
-        def tangents(fn, primal, carried):  # fn's outputs and their sensitivities to sub
-            def along(ds, dx):
-                return jax.jvp(fn, (sub, primal), (ds, dx))
-
-            return jax.vmap(along, in_axes=(0, 1), out_axes=(None, -1))(basis, carried)
 
         def first(s, _):
             p, x0, by, _, _ = self._setup(full.at[idx].set(s), t, u)
             return self._observe(p, by, t[:1], x0[None, :], u[:1]), \
                 self._start_state(p, x0, t, u, z)
 
-        (y0, x_start), (J0, S0) = tangents(first, jnp.zeros(0), jnp.zeros((0, len(positions))))
+        (y0, x_start), (J0, S0) = _tangents(first, sub, jnp.zeros(0),
+                                            jnp.zeros((0, len(positions))))
         n_steps = t.shape[0] - 1
         C = min(self.chunk, n_steps)
         n_chunks = -(-n_steps // C)
@@ -443,15 +450,8 @@ class Simulator:
         def stretch(carry, piece):
             x, S, acc = carry
             tc, uc, zc, kc = piece
-
-            def run(s, xs0):
-                p, _, by, _, _ = self._setup(full.at[idx].set(s), tc, uc)
-                later = self._later_states(p, xs0, tc, uc, zc, t[1] - t[0])
-                end = self._corrector(p, tc, uc, zc)(C, later[-1])[0] if predicted \
-                    else later[-1]
-                return self._observe(p, by, tc[1:], later, uc[1:]), end
-
-            (yc, x_end), (Jc, S_end) = tangents(run, x, S)
+            (yc, x_end), (Jc, S_end) = self._stretch_tangents(sub, full, idx, x, S, tc, uc, zc,
+                                                              t[1] - t[0])
             more = contract(Jc, zc[1:] - yc, weight, kc)
             return (x_end, S_end, jax.tree.map(jnp.add, acc, more)), yc
 
@@ -461,6 +461,56 @@ class Simulator:
             (tp[window], up[window], zp[window], keep.reshape(n_chunks, C)))
         y = jnp.concatenate([y0, ys.reshape(n_chunks * C, -1)[:n_steps]], axis=0)
         return y, acc
+
+    def _stretch_tangents(self, sub, full, idx, x, S, t, u, z, dt):
+        """Outputs of samples 1..n-1 of a stretch and the state carried on at its end, with
+        their sensitivities to ``sub``, from the state ``x`` at ``t[0]`` and its sensitivity
+        ``S`` (n_states, n_sub).
+
+        The states come from the plain integration; the sensitivities then from the
+        linearised steps, :math:`S_{k+1} = \\Phi_k S_k + \\Gamma_k` with the step's
+        Jacobians :math:`\\Phi_k = \\partial x_{k+1}/\\partial x_k` and
+        :math:`\\Gamma_k = \\partial x_{k+1}/\\partial\\theta` formed at all steps at once
+        (forward mode, vectorised over the stretch). Equal to the forward-mode derivative
+        of the whole integration to rounding, with a loop that carries only products of
+        small matrices instead of every tangent operation of the model.
+        """
+        def params(s):
+            p, _, by, _, _ = self._setup(full.at[idx].set(s), t, u)
+            return p, by
+
+        p, _ = params(sub)
+        if self._stores_carried:
+            carried = stored = self._later_states(p, x, t, u, z, dt)
+        else:
+            carried, stored = self._later_states(p, x, t, u, z, dt, carried=True)
+        before = jnp.concatenate([x[None, :], carried[:-1]], axis=0)
+
+        def step_jacobians(xk, step):  # (∂ carried, ∂ stored) after step k by (x_k, sub)
+            def advance(xx, s):
+                return self._advance(params(s)[0], t, u, z, dt)(xx, step)
+
+            return jax.jacfwd(advance, argnums=(0, 1))(xk, sub)
+
+        (Phi, Gam), (Phi_s, Gam_s) = jax.vmap(step_jacobians)(before, _steps(t, u))
+
+        def propagate(Sk, step):  # Φ_k S_k + Γ_k, broadcast (a dot per step costs more)
+            Sn = jnp.sum(step[0][:, :, None] * Sk[None, :, :], axis=1) + step[1]
+            return Sn, Sn
+
+        S_end, S_carried = jax.lax.scan(propagate, S, (Phi, Gam))
+        if self._stores_carried:
+            S_stored = S_carried
+        else:
+            S_before = jnp.concatenate([S[None], S_carried[:-1]], axis=0)
+            S_stored = jnp.einsum("kij,kja->kia", Phi_s, S_before) + Gam_s
+
+        def observe(s, xs):
+            p, by = params(s)
+            return self._observe(p, by, t[1:], xs, u[1:])
+
+        y, J = _tangents(observe, sub, stored, S_stored)
+        return (y, carried[-1]), (J, S_end)
 
     def _moments_joint(self, theta, index, full, t, u, z, positions):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
@@ -549,6 +599,21 @@ class Simulator:
         y, (M, g) = self._mom(*_device(sub, full, t, u, z), jnp.asarray(weight, jnp.float64),
                               positions=tuple(int(i) for i in positions), contract=_weighted)
         return np.asarray(y), np.asarray(M), np.asarray(g)
+
+
+def _steps(t, u):
+    """Per-step arrays of a stretch, (k, t_k, Δt_k, u_k, u_{k+1}) for k = 0..len(t)-2."""
+    return jnp.arange(t.shape[0] - 1), t[:-1], jnp.diff(t), u[:-1], u[1:]
+
+
+def _tangents(fn, sub, primal, carried):
+    """``fn(sub, primal)`` and its sensitivities to ``sub`` (last axis), where ``primal``
+    depends on ``sub`` by ``carried`` (``primal``'s shape plus the last axis, n_sub)."""
+    def along(ds, dx):
+        return jax.jvp(fn, (sub, primal), (ds, dx))
+
+    return jax.vmap(along, in_axes=(0, -1), out_axes=(None, -1))(jnp.eye(sub.shape[0]),
+                                                                   carried)
 
 
 _NO_WEIGHT = np.zeros(0)
