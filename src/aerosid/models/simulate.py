@@ -587,8 +587,10 @@ class Simulator:
 
     @staticmethod
     def on_device(*arrays):
-        """The arrays as JAX arrays (float64; integer arrays int32), to keep across calls."""
-        return _device(*arrays)
+        """The arrays (float64; integer arrays int32) to keep across calls: on an accelerator
+        put on it as JAX arrays; on the CPU numpy arrays, which the calls take as they are."""
+        args = _device(*arrays)
+        return args if jax.default_backend() == "cpu" else tuple(jax.device_put(args))
 
     def information(self, sub, full, t, u, z, weight, positions):
         """Outputs, information matrix ``Σ Jᵀ W J`` and gradient ``Σ Jᵀ W (z − y)`` (numpy).
@@ -596,7 +598,7 @@ class Simulator:
         Summed inside the compiled pass, long records in stretches as
         :meth:`output_moments`.
         """
-        y, (M, g) = self._mom(*_device(sub, full, t, u, z), jnp.asarray(weight, jnp.float64),
+        y, (M, g) = self._mom(*_device(sub, full, t, u, z), np.asarray(weight, np.float64),
                               positions=tuple(int(i) for i in positions), contract=_weighted)
         return np.asarray(y), np.asarray(M), np.asarray(g)
 
@@ -620,9 +622,11 @@ _NO_WEIGHT = np.zeros(0)
 
 
 def _device(*arrays):
-    """The arrays as JAX arrays, float64 or (integer arrays) int32; JAX arrays as they are."""
-    return tuple(a if isinstance(a, jax.Array) else jnp.asarray(
-        a, dtype=jnp.int32 if np.issubdtype(np.asarray(a).dtype, np.integer) else jnp.float64)
+    """The arguments of a compiled call: JAX arrays as they are, the others as numpy float64
+    or (integer arrays) int32 arrays, which the call transfers itself (a few µs, where
+    ``jnp.asarray`` spends about 100 µs per array in Python)."""
+    return tuple(a if isinstance(a, jax.Array) else np.asarray(
+        a, dtype=np.int32 if np.issubdtype(np.asarray(a).dtype, np.integer) else np.float64)
         for a in arrays)
 
 
