@@ -2,13 +2,18 @@
 
 Run from the project root::
 
-    python benchmarks/bench_output_error.py
+    python benchmarks/bench_output_error.py [--threads 1] [--repeat 60] [--no-cli]
 
 Prints iterations and seconds for (1) the first estimate in a fresh process
-(JAX compilation included), (2) repeated warm estimates (median and best of 20), and
-(3) the CLI: a cold ``aerosid run --no-report`` of
+(JAX compilation included), (2) repeated warm estimates (median and best CPU time of
+``--repeat``, half of them before and half after the peer's run so that both see the same
+machine), and (3) unless ``--no-cli``, the CLI: a cold ``aerosid run --no-report`` of
 ``examples/hfb320_output_error.toml`` with an empty persistent compilation cache,
 again with the cache filled, and once more with the HTML report written.
+aerosid runs on ``--threads`` CPU threads (default 1, as the peer: XLA and numpy's BLAS
+limited and the process pinned to as many cores by ``peers.limit_threads`` before JAX is
+imported; the CLI runs inherit the limit); the warm runs are timed as ``timeit`` times, with
+the garbage collector paused.
 Peer: FVSysID ``ml_oem2`` (test case 4, Gauss-Newton, RK4) on the same data, measured in the
 same run under single-threaded ``octave-cli`` when ``AEROSID_FVSYSID`` names the FVSysID folder
 (the one holding ``chapter04``); the benchmark writes its own test-case-4 definition and runs
@@ -18,6 +23,8 @@ was not measured. aerosid's CPU seconds (``time.process_time``) are printed next
 
 from __future__ import annotations
 
+import argparse
+import gc
 import os
 import statistics
 import subprocess
@@ -26,7 +33,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from peers import run_octave
+from peers import limit_threads, run_octave
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "fvsysid" / "hfb320_1_10.asc"
@@ -85,7 +92,30 @@ def run_fvsysid():
                       env={"AEROSID_DATA": str(DATA)})
 
 
+def _warm_cpu(estimate, repeat: int) -> list[float]:
+    """CPU seconds of ``repeat`` warm estimates, the garbage collector paused (as ``timeit``)."""
+    times = []
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for _ in range(repeat):
+            c0 = time.process_time()
+            estimate()
+            times.append(time.process_time() - c0)
+    finally:
+        if enabled:
+            gc.enable()
+    return times
+
+
 def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=1,
+                    help="CPU threads for aerosid's XLA and BLAS (default 1, as the peer)")
+    ap.add_argument("--repeat", type=int, default=60, help="warm estimates timed (default 60)")
+    ap.add_argument("--no-cli", action="store_true", help="skip the command-line runs")
+    args = ap.parse_args()
+    limit_threads(args.threads)                             # before JAX or numpy is imported
     if not DATA.is_file():
         print(f"skipped: {DATA} not found")
         return 0
@@ -100,34 +130,34 @@ def main() -> int:
     t0, c0 = time.perf_counter(), time.process_time()
     result = output_error(model, data, x0=X0, progress=False)
     cold, cold_cpu = time.perf_counter() - t0, time.process_time() - c0
-    warm, warm_cpu = [], []
-    for _ in range(20):
-        t0, c0 = time.perf_counter(), time.process_time()
+
+    def estimate():
         output_error(model, data, x0=X0, progress=False)
-        warm.append(time.perf_counter() - t0)
-        warm_cpu.append(time.process_time() - c0)
-    warm_s, warm_cpu_s = statistics.median(warm), statistics.median(warm_cpu)
-    best_cpu_s = min(warm_cpu)
-    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
-        cli_cold = _cli_seconds(cache, out, "--no-report")
-        cli_cached = _cli_seconds(cache, out, "--no-report")
-        cli_report_first = _cli_seconds(cache, out)  # compiles the report's linearisation
-        cli_report = _cli_seconds(cache, out)
+
+    _warm_cpu(estimate, 3)                                  # first warm calls settle
+    warm_cpu = _warm_cpu(estimate, args.repeat - args.repeat // 2)
     print(f"HFB-320 output error: {result.iterations} iterations, det R = {result.cost:.5e}, "
-          f"{result.status.value}")
+          f"{result.status.value}; aerosid on {args.threads} CPU thread(s)")
     print(f"  import + read data          {t_import:8.3f} s")
-    print(f"  first estimate (compiling)  {cold:8.3f} s")
-    print(f"  warm estimate (median/20)   {warm_s * 1e3:8.1f} ms   "
-          f"({warm_s / result.iterations * 1e3:.1f} ms per iteration)")
-    print(f"  aerosid run --no-report, empty cache    {cli_cold:8.3f} s")
-    print(f"  aerosid run --no-report, cache filled   {cli_cached:8.3f} s   "
-          f"(cold/cached = {cli_cold / cli_cached:.1f}x)")
-    print(f"  aerosid run with HTML report, first     {cli_report_first:8.3f} s")
-    print(f"  aerosid run with HTML report, cached    {cli_report:8.3f} s   "
-          f"(report adds {cli_report - cli_cached:.1f} s)")
-    print(f"  CPU: first estimate {cold_cpu:.3f} s, warm (median/20) {warm_cpu_s * 1e3:.1f} ms, "
-          f"best of 20 {best_cpu_s * 1e3:.1f} ms")
+    print(f"  first estimate (compiling)  {cold:8.3f} s wall, {cold_cpu:.3f} s CPU")
+    if not args.no_cli:
+        with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
+            cli_cold = _cli_seconds(cache, out, "--no-report")
+            cli_cached = _cli_seconds(cache, out, "--no-report")
+            cli_report_first = _cli_seconds(cache, out)  # compiles the report's linearisation
+            cli_report = _cli_seconds(cache, out)
+        print(f"  aerosid run --no-report, empty cache    {cli_cold:8.3f} s")
+        print(f"  aerosid run --no-report, cache filled   {cli_cached:8.3f} s   "
+              f"(cold/cached = {cli_cold / cli_cached:.1f}x)")
+        print(f"  aerosid run with HTML report, first     {cli_report_first:8.3f} s")
+        print(f"  aerosid run with HTML report, cached    {cli_report:8.3f} s   "
+              f"(report adds {cli_report - cli_cached:.1f} s)")
     peer, why = run_fvsysid()
+    warm_cpu += _warm_cpu(estimate, args.repeat // 2)      # the other half after the peer
+    warm_s, best_s = statistics.median(warm_cpu), min(warm_cpu)
+    print(f"  warm estimate CPU (median of {len(warm_cpu)})  {warm_s * 1e3:8.2f} ms   "
+          f"(best {best_s * 1e3:.2f} ms; {warm_s / result.iterations * 1e3:.2f} ms per "
+          "iteration)")
     if peer is None:
         print(f"  peer FVSysID ml_oem2 not measured: {why}")
         return 0
@@ -138,8 +168,8 @@ def main() -> int:
           f"{peer.values['iterations'][0]:.0f} iterations, {cpu:.2f} s CPU "
           f"({peer.process_cpu_s:.1f} s CPU for the whole Octave process); max |aerosid - "
           f"FVSysID| = {max(z):.2g} std")
-    print(f"  peer CPU / aerosid CPU: {cpu / warm_cpu_s:,.0f}x warm (median; best "
-          f"{cpu / best_cpu_s:,.0f}x), {cpu / cold_cpu:,.1f}x first estimate")
+    print(f"  peer CPU / aerosid CPU: {cpu / warm_s:,.0f}x warm (median of {len(warm_cpu)}; "
+          f"best {cpu / best_s:,.0f}x), {cpu / cold_cpu:,.1f}x first estimate")
     return 0
 
 

@@ -42,8 +42,8 @@ The compiled functions take one flat vector per maneuver,
 (see :class:`Layout`), so that free/fixed flags, per-maneuver values and
 biases are all handled by the estimator by choosing which entries of ``full``
 are free. Sensitivities :math:`\\partial y / \\partial \\theta` are computed
-exactly by forward-mode automatic differentiation (``jax.jacfwd``) through the
-whole integration; central finite differences are available for comparison.
+exactly by forward-mode automatic differentiation (``jax.jacfwd``); central
+finite differences are available for comparison.
 
 Long records
 ------------
@@ -55,7 +55,15 @@ each stretch carries the state and its sensitivity ∂x/∂θ on to the next and
 its samples' moments, so the memory of a pass does not grow with the record
 length beyond the outputs themselves (a 1-hour 100 Hz 6-DoF record: about
 115 MB instead of 2.3 GB; ``benchmarks/bench_memory.py``). The results equal
-those of the whole record at once to rounding.
+those of the whole record at once to rounding. Within a stretch the states come
+from the plain integration loop; the Jacobians of every step,
+:math:`\\Phi_k = \\partial x_{k+1}/\\partial x_k` and
+:math:`\\Gamma_k = \\partial x_{k+1}/\\partial\\theta`, are then formed for all
+steps at once (forward mode, vectorised over the stretch) and a second loop
+carries only :math:`S_{k+1} = \\Phi_k S_k + \\Gamma_k`: on the CPU each operation
+inside a loop costs about 0.1 µs whatever its size, and forward mode through the
+integration loop puts every tangent operation of the model there (HFB-320, 601
+samples: 1.2 ms per pass against 1.7 ms).
 
 Caching
 -------
