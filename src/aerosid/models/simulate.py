@@ -166,21 +166,31 @@ def rk4_step(f, tk, dt, x, uk, uk1, p):
     The stages use ``uk``, the mean of ``uk`` and ``uk1`` (twice) and ``uk1``:
     the FVSysID integrator. Pure JAX; shared by the simulator and the filters.
     """
+    return x + _rk4_increment(f, tk, dt, x, uk, uk1, p)
+
+
+def _rk4_increment(f, tk, dt, x, uk, uk1, p):
+    """:func:`rk4_step` less ``x``."""
     um = 0.5 * (uk + uk1)
     s1 = f(tk, x, uk, p)
     s2 = f(tk + 0.5 * dt, x + 0.5 * dt * s1, um, p)
     s3 = f(tk + 0.5 * dt, x + 0.5 * dt * s2, um, p)
     s4 = f(tk + dt, x + dt * s3, uk1, p)
-    return x + dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
+    return dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
+
+
+def _rk2_midpoint_increment(f, tk, dt, x, fk, uk, uk1, p):
+    """SIDPAC's RK2 (midpoint) step from ``x`` with slope ``fk``, less ``x``; input mean at
+    the midpoint."""
+    return dt * f(tk + 0.5 * dt, x + 0.5 * dt * fk, 0.5 * (uk + uk1), p)
 
 
 def _rk2_midpoint(f, tk, dt, x, fk, uk, uk1, p):
-    """SIDPAC's RK2 (midpoint) step from ``x`` with slope ``fk``; input mean at the midpoint."""
-    return x + dt * f(tk + 0.5 * dt, x + 0.5 * dt * fk, 0.5 * (uk + uk1), p)
+    return x + _rk2_midpoint_increment(f, tk, dt, x, fk, uk, uk1, p)
 
 
-def _rk2_step(f, tk, dt, x, uk, uk1, p):
-    return _rk2_midpoint(f, tk, dt, x, f(tk, x, uk, p), uk, uk1, p)
+def _rk2_increment(f, tk, dt, x, uk, uk1, p):
+    return _rk2_midpoint_increment(f, tk, dt, x, f(tk, x, uk, p), uk, uk1, p)
 
 
 def _ab3_states(f, t, u, x0, p, correct):
@@ -205,9 +215,9 @@ def _ab3_states(f, t, u, x0, p, correct):
     return jax.lax.scan(step, (x0, f0, f0), (ks, t[:-1], jnp.diff(t), u[:-1], u[1:]))[1]
 
 
-#: one-step integrators: name -> step(f, tk, dt, x, uk, uk1, p), the state at tk + dt
-#: ("rk2": SIDPAC's midpoint scheme of lsims/nldyn, input mean at the midpoint)
-ONE_STEP = {"rk4": rk4_step, "rk2": _rk2_step}
+#: one-step integrators: name -> increment(f, tk, dt, x, uk, uk1, p), the state at tk + dt
+#: less x ("rk2": SIDPAC's midpoint scheme of lsims/nldyn, input mean at the midpoint)
+ONE_STEP = {"rk4": _rk4_increment, "rk2": _rk2_increment}
 INTEGRATOR_NAMES = ("rk4", "exact", "rk2", "ab3")
 
 
@@ -312,15 +322,23 @@ class Simulator:
             u = u.at[:, idx].set(self.delayed(t, u[:, idx], di))
         return p, x0, by, do, u
 
+    def _correction(self, p, t, u, z):
+        """``correction(k, x)``: the artificial stabilisation's ``K (z_k − y_k)`` at sample k
+        of this stretch (None without stabilisation)."""
+        h, K = self.model.h, self.stabilization
+        if K is None:
+            return None
+        return lambda k, x: K @ (z[k] - h(t[k], x, u[k], p))
+
     def _corrector(self, p, t, u, z):
         """``correct(k, x)``: (state carried on, state stored) at sample k of this stretch."""
-        h, K = self.model.h, self.stabilization
+        correction = self._correction(p, t, u, z)
         predicted = self.stabilization_convention == "fvsysid"
 
         def correct(k, x):
-            if K is None:
+            if correction is None:
                 return x, x
-            xc = x + K @ (z[k] - h(t[k], x, u[k], p))
+            xc = x + correction(k, x)
             return xc, (x if predicted else xc)
 
         return correct
@@ -331,23 +349,41 @@ class Simulator:
             return self._corrector(p, t, u, z)(0, x0)[0]
         return x0
 
-    def _advance(self, p, t, u, z, dt):
+    def _advance(self, p, t, u, z, dt, *, increment: bool = False):
         """``advance(x, step)``: (state carried on, state stored) at sample k + 1 of this
         stretch from the state ``x`` carried on at sample k, ``step`` = (k, t_k, Δt_k, u_k,
-        u_{k+1}) (one-step integrators; the steps of a stretch: :func:`_steps`)."""
+        u_{k+1}) (one-step integrators; the steps of a stretch: :func:`_steps`).
+
+        ``increment``: both less ``x`` (the Runge–Kutta schemes), formed without ``x`` so that
+        their derivatives by ``x`` are those of the step less the identity, not rounded
+        against it.
+        """
+        correction = self._correction(p, t, u, z)
+        predicted = self.stabilization_convention == "fvsysid"
         if self.integrator == "exact":
+            if increment:
+                raise ModelError("the exact discretisation has no increment form")
             one = _exact_linear_step(self.model.spec["matrices"], self.model.biases, p, dt)
-        else:
-            rk, f = ONE_STEP[self.integrator], self.model.f
+            correct = self._corrector(p, t, u, z)
 
-            def one(tk, dtk, x, uk, uk1):
-                return rk(f, tk, dtk, x, uk, uk1, p)
+            def advance(x, step):
+                k, tk, dtk, uk, uk1 = step
+                return correct(k + 1, one(tk, dtk, x, uk, uk1))
 
-        correct = self._corrector(p, t, u, z)
+            return advance
+        rk, f = ONE_STEP[self.integrator], self.model.f
 
         def advance(x, step):
             k, tk, dtk, uk, uk1 = step
-            return correct(k + 1, one(tk, dtk, x, uk, uk1))
+            dx = rk(f, tk, dtk, x, uk, uk1, p)
+            xn = x + dx
+            if correction is None:
+                return (dx, dx) if increment else (xn, xn)
+            dc = correction(k + 1, xn)
+            if increment:
+                return dx + dc, (dx if predicted else dx + dc)
+            xc = xn + dc
+            return xc, (xn if predicted else xc)
 
         return advance
 
@@ -481,7 +517,11 @@ class Simulator:
         :math:`\\Gamma_k = \\partial x_{k+1}/\\partial\\theta` formed at all steps at once
         (forward mode, vectorised over the stretch). Equal to the forward-mode derivative
         of the whole integration to rounding, with a loop that carries only products of
-        small matrices instead of every tangent operation of the model.
+        small matrices instead of every tangent operation of the model. For the
+        Runge–Kutta schemes the Jacobians are those of the increment
+        :math:`x_{k+1} - x_k` and :math:`S_{k+1} = S_k + (\\Phi_k - I) S_k + \\Gamma_k`,
+        so that the small part of :math:`\\Phi_k` is not rounded against the identity
+        (as in forward mode through the integration).
         """
         def params(s):
             p, _, by, _, _ = self._setup(full.at[idx].set(s), t, u)
@@ -494,16 +534,22 @@ class Simulator:
             carried, stored = self._later_states(p, x, t, u, z, dt, carried=True)
         before = jnp.concatenate([x[None, :], carried[:-1]], axis=0)
 
+        increment = self.integrator != "exact"
+
         def step_jacobians(xk, step):  # (∂ carried, ∂ stored) after step k by (x_k, sub)
             def advance(xx, s):
-                return self._advance(params(s)[0], t, u, z, dt)(xx, step)
+                return self._advance(params(s)[0], t, u, z, dt, increment=increment)(xx, step)
 
             return jax.jacfwd(advance, argnums=(0, 1))(xk, sub)
 
         (Phi, Gam), (Phi_s, Gam_s) = jax.vmap(step_jacobians)(before, _steps(t, u))
 
-        def propagate(Sk, step):  # Φ_k S_k + Γ_k, broadcast (a dot per step costs more)
-            Sn = jnp.sum(step[0][:, :, None] * Sk[None, :, :], axis=1) + step[1]
+        def linearised(A, Sk, B):  # the step's (or its increment's) A S_k + B, broadcast
+            out = jnp.sum(A[..., :, :, None] * Sk[..., None, :, :], axis=-2) + B
+            return Sk + out if increment else out
+
+        def propagate(Sk, step):  # a broadcast product: a dot per step costs more
+            Sn = linearised(step[0], Sk, step[1])
             return Sn, Sn
 
         S_end, S_carried = jax.lax.scan(propagate, S, (Phi, Gam))
@@ -511,7 +557,7 @@ class Simulator:
             S_stored = S_carried
         else:
             S_before = jnp.concatenate([S[None], S_carried[:-1]], axis=0)
-            S_stored = jnp.einsum("kij,kja->kia", Phi_s, S_before) + Gam_s
+            S_stored = linearised(Phi_s, S_before, Gam_s)
 
         def observe(s, xs):
             p, by = params(s)
