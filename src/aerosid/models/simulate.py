@@ -63,7 +63,7 @@ steps at once (forward mode, vectorised over the stretch) and a second loop
 carries only :math:`S_{k+1} = \\Phi_k S_k + \\Gamma_k`: on the CPU each operation
 inside a loop costs about 0.1 µs whatever its size, and forward mode through the
 integration loop puts every tangent operation of the model there (HFB-320, 601
-samples: 1.2 ms per pass against 1.7 ms).
+samples, one thread: 1.3 ms per pass against 1.65 ms).
 
 Caching
 -------
@@ -354,15 +354,13 @@ class Simulator:
         stretch from the state ``x`` carried on at sample k, ``step`` = (k, t_k, Δt_k, u_k,
         u_{k+1}) (one-step integrators; the steps of a stretch: :func:`_steps`).
 
-        ``increment``: both less ``x`` (the Runge–Kutta schemes), formed without ``x`` so that
-        their derivatives by ``x`` are those of the step less the identity, not rounded
-        against it.
+        ``increment`` (the Runge–Kutta schemes; the exact discretisation always gives the
+        states): both less ``x``, formed without ``x`` so that their derivatives by ``x`` are
+        those of the step less the identity, not rounded against it.
         """
         correction = self._correction(p, t, u, z)
         predicted = self.stabilization_convention == "fvsysid"
         if self.integrator == "exact":
-            if increment:
-                raise ModelError("the exact discretisation has no increment form")
             one = _exact_linear_step(self.model.spec["matrices"], self.model.biases, p, dt)
             correct = self._corrector(p, t, u, z)
 
@@ -407,7 +405,7 @@ class Simulator:
             xn, xs = advance(x, k_inputs)
             return xn, ((xn, xs) if carried else xs)
 
-        return jax.lax.scan(step, x_start, _steps(t, u), )[1]
+        return jax.lax.scan(step, x_start, _steps(t, u))[1]
 
     def _observe(self, p, by, t, xs, u):
         """Outputs ``h`` plus the output bias at every sample (no output delays)."""
