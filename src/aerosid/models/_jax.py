@@ -7,19 +7,26 @@ stay free of the JAX import until a model is actually simulated.
 :func:`stored_jit` compiles a kernel through a serialised :mod:`jax.export`
 module kept in the store of :mod:`aerosid.models._store` (when one is set), so
 that a later process neither traces nor, with JAX's persistent compilation
-cache, compiles it again.
+cache, compiles it again. :class:`StoredJit` does so for every argument shape a
+kernel meets, and :func:`structure_digest` keys a stored kernel on what it traces.
 """
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from aerosid.models._store import get_store
 
 jax.config.update("jax_enable_x64", True)
 
-__all__ = ["jax", "jnp", "stored_jit"]
+__all__ = ["StoredJit", "jax", "jnp", "stored_jit", "structure_digest"]
+
+#: what a kernel that could not be exported is stored as (so that it is not tried again)
+_NOT_EXPORTABLE = b""
 
 
 def stored_jit(fn, args, key):
@@ -40,14 +47,17 @@ def stored_jit(fn, args, key):
     callable
         The jitted kernel; ``jax.jit(fn)`` itself when no store is set or the
         kernel cannot be exported (flatbuffers missing, a custom call JAX does not
-        export). The exported module is the one ``jax.jit(fn)`` compiles, so the
-        numbers are the same.
+        export: remembered in the store, so a later process does not try again).
+        The exported module is the one ``jax.jit(fn)`` compiles, so the numbers
+        are the same.
     """
     store = get_store()
     if store is None:
         return jax.jit(fn)
     name = key()
     data = store.load(name)
+    if data == _NOT_EXPORTABLE:
+        return jax.jit(fn)
     exported = None
     if data is not None:
         try:
@@ -57,7 +67,94 @@ def stored_jit(fn, args, key):
     if exported is None:
         try:
             exported = jax.export.export(jax.jit(fn))(*args)
-            store.save(name, bytes(exported.serialize()))
+            data = bytes(exported.serialize())
         except Exception:  # flatbuffers missing, or a kernel JAX cannot export
+            store.save(name, _NOT_EXPORTABLE)
             return jax.jit(fn)
+        store.save(name, data)
     return jax.jit(exported.call)
+
+
+class StoredJit:
+    """``jax.jit(fn, static_argnames=...)`` whose compiled kernels go through the kernel store.
+
+    Called as ``kernel(*arrays, **static)``: with a store set (:mod:`aerosid.models._store`)
+    each combination of argument shapes, dtypes and static values gets its own
+    :func:`stored_jit` kernel, keyed ``key(signature, static)`` (``signature``: the
+    arguments' ``(shape, dtype)``); without one, or when called with tracers
+    (inside another transformation, which an exported module does not support),
+    it is plain ``jax.jit``. The numbers are the same either way.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(*arrays, **static)``.
+    key : callable
+        ``key(signature, static) -> str``: a digest of everything the traced kernel
+        depends on beyond the arguments' shapes (see :func:`structure_digest`).
+    static_argnames : tuple of str
+        The keyword arguments that are static (hashable); they enter the key by ``repr``.
+    """
+
+    def __init__(self, fn, key, static_argnames: tuple[str, ...] = ()):
+        self._fn, self._key = fn, key
+        self._plain = jax.jit(fn, static_argnames=static_argnames)
+        self._kernels: dict = {}
+
+    def __call__(self, *args, **static):
+        if get_store() is None or any(isinstance(a, jax.core.Tracer) for a in args):
+            return self._plain(*args, **static)
+        signature = tuple((np.shape(a), str(_dtype(a))) for a in args)
+        sig = (signature, tuple(sorted(static.items())))
+        kern = self._kernels.get(sig)
+        if kern is None:
+            specs = [jax.ShapeDtypeStruct(s, d) for s, d in signature]
+            kern = self._kernels[sig] = stored_jit(
+                functools.partial(self._fn, **static), specs,
+                lambda: self._key(signature, sig[1]))
+        return kern(*args)
+
+
+def _dtype(a):
+    """The dtype JAX gives the array ``a`` (float64 and int64 kept: x64 is on)."""
+    return a.dtype if hasattr(a, "dtype") else jnp.asarray(a).dtype
+
+
+def structure_digest(parts, traced=(), modules=()) -> str:
+    """A digest of everything a traced kernel depends on, to key it in the kernel store.
+
+    Parameters
+    ----------
+    parts : iterable of str
+        Descriptions of the kernel (its name, layout, options, argument shapes).
+    traced : iterable of (callable, args)
+        Functions the kernel calls (a model's ``f`` and ``h``): their jaxprs at
+        ``args``, with the values of the array constants they close over.
+    modules : iterable of str
+        Modules whose code the kernel traces (their source enters the digest).
+
+    Returns
+    -------
+    str
+        SHA-256 hex digest, also over the JAX, jaxlib and aerosid versions and the backend.
+    """
+    import hashlib
+    import importlib
+    import inspect
+
+    import jaxlib
+
+    from aerosid import __version__
+
+    digest = hashlib.sha256()
+    for part in (*parts, jax.__version__, jaxlib.__version__, __version__,
+                 jax.default_backend()):
+        digest.update(str(part).encode() + b"\0")
+    for fn, args in traced:
+        closed = jax.make_jaxpr(fn)(*args)
+        digest.update(str(closed.jaxpr).encode() + b"\0")
+        for const in closed.consts:
+            digest.update(np.asarray(const).tobytes() + b"\0")
+    for module in modules:
+        digest.update(inspect.getsource(importlib.import_module(module)).encode() + b"\0")
+    return digest.hexdigest()

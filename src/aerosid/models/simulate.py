@@ -62,7 +62,10 @@ Caching
 One :class:`Simulator` is kept per (model, integrator, delay/stabilisation
 structure); its ``jax.jit`` functions compile once per data shape and set of
 free entries and are then reused across iterations, relaxation rounds,
-maneuvers of equal length and repeated calls.
+maneuvers of equal length and repeated calls. With a kernel store set (``aerosid
+run``) the traced functions are kept between processes as :mod:`jax.export`
+modules keyed on the model's structure (:class:`~aerosid.models._jax.StoredJit`),
+so that a later run neither traces nor (with JAX's compilation cache) compiles them.
 """
 
 from __future__ import annotations
@@ -74,7 +77,7 @@ import numpy as np
 
 from aerosid.data import check_uniform_time
 from aerosid.errors import ModelError
-from aerosid.models._jax import jax, jnp
+from aerosid.models._jax import StoredJit, jax, jnp, structure_digest
 
 __all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate"]
 
@@ -301,15 +304,40 @@ class Simulator:
                 f"({model.n_states}, {model.n_outputs}), got {K.shape}"
             )
         self.stabilization = K
-        self.outputs = jax.jit(self._outputs)
-        self.states = jax.jit(self._states)
+        # compiled (and, with a kernel store set, kept between processes: StoredJit)
+        self.outputs = self._compiled("outputs", self._outputs)
+        self.states = self._compiled("states", self._states)
         # the one compiled sensitivity pass: the estimator's normal equations, the
         # Cramér–Rao bounds and the coloured-residual correction all contract its J
-        self._jac = jax.jit(self._jacobian, static_argnames=("positions",))
+        self._jac = self._compiled("jacobian", self._jacobian, ("positions",))
         # the same pass with the moments summed inside (long records in stretches), and
         # over maneuvers of equal length at once (leading axis: maneuver)
-        self._mom = jax.jit(self._moments, static_argnames=("positions", "contract"))
-        self._mom_joint = jax.jit(self._moments_joint, static_argnames=("positions",))
+        self._mom = self._compiled("moments", self._moments, ("positions", "contract"))
+        self._mom_joint = self._compiled("moments_joint", self._moments_joint, ("positions",))
+
+    def _compiled(self, name: str, fn, static: tuple[str, ...] = ()) -> StoredJit:
+        """``fn`` jitted, its traced kernels keyed on this simulator's structure."""
+        def key(signature, static_values):
+            model, lay = self.model, self.layout
+            full = jnp.zeros(lay.size)
+            t0, u0 = jnp.zeros(()), jnp.zeros(model.n_inputs)
+
+            def one_step(full, t0, u0):  # the model's equations, through their jaxpr
+                p, x0, _, _, _ = lay.split(full)
+                out = (model.f(t0, x0, u0, p) if model.states else (), model.h(t0, x0, u0, p))
+                if self.integrator == "exact":
+                    out = (*out, model.spec["matrices"](p), model.biases(p))
+                return out
+
+            gain = None if self.stabilization is None else np.asarray(self.stabilization)
+            return structure_digest(
+                (name, signature, [(k, getattr(v, "__name__", v)) for k, v in static_values],
+                 lay, model.inputs, model.states, model.outputs, self.integrator,
+                 self.stabilization_convention, self.delayed.__name__, self.chunk,
+                 None if gain is None else (gain.shape, gain.tobytes().hex())),
+                traced=[(one_step, (full, t0, u0))], modules=("aerosid.models.simulate",))
+
+        return StoredJit(fn, key, static)
 
     # ---------------------------------------------------------------- pure kernels
     def _setup(self, full, t, u):
