@@ -18,52 +18,44 @@ converts attitude representations, frames and air data; :mod:`~aerosid.preproces
 cuts records into time windows, mode runs and proposed excitation manoeuvres.
 """
 
-from aerosid.preprocess.airdata import air_data, flow_conditions
-from aerosid.preprocess.align import align
-from aerosid.preprocess.derived import derive_channels
-from aerosid.preprocess.differentiation import (
-    METHODS,
-    CentralDifference,
-    FourierDerivative,
-    SavitzkyGolay,
-    differentiate,
-    differentiate_channels,
-)
-from aerosid.preprocess.filters import (
-    AIRSHIP_FIR,
-    END_RULES,
-    KERNELS,
-    SPENCER_15,
-    Butterworth,
-    SymmetricFIR,
-    filter_channels,
-    moving_average,
-    zero_phase_filter,
-)
-from aerosid.preprocess.fourier import RecursiveFourier, endpoint_detrend, fourier_transform
-from aerosid.preprocess.kinematics import add_kinematics
-from aerosid.preprocess.resampling import ANTI_ALIAS, decimate, resample
-from aerosid.preprocess.segments import (
-    Segment,
-    detect_excitation,
-    segments_by_value,
-    time_window,
-)
-from aerosid.preprocess.smoothing import (
-    NOISE_FLOORS,
-    FourierSmoother,
-    FourierSmoothResult,
-    fourier_smooth,
-    smooth_channels,
-)
-from aerosid.preprocess.spectra import (
-    PowerSpectrum,
-    RateProposal,
-    fourier_coefficients,
-    propose_sample_rate,
-    psd,
-    significant_frequency,
-)
+from aerosid._lazy import lazy_exports
+from aerosid.preprocess.align import align  # eager: the name is also its module's
+
+# public name -> module that defines it (imported on first use, so that a path needing
+# one function does not load scipy.signal, scipy.ndimage and the rest)
+_LAZY = {
+    **dict.fromkeys((
+        "air_data", "flow_conditions",
+    ), f"{__name__}.airdata"),
+    "derive_channels": f"{__name__}.derived",
+    **dict.fromkeys((
+        "METHODS", "CentralDifference", "FourierDerivative", "SavitzkyGolay", "differentiate",
+        "differentiate_channels",
+    ), f"{__name__}.differentiation"),
+    **dict.fromkeys((
+        "AIRSHIP_FIR", "END_RULES", "KERNELS", "SPENCER_15", "Butterworth", "SymmetricFIR",
+        "filter_channels", "moving_average", "zero_phase_filter",
+    ), f"{__name__}.filters"),
+    **dict.fromkeys((
+        "RecursiveFourier", "endpoint_detrend", "fourier_transform",
+    ), f"{__name__}.fourier"),
+    "add_kinematics": f"{__name__}.kinematics",
+    **dict.fromkeys((
+        "ANTI_ALIAS", "decimate", "resample",
+    ), f"{__name__}.resampling"),
+    **dict.fromkeys((
+        "Segment", "detect_excitation", "segments_by_value", "time_window",
+    ), f"{__name__}.segments"),
+    **dict.fromkeys((
+        "NOISE_FLOORS", "FourierSmoother", "FourierSmoothResult", "fourier_smooth",
+        "smooth_channels",
+    ), f"{__name__}.smoothing"),
+    **dict.fromkeys((
+        "PowerSpectrum", "RateProposal", "fourier_coefficients", "propose_sample_rate", "psd",
+        "significant_frequency",
+    ), f"{__name__}.spectra"),
+}
+
 
 __all__ = [
     "AIRSHIP_FIR",
@@ -108,3 +100,5 @@ __all__ = [
     "time_window",
     "zero_phase_filter",
 ]
+
+__getattr__, __dir__ = lazy_exports(globals(), _LAZY)

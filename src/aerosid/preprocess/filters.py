@@ -54,7 +54,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy import signal
 
 from aerosid.data import FlightData
 from aerosid.errors import OptionError
@@ -78,6 +77,14 @@ __all__ = [
     "moving_average",
     "zero_phase_filter",
 ]
+
+
+def _signal():
+    """:mod:`scipy.signal`, imported on first use (it takes about a second to import)."""
+    from scipy import signal
+
+    return signal
+
 
 #: end rule -> numpy ``pad`` arguments (for FIR kernels) and scipy ``padtype`` (for filtfilt)
 END_RULES = {
@@ -145,7 +152,7 @@ class SymmetricFIR:
                 f"{self.name}: needs at least {k + 1} samples, the record has {values.shape[0]}"
             )
         padded = _pad_rows(values, k, self.ends)
-        return signal.convolve(padded, self.taps[:, None], mode="valid", method="direct")
+        return _signal().convolve(padded, self.taps[:, None], mode="valid", method="direct")
 
 
 @dataclass(frozen=True)
@@ -185,11 +192,11 @@ class Butterworth:
                 f"Butterworth: cutoff_hz = {self.cutoff_hz:g} Hz must be below the Nyquist "
                 f"frequency {nyquist:g} Hz of dt = {dt:g} s"
             )
-        return signal.butter(self.order, self.cutoff_hz, fs=1.0 / dt, output="sos")
+        return _signal().butter(self.order, self.cutoff_hz, fs=1.0 / dt, output="sos")
 
     def frequency_response(self, frequency, dt: float) -> np.ndarray:
         """Gain of the forward–backward filter, ``|H(f)|^2``, at ``frequency`` [Hz]."""
-        _, h = signal.sosfreqz(self._sos(dt), worN=np.asarray(frequency, float), fs=1.0 / dt)
+        _, h = _signal().sosfreqz(self._sos(dt), worN=np.asarray(frequency, float), fs=1.0 / dt)
         return np.abs(h) ** 2
 
     def apply(self, values: np.ndarray, dt: float) -> np.ndarray:
@@ -197,7 +204,7 @@ class Butterworth:
         sos = self._sos(dt)
         padlen = min(3 * (2 * sos.shape[0] + 1), values.shape[0] - 1)
         padtype = choice(self.ends, END_RULES, self.name, "ends")[1]
-        return signal.sosfiltfilt(sos, values, axis=0, padtype=padtype, padlen=padlen)
+        return _signal().sosfiltfilt(sos, values, axis=0, padtype=padtype, padlen=padlen)
 
 
 def moving_average(n_points: int, *, ends: str = "odd") -> SymmetricFIR:

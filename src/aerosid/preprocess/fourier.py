@@ -44,7 +44,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from aerosid.data import frozen_array
 from aerosid.errors import OptionError
@@ -127,6 +126,8 @@ def _discrete_sum(v: np.ndarray, omega_dt: np.ndarray) -> np.ndarray:
     nf = omega_dt.size
     if nf > 1 and _is_even(omega_dt) and v.shape[0] > 64:
         step = (omega_dt[-1] - omega_dt[0]) / (nf - 1)
+        from scipy import signal  # on first use: scipy.signal is slow to import
+
         out = signal.czt(v, m=nf, w=np.exp(-1j * step), a=np.exp(1j * omega_dt[0]), axis=0)
         return np.asarray(out)
     j = np.arange(v.shape[0])

@@ -15,17 +15,20 @@
 
 from __future__ import annotations
 
-from aerosid.estimation.frequency.equation_error import fd_equation_error, fd_regression
-from aerosid.estimation.frequency.output_error import fd_output_error
-from aerosid.estimation.frequency.realtime import RealTimeResult, realtime_fd_regression
-from aerosid.estimation.frequency.response import (
-    FrequencyResponse,
-    frequency_response,
-    log_frequencies,
-)
-from aerosid.estimation.frequency.results import FrequencyDomainResult
-from aerosid.estimation.frequency.transfer import TransferFunctionResult, loest, tfest
+from aerosid._lazy import lazy_exports
 
-__all__ = ["FrequencyDomainResult", "FrequencyResponse", "RealTimeResult",
-           "TransferFunctionResult", "fd_equation_error", "fd_output_error", "fd_regression",
-           "frequency_response", "loest", "log_frequencies", "realtime_fd_regression", "tfest"]
+# public name -> module that defines it (imported on first use: the regressions need
+# neither JAX nor scipy.signal)
+_LAZY = {
+    **dict.fromkeys(("fd_equation_error", "fd_regression"), f"{__name__}.equation_error"),
+    "fd_output_error": f"{__name__}.output_error",
+    **dict.fromkeys(("RealTimeResult", "realtime_fd_regression"), f"{__name__}.realtime"),
+    **dict.fromkeys(("FrequencyResponse", "frequency_response", "log_frequencies"),
+                    f"{__name__}.response"),
+    "FrequencyDomainResult": f"{__name__}.results",
+    **dict.fromkeys(("TransferFunctionResult", "loest", "tfest"), f"{__name__}.transfer"),
+}
+
+__all__ = sorted(_LAZY)
+
+__getattr__, __dir__ = lazy_exports(globals(), _LAZY)

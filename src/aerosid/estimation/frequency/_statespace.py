@@ -14,8 +14,6 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from aerosid.errors import EstimationError, OptionError
-from aerosid.models._jax import jnp
-from aerosid.models.linear import LinearModel
 from aerosid.models.model import Model
 
 
@@ -62,6 +60,9 @@ def start_values(model: Model, parameters, where: str) -> dict[str, float]:
 def matrices_function(model: Model, names: Sequence[str], *, x0=None, u0=None,
                       where: str, values: Mapping[str, float] | None = None) -> Callable:
     """``theta (np,) -> (A, B, C, D)`` in JAX; the other parameters at ``values``."""
+    from aerosid.models._jax import jnp  # JAX: only for the state-space estimators
+    from aerosid.models.linear import LinearModel
+
     fixed = dict(model.parameters if values is None else values)
     if isinstance(model, LinearModel):
         if x0 is not None or u0 is not None:

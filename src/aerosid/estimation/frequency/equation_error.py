@@ -46,7 +46,6 @@ from aerosid.estimation.frequency._statespace import (
     start_values,
 )
 from aerosid.estimation.regression import RegressionResult, least_squares
-from aerosid.models._jax import jax, jnp
 
 __all__ = ["fd_equation_error", "fd_regression"]
 
@@ -120,6 +119,8 @@ def fd_regression(
 
 def _affine_check(fn, theta0: np.ndarray, jac: np.ndarray, names, where: str) -> None:
     """Raise unless ``fn`` (theta -> flat A, B entries) is affine: one step off theta0."""
+    from aerosid.models._jax import jnp
+
     step = 1.0 + np.abs(theta0)
     base = np.asarray(fn(jnp.asarray(theta0)))
     moved = np.asarray(fn(jnp.asarray(theta0 + step)))
@@ -183,6 +184,8 @@ def fd_equation_error(
     ChannelError
         A state or input is not a channel of the data.
     """
+    from aerosid.models._jax import jax, jnp  # JAX: not for the regressions
+
     where = "fd_equation_error"
     f = frequency_grid(where, frequency, band, spacing)
     items = maneuvers(data, where)
