@@ -29,7 +29,7 @@ __all__ = ["StoredJit", "jax", "jnp", "stored_jit", "structure_digest"]
 _NOT_EXPORTABLE = b""
 
 
-def stored_jit(fn, args, key):
+def stored_jit(fn, args, key, **jit_options):
     """``jax.jit(fn)`` for arguments shaped like ``args``, through the kernel store.
 
     Parameters
@@ -41,6 +41,8 @@ def stored_jit(fn, args, key):
     key : callable
         ``key() -> str``: a digest of everything the traced kernel depends on
         (called only when a store is set).
+    **jit_options
+        Passed on to :func:`jax.jit` (``compiler_options``).
 
     Returns
     -------
@@ -53,11 +55,11 @@ def stored_jit(fn, args, key):
     """
     store = get_store()
     if store is None:
-        return jax.jit(fn)
+        return jax.jit(fn, **jit_options)
     name = key()
     data = store.load(name)
     if data == _NOT_EXPORTABLE:
-        return jax.jit(fn)
+        return jax.jit(fn, **jit_options)
     exported = None
     if data is not None:
         try:
@@ -70,9 +72,9 @@ def stored_jit(fn, args, key):
             data = bytes(exported.serialize())
         except Exception:  # flatbuffers missing, or a kernel JAX cannot export
             store.save(name, _NOT_EXPORTABLE)
-            return jax.jit(fn)
+            return jax.jit(fn, **jit_options)
         store.save(name, data)
-    return jax.jit(exported.call)
+    return jax.jit(exported.call, **jit_options)
 
 
 class StoredJit:
@@ -93,12 +95,14 @@ class StoredJit:
         ``key(signature, static) -> str``: a digest of everything the traced kernel
         depends on beyond the arguments' shapes (see :func:`structure_digest`).
     static_argnames : tuple of str
-        The keyword arguments that are static (hashable); they enter the key by ``repr``.
+        The keyword arguments that are static (hashable), passed on to ``key``.
+    **jit_options
+        Passed on to :func:`jax.jit` (``compiler_options``).
     """
 
-    def __init__(self, fn, key, static_argnames: tuple[str, ...] = ()):
-        self._fn, self._key = fn, key
-        self._plain = jax.jit(fn, static_argnames=static_argnames)
+    def __init__(self, fn, key, static_argnames: tuple[str, ...] = (), **jit_options):
+        self._fn, self._key, self._options = fn, key, jit_options
+        self._plain = jax.jit(fn, static_argnames=static_argnames, **jit_options)
         self._kernels: dict = {}
 
     def __call__(self, *args, **static):
@@ -111,7 +115,7 @@ class StoredJit:
             specs = [jax.ShapeDtypeStruct(s, d) for s, d in signature]
             kern = self._kernels[sig] = stored_jit(
                 functools.partial(self._fn, **static), specs,
-                lambda: self._key(signature, sig[1]))
+                lambda: self._key(signature, sig[1]), **self._options)
         return kern(*args)
 
 

@@ -41,6 +41,7 @@ frequency domain", *J. Guidance, Control, and Dynamics* 23(5), 2000.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,14 +122,38 @@ def _is_even(f: np.ndarray) -> bool:
     return bool(np.all(np.abs(d - d[0]) <= 1e-9 * max(abs(d[0]), np.abs(f).max())))
 
 
+@functools.cache
+def _czt():
+    """``scipy.signal.czt``, loaded from its own module when it can be.
+
+    Importing :mod:`scipy.signal` takes over a second of CPU (it loads scipy.stats,
+    optimize, ndimage); the chirp-z module needs only :mod:`scipy.fft`, so it is
+    executed on its own. The function is the same; where the module is not found
+    (another scipy layout), it comes from :mod:`scipy.signal`.
+    """
+    import importlib.util
+    from pathlib import Path
+
+    import scipy
+
+    path = Path(scipy.__file__).parent / "signal" / "_czt.py"
+    try:
+        spec = importlib.util.spec_from_file_location("aerosid._scipy_czt", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module.czt
+    except (OSError, ImportError, AttributeError):
+        from scipy.signal import czt
+
+        return czt
+
+
 def _discrete_sum(v: np.ndarray, omega_dt: np.ndarray) -> np.ndarray:
     """``sum_j v_j exp(-i omega_dt j)`` for every column of ``v`` (nf, m)."""
     nf = omega_dt.size
     if nf > 1 and _is_even(omega_dt) and v.shape[0] > 64:
         step = (omega_dt[-1] - omega_dt[0]) / (nf - 1)
-        from scipy import signal  # on first use: scipy.signal is slow to import
-
-        out = signal.czt(v, m=nf, w=np.exp(-1j * step), a=np.exp(1j * omega_dt[0]), axis=0)
+        out = _czt()(v, m=nf, w=np.exp(-1j * step), a=np.exp(1j * omega_dt[0]), axis=0)
         return np.asarray(out)
     j = np.arange(v.shape[0])
     return np.exp(-1j * np.outer(omega_dt, j)) @ v

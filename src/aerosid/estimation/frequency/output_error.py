@@ -59,7 +59,7 @@ from aerosid.estimation.frequency._statespace import (
 )
 from aerosid.estimation.frequency.results import FrequencyDomainResult
 from aerosid.estimation.results import Status
-from aerosid.models._jax import jax, jnp
+from aerosid.models._jax import StoredJit, jax, jnp, structure_digest
 
 __all__ = ["fd_output_error", "response_and_sensitivities", "transfer_response"]
 
@@ -265,8 +265,14 @@ def _solver(model, names: tuple[str, ...], x0, u0, values: dict[str, float],
         def response(theta, U, jw):
             return response_and_sensitivities(matrices, theta, U, jw)
 
-        per_model[key] = jax.jit(partial(_iterate, response, max_iterations=max_iterations),
-                                 compiler_options=_compiler_options())
+        def digest(signature, _):  # what the traced loop depends on, to keep it between runs
+            theta = jnp.zeros(len(names))
+            return structure_digest(("fd_output_error", signature, key),
+                                    traced=[(matrices, (theta,))],
+                                    modules=("aerosid.estimation.frequency.output_error",))
+
+        per_model[key] = StoredJit(partial(_iterate, response, max_iterations=max_iterations),
+                                   digest, compiler_options=_compiler_options())
     return per_model[key]
 
 
