@@ -183,10 +183,16 @@ def initial_kinematic_state(data: FlightData, model, *, channels=None, mode: str
 
 
 def _true_outputs(model, x0: Mapping[str, float], u0: np.ndarray) -> dict[str, float]:
-    """Model outputs at the initial state with every instrument error zero."""
+    """Model outputs at the initial state with every instrument error zero.
+
+    ``h`` is compiled as one function: a dozen primitives run one by one would each
+    be compiled (or fetched from the compilation cache) on their own.
+    """
+    from aerosid.models._jax import jax
+
     p = {k: 0.0 for k in model.parameters}
     x = np.array([x0[s] for s in model.states])
-    _, y = model.evaluate(0.0, x, u0, p)
+    y = jax.jit(model.h)(0.0, x, np.asarray(u0, dtype=np.float64), p)
     return dict(zip(model.outputs, np.asarray(y).tolist(), strict=True))
 
 
