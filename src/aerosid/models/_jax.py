@@ -14,6 +14,7 @@ kernel meets, and :func:`structure_digest` keys a stored kernel on what it trace
 from __future__ import annotations
 
 import functools
+import threading
 
 import jax
 import jax.numpy as jnp
@@ -74,7 +75,45 @@ def stored_jit(fn, args, key, **jit_options):
             store.save(name, _NOT_EXPORTABLE)
             return jax.jit(fn, **jit_options)
         store.save(name, data)
-    return jax.jit(exported.call, **jit_options)
+    kernel = jax.jit(exported.call, **jit_options)
+    if b"custom_call" in data:
+        return kernel
+    return functools.partial(_without_lapack, kernel)
+
+
+# Lowering an exported module on CPU first initialises JAX's LAPACK kernels, which imports
+# scipy.linalg (about 0.3 s CPU) whether the module calls LAPACK or not. A kernel whose
+# serialised module has no custom call at all (no LAPACK either) is called with that
+# initialisation skipped; any other lowering initialises as before.
+_LOWERING = threading.local()
+
+
+def _without_lapack(kernel, *args):
+    """``kernel(*args)``, its lowering (if it happens now) not initialising LAPACK."""
+    _LOWERING.lapack_free = True
+    try:
+        return kernel(*args)
+    finally:
+        _LOWERING.lapack_free = False
+
+
+def _skip_lapack_when_free() -> None:
+    """Wrap jax.export's backend initialisation so that :func:`_without_lapack` can skip it."""
+    try:
+        from jax._src.export import _export
+
+        initialise = _export._ensure_backends_initialized
+    except (ImportError, AttributeError):  # another JAX: the initialisation stays as it is
+        return
+
+    def ensure(platforms):
+        if not getattr(_LOWERING, "lapack_free", False):
+            initialise(platforms)
+
+    _export._ensure_backends_initialized = ensure
+
+
+_skip_lapack_when_free()
 
 
 class StoredJit:
