@@ -96,3 +96,85 @@ def test_filter_kernel_key_follows_the_model_structure():
     assert key(rho=0.8) != base                # a constant of the equations
     assert key(n=51) != base                   # the data length
     assert key(cells=((0, 0),)) != base        # the process-noise structure
+
+
+def _plain_kernel(x, y, *, power):
+    """No custom call: lowered from the store without LAPACK's initialisation."""
+    return jax.lax.scan(lambda c, a: (c * a + y, c.sum()), x, jnp.linspace(0.5, 1.5, 5))[0] ** power
+
+
+def test_stored_jit_per_signature_and_static_value(store):
+    pytest.importorskip("flatbuffers")
+    from aerosid.models._jax import StoredJit
+
+    keys = []
+
+    def key(signature, static):
+        keys.append((signature, static))
+        return f"k{len(keys)}"
+
+    kern = StoredJit(_plain_kernel, key, ("power",))
+    x, y = jnp.arange(3.0), jnp.ones(3)
+    for power in (1, 2):
+        np.testing.assert_array_equal(kern(x, y, power=power),
+                                      jax.jit(_plain_kernel, static_argnames="power")(
+                                          x, y, power=power))
+    kern(x, y, power=2)                                      # the same kernel again
+    kern(jnp.arange(4.0), jnp.ones(4), power=2)              # a new shape: a new kernel
+    assert [s for s, _ in keys] == [(((3,), "float64"),) * 2] * 2 + [(((4,), "float64"),) * 2]
+    assert [st for _, st in keys] == [(("power", 1),), (("power", 2),), (("power", 2),)]
+    assert sorted(store.data) == ["k1", "k2", "k3"]
+    # inside a transformation (tracers) it is plain jit: the gradient goes through it
+    g = jax.grad(lambda v: kern(v, y, power=2).sum())(x)
+    np.testing.assert_allclose(g, jax.grad(lambda v: _plain_kernel(v, y, power=2).sum())(x))
+
+
+def test_a_kernel_that_cannot_be_exported_is_not_tried_again(store, monkeypatch):
+    x, A = jnp.arange(3.0), jnp.eye(3) * 2.0
+    tries = []
+
+    def fail(*a, **k):
+        tries.append(1)
+        raise ValueError("cannot export")
+
+    monkeypatch.setattr(jax.export, "export", fail)
+    for _ in range(2):
+        out = stored_jit(_kernel, (x, A), lambda: "k4")(x, A)
+        np.testing.assert_array_equal(out[1], jax.jit(_kernel)(x, A)[1])
+    assert tries == [1] and store.data["k4"] == b""
+
+
+def test_stored_simulator_gives_the_numbers_of_jit(store):
+    """The simulator's moments through the store equal plain jit's; a new simulator of the same
+    structure loads them (no tracing); the key follows the model's equations and the shapes."""
+    pytest.importorskip("flatbuffers")
+    from aerosid.models.library import short_period
+    from aerosid.models.simulate import Layout, Simulator
+
+    def moments(model, n=40, trace=None):
+        t = np.arange(n) * 0.05
+        u = np.where((t > 0.2) & (t < 0.5), 0.02, 0.0)[:, None]
+        lay = Layout(tuple(model.parameter_names), tuple(model.states), tuple(model.outputs))
+        full = np.r_[[model.parameters[p] for p in lay.parameters], 0.01, 0.0, 0.0, 0.0]
+        positions = (0, 1, len(lay.parameters))
+        sim = Simulator(model, lay)
+        if trace is not None:  # record every trace of the moments pass
+            sim._mom._fn = lambda *a, **k: trace.append(1) or sim._moments(*a, **k)
+        return sim.output_moments(full[list(positions)], full, t, u, np.zeros((n, 2)), positions)
+
+    model = short_period()
+    _store.set_store(None)
+    plain = moments(model)
+    _store.set_store(store)
+    traced = []
+    stored = moments(model, trace=traced)
+    assert traced == [1] and len(store.data) == 1
+    loaded = moments(model, trace=traced)        # a new simulator: its pass comes from the store
+    assert traced == [1] and len(store.data) == 1
+    for a, b, c in zip(plain, stored, loaded, strict=True):
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(a, c)
+    moments(short_period(biases=False))
+    assert len(store.data) == 2                # other equations: another key
+    moments(model, n=41)
+    assert len(store.data) == 3                # another data length: another kernel
