@@ -3,7 +3,7 @@
 Run from the project root::
 
     .venv/bin/python benchmarks/bench_cli.py [--repeat 3] [--cases hfb320_output_error ...]
-        [--against OLD/src]
+        [--against OLD/src] [--no-report]
 
 For each ``examples/*.toml`` it runs, each in a fresh process with
 ``AEROSID_CACHE_DIR`` pointing at a new temporary folder:
@@ -18,6 +18,8 @@ For each ``examples/*.toml`` it runs, each in a fresh process with
 CPU is user + system time of the child process (all its threads), wall the elapsed
 time; each entry is the median of ``--repeat`` runs (the cold one gets a new empty
 cache each time). It also times ``aerosid --help`` and a case file with a typo.
+``--no-report`` leaves out runs 3 and 4 (the report's columns show "–"). After the
+table it names the cases whose CPU seconds exceed the command-line budgets (``BUDGET_S``).
 
 Peers: with ``AEROSID_FVSYSID`` naming the FVSysID folder, FVSysID's ``ml_oem2`` on the
 HFB-320 case is run under single-threaded Octave in the same run (the driver of
@@ -53,6 +55,14 @@ PEER_CPU_S = {
     "attas_short_period": ("FVSysID", 28.0),
     "dca_lon_compatibility": ("SIDPAC", 50.0),
 }
+#: CPU budgets [s] of a fresh ``aerosid run CASE --no-report``: (empty cache, cache filled);
+#: the filter-error cases (a filter-error stage) have their own, the regressions one
+BUDGET_S = {"default": (3.0, 1.5), "filter_error": (6.0, 3.0), "regression": (1.0, 1.0)}
+#: cases without JAX-compiled estimation (least squares, stepwise, orthogonal functions)
+REGRESSION_CASES = ("offit_demo_orthogonal", "swr_demo_stepwise", "twin_otter_cn_least_squares",
+                    "twin_otter_lateral_coefficients")
+#: cases with a filter-error stage
+FILTER_ERROR_CASES = ("hfb320_filter_error", "hfb320_three_stage")
 #: largest relative difference allowed between the trees' reported numbers
 RTOL = 1e-10
 # keys of result.json that differ between runs by nature (none are estimates)
@@ -95,7 +105,7 @@ def _median(pairs):
     return (statistics.median(p[0] for p in pairs), statistics.median(p[1] for p in pairs))
 
 
-def bench_case(case: Path, repeat: int, base_env: dict) -> tuple[dict, dict]:
+def bench_case(case: Path, repeat: int, base_env: dict, report: bool = True) -> tuple[dict, dict]:
     """Medians of (CPU, wall) per scenario for one case file, and its result.json record."""
     runs: dict[str, list] = {k: [] for k in ("cold", "cached", "report", "rebuild", "warm")}
     record = {}
@@ -105,8 +115,9 @@ def bench_case(case: Path, repeat: int, base_env: dict) -> tuple[dict, dict]:
             run = _aerosid("run", case, "--quiet", "--output", out)
             runs["cold"].append(_timed([*run, "--no-report"], env)[:2])
             runs["cached"].append(_timed([*run, "--no-report"], env)[:2])
-            _timed(run, env)  # fills the cache with what the report compiles (linearisation)
-            runs["report"].append(_timed(run, env)[:2])
+            if report:
+                _timed(run, env)  # fills the cache with what the report compiles (linearisation)
+                runs["report"].append(_timed(run, env)[:2])
             result = Path(out) / "result.json"
             record = json.loads(result.read_text()) if result.is_file() else {}
             if (Path(out) / "report.html").is_file():
@@ -195,10 +206,21 @@ def _row(case: Path, r: dict, peers: dict) -> str:
             f"{r['warm'][0] * 1e3:.0f} / {r['warm'][1] * 1e3:.0f} ms | {peer_text} | {ratio} |")
 
 
+def _over_budget(name: str, r: dict) -> list[str]:
+    """``case (scenario CPU > budget)`` for each budget of :data:`BUDGET_S` the case exceeds."""
+    kind = ("regression" if name in REGRESSION_CASES else
+            "filter_error" if name in FILTER_ERROR_CASES else "default")
+    return [f"{name} ({scenario} {r[scenario][0]:.2f} s > {limit:g} s)"
+            for scenario, limit in zip(("cold", "cached"), BUDGET_S[kind], strict=True)
+            if r[scenario][0] > limit]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs per scenario (median)")
     ap.add_argument("--cases", nargs="*", help="case names (default: every examples/*.toml)")
+    ap.add_argument("--no-report", action="store_true",
+                    help="leave out the runs with the HTML report and `aerosid report`")
     ap.add_argument("--against", metavar="SRC",
                     help="another aerosid source folder (e.g. an older checkout's src/) timed "
                          "in the same run, case by case, its results compared with these")
@@ -217,12 +239,14 @@ def main() -> int:
         _startup(label, env, args.repeat)
     peers = measured_peers() if any(c.stem in PEER_CPU_S for c in cases) else {}
     tables = {label: [] for label, _ in trees}
+    over = {label: [] for label, _ in trees}
     failed = []
     for case in cases:  # case by case, the trees alternating, so load changes hit both
         records = {}
         for label, env in trees:
-            r, records[label] = bench_case(case, args.repeat, env)
+            r, records[label] = bench_case(case, args.repeat, env, not args.no_report)
             tables[label].append(_row(case, r, peers))
+            over[label].extend(_over_budget(case.stem, r))
             print(f"[{label}] {tables[label][-1]}", flush=True)
         if args.against:
             n, worst, where = compare_records(records["this"], records["against"])
@@ -236,6 +260,7 @@ def main() -> int:
             "(cache filled / warm) |\n|---|---|---|---|---|---|---|---|")
     for label, rows in tables.items():
         print(f"\n[{label}]\n{head}\n" + "\n".join(rows))
+        print(f"[{label}] over the CPU budgets: {', '.join(over[label]) or 'none'}")
     if failed:
         print(f"\nresults differ beyond {RTOL:g} relative: {', '.join(failed)}")
         return 1
