@@ -319,8 +319,8 @@ class Simulator:
         """``fn`` jitted, its traced kernels keyed on this simulator's structure."""
         def key(signature, static_values):
             model, lay = self.model, self.layout
-            full = jnp.zeros(lay.size)
-            t0, u0 = jnp.zeros(()), jnp.zeros(model.n_inputs)
+            full = np.zeros(lay.size)  # numpy: traced abstractly, nothing runs eagerly
+            t0, u0 = np.zeros(()), np.zeros(model.n_inputs)
 
             def one_step(full, t0, u0):  # the model's equations, through their jaxpr
                 p, x0, _, _, _ = lay.split(full)
@@ -583,10 +583,16 @@ _NO_WEIGHT = np.zeros(0)
 
 
 def _device(*arrays):
-    """The arrays as JAX arrays, float64 or (integer arrays) int32; JAX arrays as they are."""
-    return tuple(a if isinstance(a, jax.Array) else jnp.asarray(
-        a, dtype=jnp.int32 if np.issubdtype(np.asarray(a).dtype, np.integer) else jnp.float64)
-        for a in arrays)
+    """The arrays as JAX arrays, float64 or (integer arrays) int32; JAX arrays as they are.
+
+    Transferred with ``jax.device_put`` (``jnp.asarray`` would compile a conversion per shape).
+    """
+    def one(a):
+        a = np.asarray(a)
+        return jax.device_put(a.astype(np.int32 if np.issubdtype(a.dtype, np.integer)
+                                       else np.float64, copy=False))
+
+    return tuple(a if isinstance(a, jax.Array) else one(a) for a in arrays)
 
 
 def _masked(J, e, keep):

@@ -266,9 +266,8 @@ def _solver(model, names: tuple[str, ...], x0, u0, values: dict[str, float],
             return response_and_sensitivities(matrices, theta, U, jw)
 
         def digest(signature, _):  # what the traced loop depends on, to keep it between runs
-            theta = jnp.zeros(len(names))
             return structure_digest(("fd_output_error", signature, key),
-                                    traced=[(matrices, (theta,))],
+                                    traced=[(matrices, (np.zeros(len(names)),))],
                                     modules=("aerosid.estimation.frequency.output_error",))
 
         per_model[key] = StoredJit(partial(_iterate, response, max_iterations=max_iterations),
