@@ -24,13 +24,15 @@ from aerosid.data import FlightData
 from aerosid.design.signals import three_two_one_one
 from aerosid.errors import EstimationError, OptionError, ProcessNoiseWarning, SamplingError
 from aerosid.estimation.filter_error import (
+    _evaluate,
+    _information,
     build_filter_problem,
     compensate_F,
     constrained_step,
     filter_error,
     innovation_whiteness,
 )
-from aerosid.estimation.kalman import discrete_noise, riccati, steady_state_gain
+from aerosid.estimation.kalman import discrete_noise, gain_tangents, riccati, steady_state_gain
 from aerosid.estimation.output_error import output_error
 from aerosid.estimation.results import Status
 from aerosid.models.linear import LinearModel
@@ -129,18 +131,34 @@ def test_discrete_riccati_solves_its_equation(system):
 @pytest.mark.parametrize("form", ["continuous", "discrete"])
 def test_riccati_derivative_is_exact(system, form):
     A, C, R, Q, dt = system
+    dA, dC, dQ = np.zeros_like(A), C, 2 * Q  # the tangents of the path below at a = 0
+    dA[0, 1] = 1.0
 
-    def P_of(a):
-        return riccati(jnp.asarray(A).at[0, 1].add(a), C * (1 + a), R, Q * (1 + 2 * a), dt,
-                       form=form)
+    def matrices(a):
+        Aa, Qa = A + a * dA, Q + a * dQ
+        disc = dict(zip(("Phi", "Qd"), (np.asarray(x) for x in discrete_noise(Aa, Qa, dt)),
+                        strict=True)) if form == "discrete" else {}
+        return Aa, C * (1 + a), Qa, disc
 
-    exact = np.asarray(jax.jacfwd(P_of)(0.0))
+    def gain(a):
+        Aa, Ca, Qa, disc = matrices(a)
+        return steady_state_gain(Aa, Ca, R, Qa, dt, form=form, **disc)
+
+    K, P = gain(0.0)
+    more = {}
+    if form == "discrete":  # tangents of Φ and Q_d along the path, by JAX
+        Phi, Qd = discrete_noise(A, Q, dt)
+        _, (dPhi, dQd) = jax.jvp(lambda a: discrete_noise(A + a * dA, Q + a * dQ, dt),
+                                 (0.0,), (1.0,))
+        more = dict(Phi=np.asarray(Phi), Qd=np.asarray(Qd), dPhi=np.asarray(dPhi)[None],
+                    dQd=np.asarray(dQd)[None])
+    dP, dK = gain_tangents(P, A, C, R, Q, dt, dA[None], dC[None], dQ[None], form=form, **more)
     h = 1e-6
-    fd = (np.asarray(P_of(h)) - np.asarray(P_of(-h))) / (2 * h)
-    np.testing.assert_allclose(exact, fd, atol=1e-8 * np.abs(exact).max())
+    (Kp, Pp), (Km, Pm) = gain(h), gain(-h)
+    np.testing.assert_allclose(dP[0], (Pp - Pm) / (2 * h), atol=1e-8 * np.abs(dP).max())
+    np.testing.assert_allclose(dK[0], (Kp - Km) / (2 * h), atol=1e-8 * np.abs(dK).max())
 
 
-# ------------------------------------------------------------------ pure steps
 def test_constrained_step_solves_the_qp():
     rng = np.random.default_rng(0)
     n, m = 6, 3
@@ -207,26 +225,28 @@ def test_front_door_errors(model):
 
 # ------------------------------------------------------------------ exactness and special case
 def test_gauss_newton_gradient_is_exact(model):
+    """Gradient and diag(KC) Jacobian (through the gain's tangents) against central differences."""
     d = lotte_data(model, 1, TURBULENCE)
     fp = build_filter_problem(model, d, process_noise={"w": 0.2, "q": 0.02},
                               parameters=START, x0=[0.0, 0.0, 0.0])
     theta = fp.theta0
     m = fp.base.maneuvers[0]
     R = np.diag(np.mean((m.measured - fp.base.simulate(theta[:fp.n_base])[0]) ** 2, axis=0))
-    kern = fp.kernels
-    _, M, g, _, Jkc = kern.information(theta, fp.vector(0, theta), m.time, m.inputs,
-                                       m.measured, jnp.asarray(R), fp.positions[0])
+    M, g, _, Jkc = _information(fp, theta, R)
 
-    def half_cost(th):
-        e = np.asarray(kern.evaluate(fp.vector(0, th), m.time, m.inputs, m.measured,
-                                     jnp.asarray(R))[0])
-        return 0.5 * np.sum(e * np.linalg.solve(R, e.T).T)
+    def half_cost_and_kc(th):
+        (e, _, _, _, kc), = _evaluate(fp, th, R, False)[0]
+        return 0.5 * np.sum(e * np.linalg.solve(R, e.T).T), kc
 
-    fd = np.array([(half_cost(theta + h) - half_cost(theta - h)) / (2 * 1e-6)
-                   for h in np.eye(theta.size) * 1e-6])
+    h = 1e-6
+    pairs = [(half_cost_and_kc(theta + s), half_cost_and_kc(theta - s))
+             for s in np.eye(theta.size) * h]
+    fd = np.array([(p[0] - q[0]) / (2 * h) for p, q in pairs])
+    fd_kc = np.array([(p[1] - q[1]) / (2 * h) for p, q in pairs]).T
     np.testing.assert_allclose(-np.asarray(g), fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
     assert np.all(np.linalg.eigvalsh(np.asarray(M)) > 0)
-    assert np.asarray(Jkc).shape == (3, theta.size)
+    assert Jkc.shape == (3, theta.size) and np.abs(Jkc).max() > 0
+    np.testing.assert_allclose(Jkc, fd_kc, rtol=1e-5, atol=1e-6 * np.abs(fd_kc).max())
 
 
 def test_output_error_is_the_special_case_F_zero(model):

@@ -91,7 +91,8 @@ import numpy as np
 from scipy import special
 
 from aerosid.errors import EstimationError, OptionError, ProcessNoiseWarning
-from aerosid.estimation.kalman import FORMS, discrete_noise, steady_state_gain
+from aerosid.estimation._compile import cpu_compiler_options
+from aerosid.estimation.kalman import FORMS, discrete_noise, gain_tangents, steady_state_gain
 from aerosid.estimation.optimizers import TOL_STEP, check_tolerances, solve_step, step_in_std
 from aerosid.estimation.output_error import residual_covariance
 from aerosid.estimation.problem import FreeParameters, Problem, build_problem
@@ -227,7 +228,16 @@ def build_filter_problem(model, data, *, process_noise=None, noise_fixed=(), noi
 
 # ---------------------------------------------------------------------------- kernels
 class FilterKernels:
-    """Compiled innovation filter and its exact sensitivities for one model structure."""
+    """Compiled linearisation, innovation filter and exact sensitivities for one model structure.
+
+    Three kernels: ``linearization`` (A, C, Q = F Fᵀ and, for the discrete form, Φ and
+    Q_d at the initial state and first input, with their Jacobians in the kernel
+    vector; independent of the data length), ``evaluate`` (the innovations for a
+    given gain) and ``information`` (the innovations' exact sensitivities and the
+    Gauss–Newton information matrix and gradient). The Riccati equation is solved
+    between them on the host (:mod:`aerosid.estimation.kalman`): its derivative
+    enters ``information`` as the tangent of K (and P) in the free parameters.
+    """
 
     def __init__(self, model, layout: Layout, cells, *, form: str, gain: str):
         self.model, self.layout, self.cells = model, layout, tuple(cells)
@@ -243,22 +253,39 @@ class FilterKernels:
         loads it instead of tracing the differentiated filter again, and its
         compilation comes from the persistent cache (:func:`~aerosid.models._jax.stored_jit`).
         """
+        args = tuple(jnp.asarray(a, dtype=jnp.float64) for a in args)
         key = (name, static, tuple((a.shape, str(a.dtype)) for a in args))
         kern = self._compiled.get(key)
         if kern is None:
-            kern = self._compiled[key] = stored_jit(
-                fn, args, lambda: _structure_key(self, name, args, static))
-        return kern
+            kern = stored_jit(fn, args, lambda: _structure_key(self, name, args, static))
+            options = cpu_compiler_options()
+            if options:  # compile the (stored) kernel with the quicker CPU options
+                kern = jax.jit(kern, compiler_options=options)
+            self._compiled[key] = kern
+        return kern(*args)
 
-    def evaluate(self, ext, t, u, z, R):
-        """Innovations (N, ny), gain K, linearised C and P, diag(KC) (compiled)."""
-        args = tuple(jnp.asarray(a, dtype=jnp.float64) for a in (ext, t, u, z, R))
-        return self._kernel("evaluate", self._evaluate, args)(*args)
+    @functools.cached_property
+    def structure_digest(self) -> str:
+        """Digest of the model structure and options (:func:`_structure_digest`)."""
+        return _structure_digest(self)
 
-    def _info(self, sub, ext, t, u, z, R, *, positions):
-        args = tuple(jnp.asarray(a, dtype=jnp.float64) for a in (sub, ext, t, u, z, R))
+    def linearization(self, ext, t0, u0, dt):
+        """A, C, Q (and Φ, Q_d) at (t0, x0, u0) and their Jacobians (trailing axis: ext)."""
+        return self._kernel("linearization", self._linearization, (ext, t0, u0, dt))
+
+    def evaluate(self, ext, t, u, z, R, K, P):
+        """Innovations (N, ny) of the filter with gain K (time-varying: initial P) (compiled)."""
+        return self._kernel("evaluate", self._filter, (ext, t, u, z, R, K, P))
+
+    def information(self, sub, ext, t, u, z, R, K, P, dK, dP, positions):
+        """Innovations, information matrix and gradient (of −½Σeᵀ R⁻¹ e) (compiled).
+
+        ``dK`` (k, n, m) and ``dP`` (k, n, n) are the tangents of K and P in the
+        ``k`` free entries ``sub`` of the kernel vector at ``positions``.
+        """
+        positions = tuple(int(i) for i in positions)
         fn = functools.partial(self._information, positions=positions)
-        return self._kernel("information", fn, args, positions)(*args)
+        return self._kernel("information", fn, (sub, ext, t, u, z, R, K, P, dK, dP), positions)
 
     def _split(self, ext):
         lay, n = self.layout, self.model.n_states
@@ -271,20 +298,32 @@ class FilterKernels:
             F = F.at[rows, cols].set(fvals)
         return p, x0, by, F
 
-    def _filter(self, ext, t, u, z, R):
-        """Innovations (N, ny), gain K, linearised C and P, diag(KC)."""
+    def _matrices(self, ext, t0, u0, dt):
+        model = self.model
+        p, x0, _, F = self._split(ext)
+        A = jax.jacfwd(model.f, argnums=1)(t0, x0, u0, p)
+        C = jax.jacfwd(model.h, argnums=1)(t0, x0, u0, p)
+        Q = F @ F.T
+        if self.form == "discrete":
+            return (A, C, Q, *discrete_noise(A, Q, dt))
+        return A, C, Q
+
+    def _linearization(self, ext, t0, u0, dt):
+        def with_aux(e):
+            out = self._matrices(e, t0, u0, dt)
+            return out, out
+
+        tangents, values = jax.jacfwd(with_aux, has_aux=True)(ext)
+        return values, tangents
+
+    def _filter(self, ext, t, u, z, R, K, P):
+        """Innovations (N, ny) with the constant gain K, or the covariance from P."""
         model = self.model
         f, h = model.f, model.h
         p, x0, by, F = self._split(ext)
         dt = (t[-1] - t[0]) / (t.shape[0] - 1)
-        A = jax.jacfwd(f, argnums=1)(t[0], x0, u[0], p)
-        C = jax.jacfwd(h, argnums=1)(t[0], x0, u[0], p)
-        Q = F @ F.T
-        if self.cells:
-            K, P = steady_state_gain(A, C, R, Q, dt, form=self.form)
-        else:  # no process noise: K = 0 exactly, the filter is the output-error simulation
-            K, P = jnp.zeros((x0.shape[0], C.shape[0])), jnp.zeros((x0.shape[0],) * 2)
-        ts, us, zs = t, u, z
+        dts = jnp.diff(t, append=t[-1:] + dt)
+        uk1 = jnp.concatenate([u[1:], u[-1:]], axis=0)
         if self.gain == "steady":
             def step(x, k_in):
                 tk, dtk, uk, uk1, zk = k_in
@@ -292,58 +331,53 @@ class FilterKernels:
                 xh = x + K @ e
                 return rk4_step(f, tk, dtk, xh, uk, uk1, p), e
 
-            dts = jnp.diff(ts, append=ts[-1:] + dt)
-            uk1 = jnp.concatenate([us[1:], us[-1:]], axis=0)
-            _, e = jax.lax.scan(step, x0, (ts, dts, us, uk1, zs))
-        else:
-            V = R - C @ P @ C.T
-            V = 0.5 * (V + V.T)
-            _, Qd = discrete_noise(A, Q, dt)
-            n = x0.shape[0]
+            _, e = jax.lax.scan(step, x0, (t, dts, u, uk1, z))
+            return e
+        A = jax.jacfwd(f, argnums=1)(t[0], x0, u[0], p)
+        C = jax.jacfwd(h, argnums=1)(t[0], x0, u[0], p)
+        V = R - C @ P @ C.T
+        V = 0.5 * (V + V.T)
+        _, Qd = discrete_noise(A, F @ F.T, dt)
+        n = x0.shape[0]
 
-            def step(carry, k_in):
-                x, Pm = carry
-                tk, dtk, uk, uk1, zk = k_in
-                Ck = jax.jacfwd(h, argnums=1)(tk, x, uk, p)
-                e = zk - h(tk, x, uk, p) - by
-                S = Ck @ Pm @ Ck.T + V
-                Kk = jnp.linalg.solve(S, Ck @ Pm).T
-                xh = x + Kk @ e
-                IKC = jnp.eye(n) - Kk @ Ck
-                Pp = IKC @ Pm @ IKC.T + Kk @ V @ Kk.T
-                Phi = jax.jacfwd(lambda xx: rk4_step(f, tk, dtk, xx, uk, uk1, p))(xh)
-                Pn = Phi @ Pp @ Phi.T + Qd
-                return (rk4_step(f, tk, dtk, xh, uk, uk1, p), 0.5 * (Pn + Pn.T)), e
+        def step(carry, k_in):
+            x, Pm = carry
+            tk, dtk, uk, uk1, zk = k_in
+            Ck = jax.jacfwd(h, argnums=1)(tk, x, uk, p)
+            e = zk - h(tk, x, uk, p) - by
+            S = Ck @ Pm @ Ck.T + V
+            Kk = jnp.linalg.solve(S, Ck @ Pm).T
+            xh = x + Kk @ e
+            IKC = jnp.eye(n) - Kk @ Ck
+            Pp = IKC @ Pm @ IKC.T + Kk @ V @ Kk.T
+            Phi = jax.jacfwd(lambda xx: rk4_step(f, tk, dtk, xx, uk, uk1, p))(xh)
+            Pn = Phi @ Pp @ Phi.T + Qd
+            return (rk4_step(f, tk, dtk, xh, uk, uk1, p), 0.5 * (Pn + Pn.T)), e
 
-            dts = jnp.diff(ts, append=ts[-1:] + dt)
-            uk1 = jnp.concatenate([us[1:], us[-1:]], axis=0)
-            _, e = jax.lax.scan(step, (x0, P), (ts, dts, us, uk1, zs))
-        return e, K, C, P, jnp.diag(K @ C)
+        _, e = jax.lax.scan(step, (x0, P), (t, dts, u, uk1, z))
+        return e
 
-    def _evaluate(self, ext, t, u, z, R):
-        return self._filter(ext, t, u, z, R)
-
-    def _information(self, sub, ext, t, u, z, R, positions):
+    def _information(self, sub, ext, t, u, z, R, K, P, dK, dP, positions):
         idx = jnp.array(positions, dtype=jnp.int32)
 
-        def of(s):
-            e, _, _, _, kc = self._filter(ext.at[idx].set(s), t, u, z, R)
-            return e, kc
+        def innovations(s):
+            # K and P to first order in s: their exact tangents at s = sub (from the host's
+            # implicit differentiation of the Riccati equation), their values there
+            ds = s - sub
+            return self._filter(ext.at[idx].set(s), t, u, z, R,
+                                K + jnp.tensordot(ds, dK, axes=1),
+                                P + jnp.tensordot(ds, dP, axes=1))
 
         def with_aux(s):
-            out = of(s)
-            return out, out
+            e = innovations(s)
+            return e, e
 
-        (Je, Jkc), (e, kc) = jax.jacfwd(with_aux, has_aux=True)(sub)
+        Je, e = jax.jacfwd(with_aux, has_aux=True)(sub)
         W = jnp.linalg.inv(R)
         WJ = jnp.einsum("ij,nja->nia", W, Je)
         M = jnp.einsum("nia,nib->ab", Je, WJ)
         g = -jnp.einsum("nia,ni->a", WJ, e)  # e = z - y: d e/d theta = -d y/d theta
-        return e, M, g, kc, Jkc
-
-    def information(self, sub, ext, t, u, z, R, positions):
-        """Innovations, information matrix, gradient (of −½Σeᵀ R⁻¹ e), diag(KC), its Jacobian."""
-        return self._info(sub, ext, t, u, z, R, positions=tuple(int(i) for i in positions))
+        return e, M, g
 
 
 _KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -355,11 +389,26 @@ _TRACED_MODULES = ("aerosid.estimation.filter_error", "aerosid.estimation.kalman
 def _structure_key(kern: FilterKernels, name: str, args, static) -> str:
     """A digest of everything a traced filter kernel depends on.
 
+    The kernel's name, static arguments and argument shapes, and the digest of
+    its model structure (:func:`_structure_digest`, computed once per
+    :class:`FilterKernels`).
+    """
+    import hashlib
+
+    digest = hashlib.sha256(kern.structure_digest.encode())
+    for part in (name, repr(static), repr([(a.shape, str(a.dtype)) for a in args])):
+        digest.update(part.encode() + b"\0")
+    return digest.hexdigest()
+
+
+def _structure_digest(kern: FilterKernels) -> str:
+    """A digest of what every kernel of ``kern`` depends on, whatever its arguments.
+
     The model enters through the jaxpr of one evaluation of its ``f`` and ``h``
     (its equations, with the values of every array constant they close over),
-    the rest through the layout, F structure, form and gain, the argument shapes,
-    the static arguments, the JAX, jaxlib and aerosid versions, the backend and
-    the source of the modules that trace the kernel.
+    the rest through the layout, F structure, form and gain, the JAX, jaxlib and
+    aerosid versions, the backend and the source of the modules that trace the
+    kernels.
     """
     import hashlib
     import importlib
@@ -370,16 +419,15 @@ def _structure_key(kern: FilterKernels, name: str, args, static) -> str:
     from aerosid import __version__
 
     model = kern.model
-    ext, t, u = args[-5:-2]  # the kernels' arguments end with (ext, t, u, z, R)
 
-    def one_step(ext, t, u):
+    def one_step(ext, t0, u0):
         p, x0, _, _ = kern._split(ext)
-        return model.f(t[0], x0, u[0], p), model.h(t[0], x0, u[0], p)
+        return model.f(t0, x0, u0, p), model.h(t0, x0, u0, p)
 
-    closed = jax.make_jaxpr(one_step)(ext, t, u)
+    closed = jax.make_jaxpr(one_step)(jnp.zeros(kern.layout.size + len(kern.cells)),
+                                      jnp.zeros(()), jnp.zeros(len(model.inputs)))
     digest = hashlib.sha256()
-    for part in (name, repr(static), repr([(a.shape, str(a.dtype)) for a in args]),
-                 repr(kern.layout), repr(kern.cells), kern.form, kern.gain, jax.__version__,
+    for part in (repr(kern.layout), repr(kern.cells), kern.form, kern.gain, jax.__version__,
                  jaxlib.__version__, __version__, jax.default_backend(), str(closed.jaxpr)):
         digest.update(part.encode() + b"\0")
     for const in closed.consts:
@@ -496,14 +544,58 @@ def innovation_whiteness(innovations, *, max_lag: int = 20) -> dict:
 
 
 # ---------------------------------------------------------------------------- the loop
+@dataclass(frozen=True)
+class _Gain:
+    """The steady-state gain of one maneuver at θ and, when asked, its tangents."""
+
+    ext: jnp.ndarray  #: kernel vector
+    K: np.ndarray  #: (n, m)
+    C: np.ndarray  #: (m, n) observation matrix of the linearised model
+    P: np.ndarray  #: (n, n)
+    kc: np.ndarray  #: diag(K C), (n,)
+    dK: np.ndarray | None = None  #: (k, n, m) in the maneuver's free entries
+    dP: np.ndarray | None = None  #: (k, n, n)
+    dkc: np.ndarray | None = None  #: (n, k) Jacobian of diag(K C)
+
+
+def _gain(fp: FilterProblem, k: int, theta, R, *, tangents: bool) -> _Gain:
+    """Linearise maneuver ``k`` at θ (compiled) and solve its Riccati equation (host)."""
+    kern, m = fp.kernels, fp.base.maneuvers[k]
+    ext = fp.vector(k, theta)
+    t = m.time
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    values, jac = kern.linearization(ext, t[0], m.inputs[0], dt)
+    values = [np.asarray(v) for v in values]
+    A, C, Q = values[:3]
+    discrete = dict(zip(("Phi", "Qd"), values[3:], strict=False))
+    n, ny = A.shape[0], C.shape[0]
+    if kern.cells:
+        K, P = steady_state_gain(A, C, R, Q, dt, form=kern.form, **discrete)
+    else:  # no process noise: K = 0 exactly, the filter is the output-error simulation
+        K, P = np.zeros((n, ny)), np.zeros((n, n))
+    kc = np.diag(K @ C)
+    if not tangents:
+        return _Gain(ext, K, C, P, kc)
+    pos = list(fp.positions[k])
+    dA, dC, dQ, *rest = (np.moveaxis(np.asarray(d)[..., pos], -1, 0) for d in jac)
+    if kern.cells:
+        more = dict(zip(("dPhi", "dQd"), rest, strict=False))
+        dP, dK = gain_tangents(P, A, C, R, Q, dt, dA, dC, dQ, form=kern.form, **discrete,
+                               **more)
+    else:
+        dP, dK = np.zeros((len(pos), n, n)), np.zeros((len(pos), n, ny))
+    dkc = np.einsum("kij,ji->ik", dK, C) + np.einsum("ij,kji->ik", K, dC)
+    return _Gain(ext, K, C, P, kc, dK, dP, dkc)
+
+
 def _evaluate(fp: FilterProblem, theta, R, full_R: bool):
     """Innovations per maneuver, revised R, det R, K, C, diag(KC); inf when not finite."""
     kern = fp.kernels
     out = []
     for k, m in enumerate(fp.base.maneuvers):
-        e, K, C, P, kc = kern.evaluate(fp.vector(k, theta), m.time, m.inputs, m.measured,
-                                       jnp.asarray(R))
-        out.append((np.asarray(e), np.asarray(K), np.asarray(C), np.asarray(P), np.asarray(kc)))
+        gk = _gain(fp, k, theta, R, tangents=False)
+        e = kern.evaluate(gk.ext, m.time, m.inputs, m.measured, R, gk.K, gk.P)
+        out.append((np.asarray(e), gk.K, gk.C, gk.P, gk.kc))
     es = [o[0] for o in out]
     if not all(np.all(np.isfinite(e)) for e in es):
         return out, None, math.inf
@@ -514,19 +606,20 @@ def _evaluate(fp: FilterProblem, theta, R, full_R: bool):
 
 
 def _information(fp: FilterProblem, theta, R):
+    """Information matrix, gradient, diag(KC) and its Jacobian, summed over the maneuvers."""
     n = len(fp.free)
     M, g = np.zeros((n, n)), np.zeros(n)
     kcs, Gs = [], []
     for k, m in enumerate(fp.base.maneuvers):
         pos, ix = fp.positions[k], fp.theta_index[k]
-        sub = np.asarray(theta)[ix]
-        _, Mk, gk, kc, Jkc = fp.kernels.information(sub, fp.vector(k, theta), m.time,
-                                                    m.inputs, m.measured, jnp.asarray(R), pos)
+        gk = _gain(fp, k, theta, R, tangents=True)
+        _, Mk, gvec = fp.kernels.information(np.asarray(theta)[ix], gk.ext, m.time, m.inputs,
+                                             m.measured, R, gk.K, gk.P, gk.dK, gk.dP, pos)
         np.add.at(M, (ix[:, None], ix[None, :]), np.asarray(Mk))
-        np.add.at(g, ix, np.asarray(gk))
-        Gk = np.zeros((kc.shape[0], n))
-        np.add.at(Gk, (slice(None), ix), np.asarray(Jkc))
-        kcs.append(np.asarray(kc))
+        np.add.at(g, ix, np.asarray(gvec))
+        Gk = np.zeros((gk.kc.shape[0], n))
+        np.add.at(Gk, (slice(None), ix), gk.dkc)
+        kcs.append(gk.kc)
         Gs.append(Gk)
     return M, g, np.concatenate(kcs), np.concatenate(Gs)
 
@@ -549,15 +642,27 @@ def insignificant_noise(fp: FilterProblem, theta, cov, at_bound) -> list[str]:
             if n in at_bound or not abs(f) > 2.0 * s]
 
 
+def _output_error_residuals(fp: FilterProblem, theta) -> list[np.ndarray]:
+    """Residuals z − y of the simulation at θ (the filter with K = 0: no second compilation)."""
+    if fp.kernels.gain != "steady":  # the time-varying filter has no zero-gain form
+        ys = fp.base.simulate(theta[:fp.n_base])
+        return [m.measured - y for m, y in zip(fp.base.maneuvers, ys, strict=True)]
+    out = []
+    for k, m in enumerate(fp.base.maneuvers):
+        n, ny = len(fp.base.model.states), m.measured.shape[1]
+        out.append(np.asarray(fp.kernels.evaluate(fp.vector(k, theta), m.time, m.inputs,
+                                                  m.measured, np.eye(ny), np.zeros((n, ny)),
+                                                  np.zeros((n, n)))))
+    return out
+
+
 def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, tol_step, update_from, kc_max, full_R,
                 R0, progress):
     theta = fp.theta0
     lo, hi = fp.lower, fp.upper
     n_free_noise = int(fp.noise_free.sum())
     if R0 is None:  # output-error residuals (K = 0), as FVSysID
-        ys = fp.base.simulate(theta[:fp.n_base])
-        es = [m.measured - y for m, y in zip(fp.base.maneuvers, ys, strict=True)]
-        R = residual_covariance(es, full=full_R)
+        R = residual_covariance(_output_error_residuals(fp, theta), full=full_R)
         if not np.all(np.isfinite(R)):
             raise EstimationError("the simulation with the start values is not finite: check "
                                   "the start values")

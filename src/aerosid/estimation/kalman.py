@@ -1,4 +1,4 @@
-"""Steady-state Kalman filter kernels in JAX, with exact derivatives.
+"""Steady-state Kalman gain of a linearised model, with exact parameter derivatives.
 
 Filter-error estimation needs the steady-state gain of the model linearised
 about its trajectory and, for Gauss–Newton, the *exact* derivative of that gain
@@ -26,24 +26,29 @@ and in both cases :math:`K = P C^T R^{-1}`.
 
 Primal solution
 ---------------
-The continuous equation is solved by the matrix-sign-function iteration on its
-Hamiltonian :math:`H = [[A^T, -S], [-Q, -A]]`, :math:`S = C^T R^{-1} C/\\Delta t`
-(Newton iteration :math:`Z \\leftarrow (Z/c + c Z^{-1})/2` with determinant
-scaling; Roberts 1980, Byers 1987): the stabilising solution spans the null
-space of :math:`\\operatorname{sign}(H) + I`. Two Newton–Kleinman steps on the
-residual polish it. The discrete equation is solved by Newton's method on its
-residual starting from the continuous solution (its :math:`\\Delta t \\to 0`
-limit). Both are fixed-length iterations written in ``jax.numpy``, so they run
-inside ``jit``/``vmap``.
+The matrices are small (n states ≲ 12), so the equations are solved on the host
+in NumPy/SciPy rather than inside the compiled filter (where the solver would
+cost more compilation than the rest of the filter). The continuous equation is
+solved by the matrix-sign-function iteration on its Hamiltonian
+:math:`H = [[A^T, -S], [-Q, -A]]`, :math:`S = C^T R^{-1} C/\\Delta t` (Newton
+iteration :math:`Z \\leftarrow (Z/c + c Z^{-1})/2` with determinant scaling;
+Roberts 1980, Byers 1987): the stabilising solution spans the null space of
+:math:`\\operatorname{sign}(H) + I`. Two Newton steps on the residual polish it.
+The discrete equation is solved by Newton's method on its residual from the
+continuous solution (its :math:`\\Delta t \\to 0` limit).
+Newton's method uses the exact :math:`n^2 \\times n^2` Jacobian of the residual
+(Kronecker form).
 
 Derivatives
 -----------
-The solution is not differentiated through the iterations. Instead
-``jax.custom_jvp`` applies the implicit-function theorem to the residual
+The derivatives follow from the implicit-function theorem on the residual
 :math:`G(P, \\theta) = 0`: :math:`\\partial_P G\\, \\dot P = -\\partial_\\theta G\\,
-\\dot\\theta`, a linear (Lyapunov/Stein-type) equation of size :math:`n_x^2`
-solved directly. This is exact to rounding (checked against central
-differences and :func:`scipy.linalg.solve_continuous_are` in the tests).
+\\dot\\theta`, one linear (Lyapunov/Stein-type) system of size :math:`n^2` with
+a right-hand side per parameter, solved directly with the same Jacobian as the
+last Newton step. This is exact to rounding (checked against central
+differences in the tests). The tangents of A, C, Q (and Φ, Q_d) come from the
+model's JAX Jacobians (:mod:`aerosid.estimation.filter_error`).
+:func:`discrete_noise` is written in ``jax.numpy`` for the compiled filters.
 
 References
 ----------
@@ -55,96 +60,74 @@ Byers, R., Solving the algebraic Riccati equation with the matrix sign function,
 
 from __future__ import annotations
 
-from aerosid.models._jax import jax, jnp
+import numpy as np
 
-__all__ = ["FORMS", "discrete_noise", "riccati", "steady_state_gain"]
+__all__ = ["FORMS", "discrete_noise", "gain_tangents", "riccati", "steady_state_gain"]
 
 FORMS = ("continuous", "discrete")
 
-_SIGN_ITERATIONS = 40
-_NEWTON_ITERATIONS = 3
+_SIGN_ITERATIONS = 50
+_POLISH_CONTINUOUS = 2
+_NEWTON_DISCRETE = 6
 
 
 def _sym(X):
-    return 0.5 * (X + X.T)
+    return 0.5 * (X + np.swapaxes(X, -1, -2))
 
 
-def _residual_continuous(P, A, C, Rinv, Q, dt):
-    S = C.T @ Rinv @ C / dt
-    return A @ P + P @ A.T - P @ S @ P + Q
+def _vec_jacobian(left, right):
+    """Matrix of ``X -> left X rightᵀ`` on row-major vec(X): ``kron(left, right)``."""
+    return np.kron(left, right)
 
 
-def _residual_discrete(P, Phi, C, Rinv, Qd):
-    return Phi @ (P - P @ C.T @ Rinv @ C @ P) @ Phi.T + Qd - P
-
-
-def _newton(residual, P, args, steps):
-    """Newton's method on ``residual(P, *args) = 0`` with the exact n²×n² Jacobian."""
+def _jacobian_continuous(P, A, S):
+    """∂G/∂P of G = A P + P Aᵀ − P S P + Q: ``X -> Acl X + X Aclᵀ``, Acl = A − P S."""
     n = P.shape[0]
+    Acl, eye = A - P @ S, np.eye(n)
+    return _vec_jacobian(Acl, eye) + _vec_jacobian(eye, Acl)
 
-    def body(_, X):
-        G = residual(X, *args)
-        J = jax.jacfwd(lambda Y: residual(Y, *args).reshape(-1))(X).reshape(n * n, n * n)
-        dX = jnp.linalg.solve(J, G.reshape(-1)).reshape(n, n)
-        return _sym(X - dX)
 
-    return jax.lax.fori_loop(0, steps, body, P)
+def _jacobian_discrete(P, Phi, S):
+    """∂G/∂P of G = Φ (P − P S P) Φᵀ + Q_d − P."""
+    n = P.shape[0]
+    eye = np.eye(n)
+    inner = np.eye(n * n) - _vec_jacobian(eye, P @ S) - _vec_jacobian(P @ S, eye)
+    return _vec_jacobian(Phi, Phi) @ inner - np.eye(n * n)
+
+
+def _newton(residual, jacobian, P, steps):
+    for _ in range(steps):
+        dP = np.linalg.solve(jacobian(P), residual(P).reshape(-1)).reshape(P.shape)
+        P = _sym(P - dP)
+    return P
 
 
 def _sign_care(A, S, Q):
-    """Stabilising solution of A P + P Aᵀ − P S P + Q = 0 by the matrix sign function."""
+    """Stabilising solution of A P + P Aᵀ − P S P + Q = 0 by the matrix sign function.
+
+    Newton's iteration Z ← (Z/c + c Z⁻¹)/2 on the Hamiltonian [[Aᵀ, −S], [−Q, −A]]
+    with determinant scaling c (Byers 1987), until the relative change is below
+    1e-13 (at most ``_SIGN_ITERATIONS``); the solution spans the null space of sign(H) + I.
+    """
     n = A.shape[0]
-    H = jnp.block([[A.T, -S], [-Q, -A]])
-
-    def body(_, Z):
-        _, logdet = jnp.linalg.slogdet(Z)
-        c = jnp.exp(logdet / (2 * n))
-        return 0.5 * (Z / c + c * jnp.linalg.inv(Z))
-
-    W = jax.lax.fori_loop(0, _SIGN_ITERATIONS, body, H)
-    eye = jnp.eye(n)
-    lhs = jnp.concatenate([W[:n, n:], W[n:, n:] + eye], axis=0)
-    rhs = -jnp.concatenate([W[:n, :n] + eye, W[n:, :n]], axis=0)
-    X = jnp.linalg.solve(lhs.T @ lhs, lhs.T @ rhs)
-    return _sym(X)
-
-
-def _implicit_solve(residual, primal):
-    """Wrap ``primal(*args) -> P`` with the implicit-function JVP of ``residual(P, *args)``."""
-
-    @jax.custom_jvp
-    def solve(*args):
-        return primal(*args)
-
-    @solve.defjvp
-    def solve_jvp(primals, tangents):
-        P = solve(*primals)
-        n = P.shape[0]
-        _, rhs = jax.jvp(lambda *a: residual(P, *a), primals, tangents)
-        J = jax.jacfwd(lambda Y: residual(Y, *primals).reshape(-1))(P).reshape(n * n, n * n)
-        dP = -jnp.linalg.solve(J, rhs.reshape(-1)).reshape(n, n)
-        return P, _sym(dP)
-
-    return solve
-
-
-def _care_primal(A, C, Rinv, Q, dt):
-    P = _sign_care(A, C.T @ Rinv @ C / dt, Q)
-    return _newton(_residual_continuous, P, (A, C, Rinv, Q, dt), _NEWTON_ITERATIONS)
-
-
-def _dare_primal(Phi, C, Rinv, Qd, A, Q, dt):
-    P = _care_primal(A, C, Rinv, Q, dt)
-    return _newton(_residual_discrete, P, (Phi, C, Rinv, Qd), 2 * _NEWTON_ITERATIONS)
-
-
-_care = _implicit_solve(_residual_continuous, _care_primal)
-_dare = _implicit_solve(
-    lambda P, Phi, C, Rinv, Qd, A, Q, dt: _residual_discrete(P, Phi, C, Rinv, Qd), _dare_primal)
+    Z = np.block([[A.T, -S], [-Q, -A]])
+    for _ in range(_SIGN_ITERATIONS):
+        c = np.exp(np.linalg.slogdet(Z)[1] / (2 * n))
+        Z_new = 0.5 * (Z / c + c * np.linalg.inv(Z))
+        done = np.linalg.norm(Z_new - Z, 1) <= 1e-13 * np.linalg.norm(Z_new, 1)
+        Z = Z_new
+        if done or not np.all(np.isfinite(Z)):
+            break
+    eye = np.eye(n)
+    lhs = np.concatenate([Z[:n, n:], Z[n:, n:] + eye], axis=0)
+    rhs = -np.concatenate([Z[:n, :n] + eye, Z[n:, :n]], axis=0)
+    return _sym(np.linalg.lstsq(lhs, rhs, rcond=None)[0])
 
 
 def discrete_noise(A, Q, dt):
     """Transition matrix Φ = e^{AΔt} and discrete process-noise covariance Q_d (Van Loan).
+
+    Written in ``jax.numpy`` (traceable and differentiable); NumPy arrays are accepted.
 
     Parameters
     ----------
@@ -159,47 +142,124 @@ def discrete_noise(A, Q, dt):
     -------
     Phi, Qd : arrays, shape (n, n)
     """
+    from aerosid.models._jax import jax, jnp
+
     n = A.shape[0]
     big = jnp.block([[-A, Q], [jnp.zeros((n, n)), A.T]]) * dt
     E = jax.scipy.linalg.expm(big)
     Phi = E[n:, n:].T
-    return Phi, _sym(Phi @ E[:n, n:])
+    Qd = Phi @ E[:n, n:]
+    return Phi, 0.5 * (Qd + Qd.T)
 
 
-def riccati(A, C, R, Q, dt, *, form: str = "continuous"):
+def riccati(A, C, R, Q, dt, *, form: str = "continuous", Phi=None, Qd=None):
     """Steady-state a-priori covariance P of the innovation-form Kalman filter.
 
     Parameters
     ----------
-    A : array, shape (n, n)
+    A : array_like, shape (n, n)
         System matrix of the (linearised) model [1/s].
-    C : array, shape (m, n)
+    C : array_like, shape (m, n)
         Observation matrix.
-    R : array, shape (m, m)
+    R : array_like, shape (m, m)
         Innovation covariance (held fixed in the relaxation step).
-    Q : array, shape (n, n)
+    Q : array_like, shape (n, n)
         Process-noise intensity F Fᵀ.
     dt : float
         Sample interval [s].
     form : {'continuous', 'discrete'}
         Which Riccati equation (see the module docstring).
+    Phi, Qd : array_like, shape (n, n), optional
+        The discrete form's Φ and Q_d when the caller has them (default:
+        :func:`discrete_noise`).
 
     Returns
     -------
-    P : array, shape (n, n)
-        Differentiable (exactly, by implicit differentiation) in A, C, R, Q.
+    P : ndarray, shape (n, n)
+        Not finite where the equation has no stabilising solution.
     """
-    Rinv = jnp.linalg.inv(R)
-    dt = jnp.asarray(dt, dtype=jnp.float64)
-    if form == "continuous":
-        return _care(A, C, Rinv, Q, dt)
+    if form not in FORMS:
+        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+    A, C, R, Q = (np.asarray(x, dtype=np.float64) for x in (A, C, R, Q))
+    Rinv = np.linalg.inv(R)
+    S = C.T @ Rinv @ C
+    with np.errstate(all="ignore"):  # no stabilising solution (a trial step): P not finite
+        P = _sign_care(A, S / dt, Q)
+    if not np.all(np.isfinite(P)):
+        return np.full_like(A, np.nan)
+    P = _newton(lambda X: A @ X + X @ A.T - X @ S @ X / dt + Q,
+                lambda X: _jacobian_continuous(X, A, S / dt), _sym(P), _POLISH_CONTINUOUS)
     if form == "discrete":
-        Phi, Qd = discrete_noise(A, Q, dt)
-        return _dare(Phi, C, Rinv, Qd, A, Q, dt)
-    raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+        if Phi is None:
+            Phi, Qd = (np.asarray(x) for x in discrete_noise(A, Q, dt))
+        Phi, Qd = np.asarray(Phi, np.float64), np.asarray(Qd, np.float64)
+        P = _newton(lambda X: Phi @ (X - X @ S @ X) @ Phi.T + Qd - X,
+                    lambda X: _jacobian_discrete(X, Phi, S), P, _NEWTON_DISCRETE)
+    return P
 
 
-def steady_state_gain(A, C, R, Q, dt, *, form: str = "continuous"):
-    """Steady-state Kalman gain K = P Cᵀ R⁻¹ (Jategaonkar 2015, eq. 5.48) and P."""
-    P = riccati(A, C, R, Q, dt, form=form)
-    return P @ C.T @ jnp.linalg.inv(R), P
+def steady_state_gain(A, C, R, Q, dt, *, form: str = "continuous", Phi=None, Qd=None):
+    """Steady-state Kalman gain K = P Cᵀ R⁻¹ (Jategaonkar 2015, eq. 5.48) and P.
+
+    Arguments as in :func:`riccati`.
+    """
+    P = riccati(A, C, R, Q, dt, form=form, Phi=Phi, Qd=Qd)
+    return P @ np.asarray(C, np.float64).T @ np.linalg.inv(np.asarray(R, np.float64)), P
+
+
+def gain_tangents(P, A, C, R, Q, dt, dA, dC, dQ, *, form: str = "continuous", Phi=None,
+                  dPhi=None, Qd=None, dQd=None):
+    """Exact derivatives of P and K = P Cᵀ R⁻¹ along given tangents of A, C, Q (R held fixed).
+
+    Parameters
+    ----------
+    P : ndarray, shape (n, n)
+        The solution of :func:`riccati` for ``A, C, R, Q, dt`` (and ``form``).
+    A, C, R, Q, dt
+        As in :func:`riccati`.
+    dA : ndarray, shape (k, n, n)
+        Tangents of A, one per parameter (k of them).
+    dC : ndarray, shape (k, m, n)
+    dQ : ndarray, shape (k, n, n)
+    form : {'continuous', 'discrete'}
+    Phi, dPhi, Qd, dQd : ndarray, shapes (n, n) and (k, n, n)
+        The discrete form's Φ, Q_d and their tangents (``form='discrete'`` only).
+
+    Returns
+    -------
+    dP : ndarray, shape (k, n, n)
+    dK : ndarray, shape (k, n, m)
+
+    Notes
+    -----
+    Implicit-function theorem on the residual G(P, θ) = 0 of the chosen form:
+    :math:`\\partial_P G\\,\\dot P = -\\partial_\\theta G`, with
+    :math:`\\partial_\\theta G = \\dot A P + P \\dot A^T - P \\dot S P / \\Delta t + \\dot Q`
+    (continuous) or
+    :math:`\\dot\\Phi N \\Phi^T + \\Phi N \\dot\\Phi^T - \\Phi P \\dot S P \\Phi^T + \\dot Q_d`,
+    :math:`N = P - P S P` (discrete), where :math:`S = C^T R^{-1} C`.
+    """
+    A, C, R, Q, P = (np.asarray(x, dtype=np.float64) for x in (A, C, R, Q, P))
+    dA, dC, dQ = (np.asarray(x, dtype=np.float64) for x in (dA, dC, dQ))
+    n, k = P.shape[0], dA.shape[0]
+    Rinv = np.linalg.inv(R)
+    S = C.T @ Rinv @ C
+    RC = Rinv @ C
+    dS = np.swapaxes(dC, 1, 2) @ RC
+    dS = dS + np.swapaxes(dS, 1, 2)
+    if form == "continuous":
+        AP = dA @ P
+        rhs = AP + np.swapaxes(AP, 1, 2) - P @ dS @ P / dt + dQ
+        J = _jacobian_continuous(P, A, S / dt)
+    else:
+        Phi, dPhi, dQd = (np.asarray(x, dtype=np.float64) for x in (Phi, dPhi, dQd))
+        N = P - P @ S @ P
+        PN = dPhi @ N @ Phi.T
+        rhs = PN + np.swapaxes(PN, 1, 2) - Phi @ P @ dS @ P @ Phi.T + dQd
+        J = _jacobian_discrete(P, Phi, S)
+    if k == 0:
+        return np.zeros((0, n, n)), np.zeros((0, n, C.shape[0]))
+    dP = -np.linalg.solve(J, rhs.reshape(k, n * n).T).T.reshape(k, n, n)
+    dP = _sym(dP)
+    dK = dP @ C.T @ Rinv + P @ np.swapaxes(dC, 1, 2) @ Rinv
+    return dP, dK

@@ -41,11 +41,12 @@ from __future__ import annotations
 
 import weakref
 from collections.abc import Mapping, Sequence
-from functools import cache, partial
+from functools import partial
 
 import numpy as np
 
 from aerosid.errors import EstimationError, OptionError
+from aerosid.estimation._compile import cpu_compiler_options
 from aerosid.estimation.frequency._spectra import (
     channel_names,
     frequency_grid,
@@ -233,23 +234,6 @@ def _iterate(response, theta0, U, Z, jw, tol, r_tolerance, *, max_iterations):
     return tuple(st[k] for k in ("theta", "Y", "R", "M", "hist", "n_hist", "it", "status"))
 
 
-# XLA's CPU options that halve this loop's compilation (about 1.9 s -> 1.0 s CPU for
-# example 7.1) at equal run time: LLVM's level-1 optimisation, the classic loop emitters
-_CPU_COMPILE = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False}
-
-
-@cache
-def _compiler_options() -> dict | None:
-    """``_CPU_COMPILE`` on the CPU backend where this jax/XLA knows them, else None."""
-    if jax.default_backend() != "cpu":
-        return None
-    try:
-        jax.jit(lambda v: v + 1, compiler_options=_CPU_COMPILE).lower(0.0).compile()
-    except (TypeError, jax.errors.JaxRuntimeError):
-        return None
-    return _CPU_COMPILE
-
-
 def _solver(model, names: tuple[str, ...], x0, u0, values: dict[str, float],
             max_iterations: int):
     """The compiled estimation loop, one per model, parameter set, point and iteration limit."""
@@ -266,7 +250,7 @@ def _solver(model, names: tuple[str, ...], x0, u0, values: dict[str, float],
             return response_and_sensitivities(matrices, theta, U, jw)
 
         per_model[key] = jax.jit(partial(_iterate, response, max_iterations=max_iterations),
-                                 compiler_options=_compiler_options())
+                                 compiler_options=cpu_compiler_options())
     return per_model[key]
 
 

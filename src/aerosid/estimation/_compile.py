@@ -1,0 +1,30 @@
+"""XLA's CPU options for aerosid's large estimation kernels (filter error, frequency-domain OE).
+
+LLVM's level-1 optimisation and XLA's classic loop emitters compile the
+differentiated filter and the frequency-domain estimation loop in about half the
+time, and here run them no slower (measured in ``benchmarks/bench_filter_error.py``
+and for the frequency-domain example 7.1). Compiler options change how the
+program is compiled, not what it computes.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+from aerosid.models._jax import jax
+
+__all__ = ["cpu_compiler_options"]
+
+_CPU_COMPILE = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False}
+
+
+@cache
+def cpu_compiler_options() -> dict | None:
+    """The options above on the CPU backend where this jax/XLA knows them, else None."""
+    if jax.default_backend() != "cpu":
+        return None
+    try:
+        jax.jit(lambda v: v + 1, compiler_options=_CPU_COMPILE).lower(0.0).compile()
+    except (TypeError, jax.errors.JaxRuntimeError):
+        return None
+    return _CPU_COMPILE
