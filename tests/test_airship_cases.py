@@ -52,13 +52,13 @@ def test_case_recovers_every_derivative_within_3_cramer_rao_bounds(runs, name):
     model, where the surge decouples)."""
     run = runs[name]
     r = run.result
-    if name == "lon_filter_error" and not r.converged:
+    assert r.converged, r.message
+    if name == "lon_filter_error":
         # the prefiltered data push the Kalman gain onto the KC <= 1 constraint of the
-        # study; the search stops on that boundary with less than one std of step left
+        # study: the search ends on that boundary, feasible, with under 0.1 std of step left
         assert r.extras["active_constraints"] > 0, r.message
-        assert r.extras["step_in_std"][-1] < 1.0, r.message
-    else:
-        assert r.converged, r.message
+        assert np.max(r.extras["KC_diagonal"]) <= 1.0 + 1e-6
+        assert r.extras["step_in_std"][-1] < 0.1, r.message
     options = run.case.model.options
     truth = study_derivatives(lotte_a_priori(options["u0"], options["heaviness"]), 0,
                               "lateral" if name.startswith("lat") else "longitudinal")

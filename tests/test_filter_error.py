@@ -33,6 +33,7 @@ from aerosid.estimation.filter_error import (
     innovation_whiteness,
 )
 from aerosid.estimation.kalman import discrete_noise, gain_tangents, riccati, steady_state_gain
+from aerosid.estimation.optimizers import TOL_STEP
 from aerosid.estimation.output_error import output_error
 from aerosid.estimation.results import Status
 from aerosid.models.linear import LinearModel
@@ -260,6 +261,26 @@ def test_output_error_is_the_special_case_F_zero(model):
         assert abs(fe.values[n] - TRUTH[n]) < 3 * fe.std[n]
     assert fe.cost == pytest.approx(oe.cost, rel=1e-9)
     np.testing.assert_array_equal(fe.extras["K"], 0.0)
+
+
+def test_search_converges_on_the_kc_constraint(model):
+    """Smoothed measurements (as after a prefilter) drive diag(KC) onto its limit of 1.
+
+    The revision of R pushes the iterate outside the constraint; the constrained step
+    restores it (at some cost in det R) and the search converges on the boundary, where
+    it used to stall outside it (diag(KC) 1.19, "no decrease of det R").
+    """
+    d = lotte_data(model, 2, TURBULENCE)
+    window = np.ones(5) / 5
+    smooth = FlightData.from_arrays(d.time, {
+        n: d[n] if n == "eta" else np.convolve(d[n], window, mode="same") for n in d.names})
+    res = filter_error(model, smooth, parameters=START, x0=[0.0, 0.0, 0.0],
+                       process_noise={"w": 0.1, "q": 0.01}, progress=False)
+    assert res.converged, res.message
+    assert res.extras["active_constraints"] > 0
+    kc = np.asarray(res.extras["KC_diagonal"])
+    assert np.max(kc) <= 1.0 + 1e-6 and np.sum(kc > 1.0 - 1e-6) == res.extras["active_constraints"]
+    assert res.extras["step_in_std"][-1] < TOL_STEP
 
 
 # ------------------------------------------------------------------ the airship study's finding

@@ -39,13 +39,18 @@ Relaxation (MMLE3, airship study sec. 4.5; FVSysID ``ml_fem``)
    :math:`\\tfrac12\\sum_k e_k^T R^{-1} e_k`; the sensitivities
    :math:`\\partial e_k/\\partial\\theta` are exact (``jax.jacfwd`` through the
    filter *and* through the Riccati solution, whose derivative is obtained by
-   implicit differentiation), so the dependence of K on θ and F is included;
+   implicit differentiation on the host and enters the filter as the tangent of
+   K), so the dependence of K on θ and F is included;
 2. the step satisfies the linearised constraint
    :math:`\\operatorname{diag}(KC) + \\nabla\\operatorname{diag}(KC)\\,\\Delta \\le 1`
    (so that :math:`GG^T = R - CPC^T` stays positive): the quadratic programme
    :math:`\\min \\tfrac12 (\\Delta-\\Delta_u)^T M (\\Delta-\\Delta_u)` subject to
    these constraints is solved by an active-set iteration on its KKT system
-   (airship study eqs. 4.28–4.32); the step is halved while det R rises;
+   (airship study eqs. 4.28–4.32); the step is halved while det R rises. An
+   iterate outside the constraint (the revision of R in 3. raises K and with it
+   diag(KC)) gets a restoring step (:math:`b < 0`), which is taken when it
+   reduces the excess over the limit even if det R rises: the search then ends
+   on the boundary, feasible, rather than stalling outside it;
 3. from iteration ``update_from`` (3, as FVSysID) on, R is revised in closed
    form :math:`R = \\operatorname{diag}\\tfrac1N\\sum e_k e_k^T` after every
    step, and F is compensated for the revision so the gain stays consistent
@@ -59,7 +64,8 @@ Relaxation (MMLE3, airship study sec. 4.5; FVSysID ``ml_fem``)
 
    halved back (twice, then undone) if it raises det R. The result is
    CONVERGED when the relative change of det R falls below ``tol_cost`` *and*
-   the (constrained) Gauss–Newton step that remains is below ``tol_step`` = 0.1
+   the constrained Gauss–Newton step that remains (the step projected onto the
+   linearised feasible set, in the metric of M) is below ``tol_step`` = 0.1
    Cramér–Rao standard deviations in every system parameter (not F: near the
    KC constraint and near F = 0 the Gauss–Newton model of the F entries is poor
    and their steps can stall); a fit worse than a
@@ -656,6 +662,11 @@ def _output_error_residuals(fp: FilterProblem, theta) -> list[np.ndarray]:
     return out
 
 
+def _kc_excess(kc, kc_max) -> float:
+    """How far diag(KC) exceeds its limit (0 when the constraint holds)."""
+    return float(np.max(np.asarray(kc) - kc_max, initial=0.0))
+
+
 def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, tol_step, update_from, kc_max, full_R,
                 R0, progress):
     theta = fp.theta0
@@ -686,20 +697,17 @@ def _relaxation(fp: FilterProblem, *, max_iter, tol_cost, tol_step, update_from,
             free_step = delta
             delta, act = constrained_step(M, g, free_step, G, kc_max - kc)
             n_active = len(act)
-            accepted, tries = False, [delta]
-            if act and np.any(kc > kc_max):
-                # fallback when restoring a constraint violated by linearisation error
-                # costs likelihood: only forbid its further growth
-                tries.append(constrained_step(M, g, free_step, G,
-                                              np.maximum(kc_max - kc, 0.0))[0])
-            for delta in tries:
-                for attempt in range(11):
-                    trial = np.clip(theta + delta * 0.5**attempt, lo, hi)
-                    out_t, R_t, cost_t = _evaluate(fp, trial, R, full_R)
-                    if cost_t <= cost:
-                        accepted = True
-                        break
-                if accepted:
+            # at an iterate outside KC <= kc_max (pushed there by the revision of R) the
+            # step restores the constraint: it may cost likelihood, and is taken when it
+            # reduces the excess
+            excess = _kc_excess(kc, kc_max)
+            accepted = False
+            for attempt in range(11):
+                trial = np.clip(theta + delta * 0.5**attempt, lo, hi)
+                out_t, R_t, cost_t = _evaluate(fp, trial, R, full_R)
+                if cost_t <= cost or (excess > 0 and math.isfinite(cost_t) and _kc_excess(
+                        np.concatenate([o[4] for o in out_t]), kc_max) < excess):
+                    accepted = True
                     break
             if not accepted:
                 status = Status.STALLED if math.isfinite(cost_t) else Status.DIVERGED
