@@ -143,7 +143,7 @@ class FilterProblem(FreeParameters):
         """Mask over θ: True for the free F entries."""
         return np.r_[np.zeros(self.n_base, bool), np.ones(len(self.free) - self.n_base, bool)]
 
-    def vector(self, k: int, theta) -> jnp.ndarray:
+    def vector(self, k: int, theta) -> np.ndarray:
         """Kernel vector ``[full, F entries]`` of maneuver ``k`` at ``theta``."""
         m = self.base.maneuvers[k]
         theta = np.asarray(theta, dtype=np.float64)
@@ -151,7 +151,7 @@ class FilterProblem(FreeParameters):
         fvals = np.array([p.value for p in self.noise])
         free_noise = [i for i, p in enumerate(self.noise) if p.free]
         fvals[free_noise] = theta[self.n_base:]
-        return jnp.asarray(np.r_[full, fvals])
+        return np.r_[full, fvals]
 
     def F_matrix(self, theta) -> np.ndarray:
         n = len(self.base.model.states)
@@ -259,8 +259,8 @@ class FilterKernels:
         loads it instead of tracing the differentiated filter again, and its
         compilation comes from the persistent cache (:func:`~aerosid.models._jax.stored_jit`).
         """
-        args = tuple(jnp.asarray(a, dtype=jnp.float64) for a in args)
-        key = (name, static, tuple((a.shape, str(a.dtype)) for a in args))
+        args = tuple(np.asarray(a, dtype=np.float64) for a in args)  # no copy of data
+        key = (name, static, tuple(a.shape for a in args))
         kern = self._compiled.get(key)
         if kern is None:
             kern = stored_jit(fn, args, lambda: _structure_key(self, name, args, static))
@@ -554,7 +554,7 @@ def innovation_whiteness(innovations, *, max_lag: int = 20) -> dict:
 class _Gain:
     """The steady-state gain of one maneuver at θ and, when asked, its tangents."""
 
-    ext: jnp.ndarray  #: kernel vector
+    ext: np.ndarray  #: kernel vector
     K: np.ndarray  #: (n, m)
     C: np.ndarray  #: (m, n) observation matrix of the linearised model
     P: np.ndarray  #: (n, n)
