@@ -45,6 +45,7 @@ PEER_DRIVER = r"""peer = fullfile(getenv('AEROSID_PEER_DIR'), 'chapter05');
 src = fileread(fullfile(peer, 'ml_fem2.m'));
 src = regexprep(src, '(?m)^\s*test_case\s*=\s*\d+\s*;', 'test_case = 4;');
 src = regexprep(src, '(?m)^\s*(clear|close) all\s*;', '');
+src = regexprep(src, '(?m)^(\s*)break;', '$1return;', 'once');  % outside a loop: Octave refuses
 fid = fopen('ml_fem2_tc4.m', 'w'); fputs(fid, src); fclose(fid);
 addpath(peer);
 t0 = cputime;

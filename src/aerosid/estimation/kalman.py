@@ -67,6 +67,7 @@ __all__ = ["FORMS", "discrete_noise", "gain_tangents", "riccati", "steady_state_
 FORMS = ("continuous", "discrete")
 
 _SIGN_ITERATIONS = 50
+_SIGN_TOL = 1e-8
 _POLISH_CONTINUOUS = 2
 _NEWTON_DISCRETE = 6
 
@@ -77,7 +78,8 @@ def _sym(X):
 
 def _vec_jacobian(left, right):
     """Matrix of ``X -> left X rightᵀ`` on row-major vec(X): ``kron(left, right)``."""
-    return np.kron(left, right)
+    (n, k), (m, j) = left.shape, right.shape
+    return (left[:, None, :, None] * right[None, :, None, :]).reshape(n * m, k * j)
 
 
 def _jacobian_continuous(P, A, S):
@@ -107,21 +109,23 @@ def _sign_care(A, S, Q):
 
     Newton's iteration Z ← (Z/c + c Z⁻¹)/2 on the Hamiltonian [[Aᵀ, −S], [−Q, −A]]
     with determinant scaling c (Byers 1987), until the relative change is below
-    1e-13 (at most ``_SIGN_ITERATIONS``); the solution spans the null space of sign(H) + I.
+    ``_SIGN_TOL`` (the iteration converges quadratically, so the error is then far
+    smaller; Newton's method on the residual polishes the rest) or after
+    ``_SIGN_ITERATIONS``; the solution spans the null space of sign(H) + I.
     """
     n = A.shape[0]
     Z = np.block([[A.T, -S], [-Q, -A]])
     for _ in range(_SIGN_ITERATIONS):
         c = np.exp(np.linalg.slogdet(Z)[1] / (2 * n))
         Z_new = 0.5 * (Z / c + c * np.linalg.inv(Z))
-        done = np.linalg.norm(Z_new - Z, 1) <= 1e-13 * np.linalg.norm(Z_new, 1)
+        done = np.abs(Z_new - Z).max() <= _SIGN_TOL * np.abs(Z_new).max()
         Z = Z_new
         if done or not np.all(np.isfinite(Z)):
             break
     eye = np.eye(n)
     lhs = np.concatenate([Z[:n, n:], Z[n:, n:] + eye], axis=0)
     rhs = -np.concatenate([Z[:n, :n] + eye, Z[n:, :n]], axis=0)
-    return _sym(np.linalg.lstsq(lhs, rhs, rcond=None)[0])
+    return _sym(np.linalg.solve(lhs.T @ lhs, lhs.T @ rhs))
 
 
 def discrete_noise(A, Q, dt):
