@@ -2,9 +2,10 @@
 
 LLVM's level-1 optimisation and XLA's classic loop emitters compile the
 differentiated filter and the frequency-domain estimation loop in about half the
-time, and here run them no slower (measured in ``benchmarks/bench_filter_error.py``
-and for the frequency-domain example 7.1). Compiler options change how the
-program is compiled, not what it computes.
+time and run them no slower (HFB-320 filter error: the sensitivity kernel 2.4 ->
+1.5 s CPU to compile, 11 -> 5 ms a call; frequency-domain example 7.1: 1.9 -> 1.0 s).
+They change the program's rounding (the order of some reductions), not what it
+computes.
 """
 
 from __future__ import annotations
