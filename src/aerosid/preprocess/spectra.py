@@ -35,7 +35,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from aerosid.data import FlightData
 from aerosid.errors import OptionError
@@ -70,6 +69,72 @@ class PowerSpectrum:
     segment_s: float
 
 
+def _periodic_window(window: str, n: int) -> np.ndarray:
+    """The periodic (DFT-even) window of ``n`` samples: Hann by numpy, any other name by
+    ``scipy.signal.get_window`` (imported only then: importing ``scipy.signal`` costs ≈ 1 s)."""
+    if window in ("hann", "hann_periodic"):
+        return 0.5 + 0.5 * np.cos(np.linspace(-np.pi, np.pi, n + 1)[:-1])
+    from scipy.signal import get_window
+
+    try:
+        return np.asarray(get_window(window, n, fftbins=True), dtype=np.float64)
+    except ValueError as exc:
+        raise OptionError(f"psd: unknown window {window!r} ({exc})") from None
+
+
+def _segments_detrended(v: np.ndarray, nper: int, step: int) -> np.ndarray:
+    """Segments ``v[s:s + nper]`` for ``s = 0, step, …`` (all that fit), each with its
+    least-squares straight line ``a k / nper + b`` (k = 1 … nper) removed; shape
+    (n_segments, nper, m).
+
+    One least-squares solve per segment, all channels at once, as scipy's
+    ``detrend('linear')`` does inside ``welch``: solving all segments together rounds
+    differently, and bins 1e-13 below a spectrum's peak keep only ≈ 9 digits.
+    """
+    A = np.ones((nper, 2))
+    A[:, 0] = np.arange(1, nper + 1) / nper
+    starts = range(0, v.shape[0] - nper + 1, step)
+    return np.stack([v[s:s + nper] - A @ np.linalg.lstsq(A, v[s:s + nper], rcond=None)[0]
+                     for s in starts])
+
+
+def welch(v: np.ndarray, dt: float, nper: int, noverlap: int, window: str = "hann"
+          ) -> tuple[np.ndarray, np.ndarray]:
+    """Welch's one-sided PSD of the columns of ``v``, linear detrend per segment.
+
+    The estimate of ``scipy.signal.welch(v, 1 / dt, window, nper, noverlap,
+    detrend='linear', axis=0)`` (mean of the segments' periodograms, density scaling),
+    computed with numpy alone in the same order of operations, so that the two agree
+    to rounding (≈ 1e-15 relative, also in bins 1e-13 below the peak).
+
+    Parameters
+    ----------
+    v : ndarray, shape (n, m)
+        Signals, one column per channel.
+    dt : float
+        Sample interval [s].
+    nper, noverlap : int
+        Samples per segment (``2 <= nper <= n``) and shared by consecutive segments
+        (``0 <= noverlap < nper``).
+    window : str
+        ``'hann'`` (periodic) or any name ``scipy.signal.get_window`` knows.
+
+    Returns
+    -------
+    frequency : ndarray, shape (nper // 2 + 1,)
+        [Hz].
+    density : ndarray, shape (nper // 2 + 1, m)
+        [unit²/Hz].
+    """
+    w = _periodic_window(window, nper)
+    fs = 1.0 / dt
+    w = w * (1.0 / np.sqrt(sum(w ** 2) / (1.0 / fs)))  # density scaling, rounded as scipy's
+    spec = np.fft.rfft(w[:, None] * _segments_detrended(v, nper, nper - noverlap), axis=1)
+    p = (spec * spec.conj()).real
+    p[:, 1:None if nper % 2 else -1] *= 2.0       # one-sided: all but DC (and Nyquist)
+    return np.fft.rfftfreq(nper, 1.0 / fs), p.mean(axis=0)
+
+
 def _welch(v: np.ndarray, dt: float, segment_s, overlap: float, window: str):
     n = v.shape[0]
     if segment_s is None:
@@ -77,10 +142,11 @@ def _welch(v: np.ndarray, dt: float, segment_s, overlap: float, window: str):
     else:
         nper = int(round(positive(segment_s, "psd", "segment_s") / dt))
     nper = min(nper, n)
+    if nper < 2:
+        raise OptionError(f"psd: segment_s = {segment_s!r} s is shorter than two samples")
     if not 0.0 <= overlap < 1.0:
         raise OptionError(f"psd: overlap must be in [0, 1), got {overlap!r}")
-    f, p = signal.welch(v, fs=1.0 / dt, window=window, nperseg=nper,
-                        noverlap=int(overlap * nper), detrend="linear", axis=0)
+    f, p = welch(v, dt, nper, int(overlap * nper), window)
     return f, p, nper * dt
 
 
