@@ -112,6 +112,96 @@ def _small_ticks(ax, *, integer_x: bool = False) -> None:
         ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
 
 
+def _fixed_ticks(axes) -> None:
+    """Draw the ticks, grid lines and tick labels of ``axes`` as a few plain artists.
+
+    Matplotlib builds five artists per tick (tick mark, grid line, label and their
+    twins on the other side) anew for every drawing: in a figure of small panels that
+    is two thirds of the drawing time. Here each axis gets one line of tick-mark
+    markers, one collection of grid lines and a text per label, at the ticks and with
+    the labels that matplotlib would draw for the final limits (its locator and
+    formatter, its label visibility and grid settings, its sizes and pads); the axis
+    itself then has no ticks, and its label is moved out by the tick labels' width.
+    Call it once the panels' data and limits are final: the ticks no longer follow
+    later changes of the limits.
+    """
+    fixed = [(ax, axis) for ax in axes if ax.get_visible() and ax.axison
+             for axis in (ax.xaxis, ax.yaxis)]
+    # ticks first, for all axes: shared axes share one locator, which is then set to none
+    ticks = [_axis_ticks(ax, axis) for ax, axis in fixed]
+    for (ax, axis), (locs, labels, offset) in zip(fixed, ticks, strict=True):
+        _draw_ticks(ax, axis, locs, labels, offset)
+
+
+def _axis_ticks(ax, axis) -> tuple[list, list, str]:
+    """Tick locations inside the final limits (which it freezes), their labels and the
+    formatter's offset text (``''`` when none)."""
+    view = axis.get_view_interval()
+    (ax.set_xlim if axis is ax.xaxis else ax.set_ylim)(*view)   # no more autoscaling
+    scale = axis.get_transform().transform
+    lo, hi = sorted(scale(np.asarray(view, dtype=float)))
+    slack = 1e-9 * (hi - lo)
+    locs = [v for v in axis.get_majorticklocs()
+            if lo - slack <= scale(np.array([v], dtype=float))[0] <= hi + slack]
+    formatter = axis.get_major_formatter()
+    labels = formatter.format_ticks(locs)
+    return locs, labels, formatter.get_offset() if hasattr(formatter, "get_offset") else ""
+
+
+def _draw_ticks(ax, axis, locs, labels, offset) -> None:
+    """Tick marks, grid lines and labels of one axis as plain artists (see _fixed_ticks)."""
+    from matplotlib import markers, rcParams
+    from matplotlib.collections import LineCollection
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.lines import Line2D
+    from matplotlib.textpath import text_to_path
+    from matplotlib.transforms import ScaledTranslation
+
+    x = axis is ax.xaxis
+    name = "xtick" if x else "ytick"
+    kw = axis.get_tick_params()
+    axis.set_major_locator(NullLocator())
+    axis.set_minor_locator(NullLocator())
+    if not locs:
+        return
+    blend = ax.get_xaxis_transform() if x else ax.get_yaxis_transform()
+    if kw.get("gridOn"):
+        ends = [[(v, 0.0), (v, 1.0)] if x else [(0.0, v), (1.0, v)] for v in locs]
+        ax.add_collection(LineCollection(
+            ends, transform=blend, colors=kw.get("grid_color", rcParams["grid.color"]),
+            linewidths=kw.get("grid_lw", rcParams["grid.linewidth"]), zorder=1.5),
+            autolim=False)
+    size, pad = rcParams[f"{name}.major.size"], rcParams[f"{name}.major.pad"]
+    if kw.get("bottom" if x else "left", True):
+        zeros = [0.0] * len(locs)
+        ax.add_artist(Line2D(locs if x else zeros, zeros if x else locs, ls="none",
+                             marker=markers.TICKDOWN if x else markers.TICKLEFT, ms=size,
+                             mew=rcParams[f"{name}.major.width"],
+                             color=rcParams[f"{name}.color"], transform=blend,
+                             clip_on=False, zorder=2.5))
+    fontsize = kw.get("labelsize", rcParams[f"{name}.labelsize"])
+    if not kw.get("labelbottom" if x else "labelleft", True):
+        return
+    gap = (size + pad) / 72.0
+    shift = ScaledTranslation(0.0, -gap, ax.figure.dpi_scale_trans) if x else \
+        ScaledTranslation(-gap, 0.0, ax.figure.dpi_scale_trans)
+    for v, text in zip(locs, labels, strict=True):
+        ax.text(v if x else 0.0, 0.0 if x else v, text, transform=blend + shift,
+                fontsize=fontsize, ha="center" if x else "right",
+                va="top" if x else "center_baseline",
+                clip_on=False)
+    if offset:
+        ax.annotate(offset, (1.0, 0.0) if x else (0.0, 1.0), xycoords="axes fraction",
+                    fontsize=fontsize, ha="right" if x else "left", va="top" if x else "bottom",
+                    xytext=(0.0, -(size + pad) - 1.4 * fontsize) if x else (0.0, 2.0),
+                    textcoords="offset points")
+    prop = FontProperties(size=fontsize)
+    extent = max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[1 if x
+                                                                                   else 0]
+                  for t in labels if t), default=0.0)
+    axis.labelpad = rcParams["axes.labelpad"] + size + pad + extent
+
+
 def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: int = 4,
                   dpi: int = 100) -> Path:
     """Plot every channel of ``data`` against time, one small panel each, to a PNG.
@@ -250,6 +340,7 @@ def plot_time_histories(result, *, units=None, max_maneuvers: int = 3, title: st
         ax.grid(True, lw=0.3)
     if result.outputs:
         axes[0, 0].legend(fontsize=7, loc="best")
+    _fixed_ticks(axes.flat)
     extra = f" ({left} more maneuvers not shown)" if left else ""
     fig.suptitle((title or "measured and model outputs, inputs") + extra, fontsize=10)
     return fig
@@ -306,6 +397,7 @@ def plot_residuals(result, *, units=None, max_lag: int | None = None,
     for ax in axes.flat:
         _small_ticks(ax)
         ax.grid(True, lw=0.3)
+    _fixed_ticks(axes.flat)
     fig.suptitle("residuals z − y and their autocorrelation (band: 95 % white noise)",
                  fontsize=10)
     return fig
@@ -404,6 +496,7 @@ def plot_convergence(result) -> Figure:
     for ax in (a1, a2):
         _small_ticks(ax, integer_x=True)
         ax.grid(True, lw=0.3)
+    _fixed_ticks((a1, a2))
     return fig
 
 
@@ -495,6 +588,7 @@ def plot_spectra(result, *, units=None, spectra: dict | None = None) -> Figure:
         ax.grid(True, lw=0.3)
         ax.legend(fontsize=6, loc="upper right")
     _label_lowest_panels(axes, "frequency [Hz]")
+    _fixed_ticks(axes.flat)
     fig.suptitle("power spectral densities (Welch), maneuver 1", fontsize=10)
     return fig
 
