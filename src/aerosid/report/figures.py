@@ -185,19 +185,19 @@ def _draw_ticks(ax, axis, locs, labels, offset) -> None:
     gap = (size + pad) / 72.0
     shift = ScaledTranslation(0.0, -gap, ax.figure.dpi_scale_trans) if x else \
         ScaledTranslation(-gap, 0.0, ax.figure.dpi_scale_trans)
+    rotation = kw.get("rotation", 0.0)
     for v, text in zip(locs, labels, strict=True):
         ax.text(v if x else 0.0, 0.0 if x else v, text, transform=blend + shift,
                 fontsize=fontsize, ha="center" if x else "right",
-                va="top" if x else "center_baseline",
-                clip_on=False)
+                va="top" if x else "center_baseline", rotation=rotation, clip_on=False)
     if offset:
         ax.annotate(offset, (1.0, 0.0) if x else (0.0, 1.0), xycoords="axes fraction",
                     fontsize=fontsize, ha="right" if x else "left", va="top" if x else "bottom",
                     xytext=(0.0, -(size + pad) - 1.4 * fontsize) if x else (0.0, 2.0),
                     textcoords="offset points")
     prop = FontProperties(size=fontsize)
-    extent = max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[1 if x
-                                                                                   else 0]
+    across = 1 if x == (rotation % 180 == 0) else 0   # the labels' extent away from the axis
+    extent = max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[across]
                   for t in labels if t), default=0.0)
     axis.labelpad = rcParams["axes.labelpad"] + size + pad + extent
 
@@ -417,14 +417,17 @@ def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
         return fig
     im = ax.imshow(c, cmap="RdBu_r", vmin=-1, vmax=1)
     fig.colorbar(im, ax=ax, shrink=0.8, label="ρ")
-    ax.set_xticks(range(n), names, rotation=90, fontsize=7)
-    ax.set_yticks(range(n), names, fontsize=7)
+    ax.set_xticks(range(n), names)
+    ax.set_yticks(range(n), names)
+    ax.tick_params(labelsize=7)
+    ax.tick_params(axis="x", labelrotation=90)
     big = [(i, j) for i in range(n) for j in range(n) if i != j and abs(c[i, j]) > threshold]
     for i, j in big:
         ax.add_patch(_rect((j - 0.5, i - 0.5)))
         ax.text(j, i, f"{c[i, j]:.2f}", ha="center", va="center", fontsize=6, color="w")
     _title(ax, f"parameter correlations (boxed: |ρ| > {threshold:g}, {len(big) // 2} pairs)",
                  fontsize=9)
+    _fixed_ticks([ax])
     return fig
 
 
@@ -465,6 +468,7 @@ def plot_estimates(result, *, reference=None) -> Figure:
     ax.grid(True, lw=0.3, axis="x")
     ax.legend(fontsize=7, loc="best")
     _title(ax, "parameter estimates with ±2σ Cramér–Rao bounds", fontsize=9)
+    _fixed_ticks([ax])
     return fig
 
 
@@ -504,7 +508,7 @@ def plot_eigenvalues(eigenvalues, *, title: str = "eigenvalues of the identified
                      ) -> Figure:
     """Eigenvalues [1/s] in the complex plane, annotated with ω_n [rad/s] and ζ."""
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
-    fig = Figure(figsize=(5.5, 4.2), layout="constrained")
+    fig = _panel_figure(5.5, 4.2, top=0.35, right=0.6)  # room for the last annotation
     ax = fig.subplots()
     ax.axhline(0, color="0.5", lw=0.6)
     ax.axvline(0, color="0.5", lw=0.6)
@@ -523,6 +527,7 @@ def plot_eigenvalues(eigenvalues, *, title: str = "eigenvalues of the identified
     ax.tick_params(labelsize=7)
     ax.grid(True, lw=0.3)
     _title(ax, title, fontsize=9)
+    _fixed_ticks([ax])
     return fig
 
 
