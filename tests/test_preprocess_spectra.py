@@ -134,3 +134,40 @@ def test_errors():
         decimate(short, 2, ftype="iir")
     with pytest.raises(TimeVectorError, match="uniformly sampled"):
         psd(np.r_[T[:100], T[100:] + 0.005], np.ones(T.size))
+
+
+@pytest.mark.parametrize(("n", "nper", "noverlap", "m"),
+                         [(600, 150, 75, 3), (601, 151, 75, 2), (1000, 257, 100, 1),
+                          (64, 64, 0, 2), (500, 16, 8, 4)])
+def test_welch_is_scipy_welch(n, nper, noverlap, m):
+    """aerosid's numpy Welch (no scipy.signal import) gives scipy's estimate to rounding,
+    also in the bins far below the peak (a smooth signal's spectrum spans 1e-13)."""
+    from scipy import signal
+
+    from aerosid.preprocess.spectra import welch
+
+    rng = np.random.default_rng(n)
+    t = DT * np.arange(n)
+    v = (rng.standard_normal((n, m)).cumsum(axis=0) + np.linspace(0.0, 5.0, n)[:, None]
+         + np.sin(2 * np.pi * 0.3 * t)[:, None])
+    smooth = np.exp(-((t - t.mean()) / (0.15 * t[-1])) ** 2)[:, None]  # steep spectrum
+    for x in (v, smooth):
+        f, p = welch(x, DT, nper, noverlap)
+        f_ref, p_ref = signal.welch(x, fs=1.0 / DT, window="hann", nperseg=nper,
+                                    noverlap=noverlap, detrend="linear", axis=0)
+        np.testing.assert_array_equal(f, f_ref)
+        np.testing.assert_allclose(p, p_ref, rtol=1e-12, atol=0.0)
+
+
+def test_psd_windows_other_than_hann_and_short_segments():
+    from scipy import signal
+
+    x = np.random.default_rng(3).standard_normal(T.size)
+    sp = psd(T, x, segment_s=2.0, window="hamming")
+    _, p_ref = signal.welch(x, fs=1.0 / DT, window="hamming", nperseg=200, noverlap=100,
+                            detrend="linear")
+    np.testing.assert_allclose(sp.density, p_ref, rtol=1e-12, atol=0.0)
+    with pytest.raises(OptionError, match="window"):
+        psd(T, x, window="no-such-window")
+    with pytest.raises(OptionError, match="two samples"):
+        psd(T, x, segment_s=0.001)
