@@ -141,8 +141,9 @@ def _axis_ticks(ax, axis) -> tuple[list, list, str]:
     scale = axis.get_transform().transform
     lo, hi = sorted(scale(np.asarray(view, dtype=float)))
     slack = 1e-9 * (hi - lo)
-    locs = [v for v in axis.get_majorticklocs()
-            if lo - slack <= scale(np.array([v], dtype=float))[0] <= hi + slack]
+    every = np.asarray(axis.get_majorticklocs(), dtype=float)
+    inside = (scale(every) >= lo - slack) & (scale(every) <= hi + slack)
+    locs = every[inside].tolist()
     formatter = axis.get_major_formatter()
     labels = formatter.format_ticks(locs)
     return locs, labels, formatter.get_offset() if hasattr(formatter, "get_offset") else ""
@@ -152,9 +153,7 @@ def _draw_ticks(ax, axis, locs, labels, offset) -> None:
     """Tick marks, grid lines and labels of one axis as plain artists (see _fixed_ticks)."""
     from matplotlib import markers, rcParams
     from matplotlib.collections import LineCollection
-    from matplotlib.font_manager import FontProperties
     from matplotlib.lines import Line2D
-    from matplotlib.textpath import text_to_path
     from matplotlib.transforms import ScaledTranslation
 
     x = axis is ax.xaxis
@@ -195,11 +194,21 @@ def _draw_ticks(ax, axis, locs, labels, offset) -> None:
                     fontsize=fontsize, ha="right" if x else "left", va="top" if x else "bottom",
                     xytext=(0.0, -(size + pad) - 1.4 * fontsize) if x else (0.0, 2.0),
                     textcoords="offset points")
-    prop = FontProperties(size=fontsize)
-    across = 1 if x == (rotation % 180 == 0) else 0   # the labels' extent away from the axis
-    extent = max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[across]
-                  for t in labels if t), default=0.0)
+    across = x == (rotation % 180 == 0)               # the labels' extent away from the axis
+    extent = 0.9 * fontsize if across else _text_width(labels, fontsize)
     axis.labelpad = rcParams["axes.labelpad"] + size + pad + extent
+
+
+def _text_width(texts, fontsize: float) -> float:
+    """Width [pt] of the widest of ``texts`` in the default font (measured: the longest
+    two strings)."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import text_to_path
+
+    prop = FontProperties(size=fontsize)
+    longest = sorted({t for t in texts if t}, key=len)[-2:]
+    return max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[0]
+                for t in longest), default=0.0)
 
 
 def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: int = 4,
@@ -409,7 +418,9 @@ def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
     c = np.asarray(result.correlation) if names else np.zeros((0, 0))
     n = len(names)
     size = min(max(3.5, 0.42 * n + 2.0), 12.0)
-    fig = Figure(figsize=(size + 1.2, size), layout="constrained")
+    names_in = (_text_width(names, 7) + 12.0) / 72.0      # tick labels, ticks and pads
+    fig = _panel_figure(size + 1.2 + names_in, size + names_in, left=names_in + 0.1,
+                        bottom=names_in + 0.1, top=0.35, right=0.1)
     ax = fig.subplots()
     if n == 0:
         ax.text(0.5, 0.5, "no free parameters", ha="center", va="center")
@@ -449,7 +460,9 @@ def plot_estimates(result, *, reference=None) -> Figure:
     names = list(result.free_names)
     vals, std = result.values, result.std
     n = max(len(names), 1)
-    fig = Figure(figsize=(7.5, 0.32 * n + 1.4), layout="constrained")
+    labels = [f"{k} = {vals[k]:.4g}" for k in names]
+    fig = _panel_figure(7.5, 0.32 * n + 1.4, left=(_text_width(labels, 7) + 12.0) / 72.0 + 0.1,
+                        top=0.35)
     ax = fig.subplots()
     y = np.arange(len(names))[::-1]
     scale = np.array([abs(vals[k]) if vals[k] != 0 else 1.0 for k in names])
@@ -462,7 +475,7 @@ def plot_estimates(result, *, reference=None) -> Figure:
         ax.plot(np.array(list(ref.values())) / scale[idx], y[idx], "D", mfc="none",
                 color="tab:red", label="reference")
     ax.axvline(0.0, color="0.5", lw=0.6)
-    ax.set_yticks(y, [f"{k} = {vals[k]:.4g}" for k in names], fontsize=7)
+    ax.set_yticks(y, labels, fontsize=7)
     ax.set_xlabel("value / |estimate|", fontsize=8)
     ax.tick_params(labelsize=7)
     ax.grid(True, lw=0.3, axis="x")
@@ -576,6 +589,7 @@ def plot_spectra(result, *, units=None, spectra: dict | None = None) -> Figure:
     fig = _panel_figure(5.0 * ncols + 0.5, 1.6 * nrows + 0.9, wspace=0.3)
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
     flat = list(axes.T.flat) if ncols > 1 else list(axes.flat)
+    legend = {}                                   # one legend for the figure: label -> line
     for k, ax in enumerate(flat):
         if k >= len(names):
             ax.set_visible(False)
@@ -585,16 +599,18 @@ def plot_spectra(result, *, units=None, spectra: dict | None = None) -> Figure:
         curves = spectra[name]
         for label, (color, ls) in _SPECTRUM_STYLE.items():
             if label in curves:
-                ax.semilogy(curves["frequency"], curves[label], lw=0.9, color=color, ls=ls,
-                            label=label)
+                legend[label], = ax.semilogy(curves["frequency"], curves[label], lw=0.9,
+                                             color=color, ls=ls, label=label)
         ax.set_ylabel(f"{name} [{u}²/Hz]" if u else f"{name} [1/Hz]", fontsize=7)
         _small_ticks(ax)
         _log_y(ax)
         ax.grid(True, lw=0.3)
-        ax.legend(fontsize=6, loc="upper right")
     _label_lowest_panels(axes, "frequency [Hz]")
     _fixed_ticks(axes.flat)
     fig.suptitle("power spectral densities (Welch), maneuver 1", fontsize=10)
+    order = [k for k in _SPECTRUM_STYLE if k in legend]
+    fig.legend([legend[k] for k in order], order, loc="upper right", ncols=len(order),
+               fontsize=7, frameon=False, bbox_to_anchor=(0.99, 1.0))
     return fig
 
 

@@ -402,11 +402,14 @@ def smoothing_section(case, *, dpi: int = 80) -> str:
     ----------
     case : aerosid.cases.Case
     """
+    steps = _before_steps(case, "smooth")
+    if not steps:
+        return ""
     from aerosid.preprocess import fourier_smooth
     from aerosid.report.html import _img
 
     parts = []
-    for k, label, d in _before_steps(case, "smooth"):
+    for k, label, d in steps:
         options = dict(case.pipeline[k].options)
         names = options.pop("names")
         names = [names] if isinstance(names, str) else list(names)
@@ -434,6 +437,9 @@ def clipping_section(case, *, dpi: int = 80) -> str:
     the kept portions, the clipping summary, and the PSDs of the coefficients
     present on the whole record and on the longest portion. "" without a clip step.
     """
+    steps = _before_steps(case, "clip")
+    if not steps:   # the collinearity module (and its scipy imports) only where needed
+        return ""
     from aerosid.estimation.collinearity import (
         clip,
         coefficient_psd,
@@ -446,7 +452,7 @@ def clipping_section(case, *, dpi: int = 80) -> str:
         return {n: (f, p[:, j]) for j, n in enumerate(names)}
 
     parts = []
-    for k, label, d in _before_steps(case, "clip"):
+    for k, label, d in steps:
         options = dict(case.pipeline[k].options)
         if "windows" in options:                      # as the step passes them
             options["windows"] = [tuple(w) for w in options["windows"]]
