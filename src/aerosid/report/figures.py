@@ -47,10 +47,12 @@ def save_figure(fig: Figure, path, *, dpi: int = 100) -> Path:
     """Write ``fig`` to ``path`` atomically (format from the extension); return the path."""
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
+    if fmt == "png":
+        return write_bytes(path, figure_png(fig, dpi=dpi))  # atomic, with the usual mode
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi)
-    return write_bytes(path, buf.getvalue())  # atomic, with the usual file mode
+    return write_bytes(path, buf.getvalue())
 
 
 def _panel_figure(width: float, height: float, *, left: float = 0.85, right: float = 0.2,
@@ -200,15 +202,16 @@ def _draw_ticks(ax, axis, locs, labels, offset) -> None:
 
 
 def _text_width(texts, fontsize: float) -> float:
-    """Width [pt] of the widest of ``texts`` in the default font (measured: the longest
-    two strings)."""
+    """Width [pt] of the widest of ``texts`` in the default font (measured: the strings
+    within three characters of the longest)."""
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import text_to_path
 
     prop = FontProperties(size=fontsize)
-    longest = sorted({t for t in texts if t}, key=len)[-2:]
+    texts = {t for t in texts if t}
+    most = max(map(len, texts), default=0)
     return max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[0]
-                for t in longest), default=0.0)
+                for t in texts if len(t) >= most - 3), default=0.0)
 
 
 def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: int = 4,
@@ -297,12 +300,24 @@ def _label(name: str, units=None) -> str:
 
 
 def figure_png(fig: Figure, *, dpi: int = 80) -> bytes:
-    """The figure as PNG bytes (for embedding)."""
-    import io
+    """The figure as PNG bytes, drawn on the Agg canvas at ``dpi``.
 
-    FigureCanvasAgg(fig)
+    Written as RGB (the figures are opaque: an alpha channel only adds bytes) with zlib
+    level 3 (PIL's default 6 takes a quarter longer for 1 % smaller files).
+    """
+    from PIL import Image
+
+    canvas = FigureCanvasAgg(fig)
+    saved = fig.dpi
+    fig.set_dpi(dpi)
+    try:
+        canvas.draw()
+        image = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(),
+                                 "raw", "RGBA", 0, 1).convert("RGB")
+    finally:
+        fig.set_dpi(saved)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    image.save(buf, format="png", compress_level=3)
     return buf.getvalue()
 
 
