@@ -1,7 +1,8 @@
 """Spectra of flight-data channels and a sample-rate proposal.
 
-* :func:`psd` — one-sided power spectral density by Welch's method (scipy
-  ``welch``): the record is cut into overlapping segments, each detrended and
+* :func:`psd` — one-sided power spectral density by Welch's method (:func:`welch`,
+  numpy alone: ``scipy.signal.welch``'s estimate to rounding, without the ≈ 1 s import
+  of ``scipy.signal``): the record is cut into overlapping segments, each detrended and
   windowed, and their periodograms are averaged, trading frequency resolution
   ``1 / segment_s`` for variance. Units: ``unit² / Hz``; integrating the density
   over frequency gives the variance of the detrended signal (Parseval).
@@ -47,6 +48,7 @@ __all__ = [
     "propose_sample_rate",
     "psd",
     "significant_frequency",
+    "welch",
 ]
 
 
