@@ -144,11 +144,11 @@ def _axis_ticks(ax, axis) -> tuple[list, list, str]:
     lo, hi = sorted(scale(np.asarray(view, dtype=float)))
     slack = 1e-9 * (hi - lo)
     every = np.asarray(axis.get_majorticklocs(), dtype=float)
-    inside = (scale(every) >= lo - slack) & (scale(every) <= hi + slack)
-    locs = every[inside].tolist()
     formatter = axis.get_major_formatter()
-    labels = formatter.format_ticks(locs)
-    return locs, labels, formatter.get_offset() if hasattr(formatter, "get_offset") else ""
+    labels = formatter.format_ticks(every)        # all of them, as matplotlib formats them
+    inside = (scale(every) >= lo - slack) & (scale(every) <= hi + slack)
+    return (every[inside].tolist(), [t for t, keep in zip(labels, inside, strict=True) if keep],
+            formatter.get_offset() if hasattr(formatter, "get_offset") else "")
 
 
 def _draw_ticks(ax, axis, locs, labels, offset) -> None:
@@ -443,8 +443,8 @@ def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
         return fig
     im = ax.imshow(c, cmap="RdBu_r", vmin=-1, vmax=1)
     fig.colorbar(im, ax=ax, shrink=0.8, label="ρ")
-    ax.set_xticks(range(n), names)
-    ax.set_yticks(range(n), names)
+    for axis in (ax.xaxis, ax.yaxis):   # locator and formatter: set_ticks would build ticks
+        _name_ticks(axis, range(n), names)
     ax.tick_params(labelsize=7)
     ax.tick_params(axis="x", labelrotation=90)
     big = [(i, j) for i in range(n) for j in range(n) if i != j and abs(c[i, j]) > threshold]
@@ -455,6 +455,14 @@ def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
                  fontsize=9)
     _fixed_ticks([ax])
     return fig
+
+
+def _name_ticks(axis, locations, names) -> None:
+    """Ticks at ``locations`` labelled ``names`` (for :func:`_fixed_ticks`)."""
+    from matplotlib.ticker import FixedFormatter, FixedLocator
+
+    axis.set_major_locator(FixedLocator(list(locations)))
+    axis.set_major_formatter(FixedFormatter(list(names)))
 
 
 def _rect(xy):
@@ -490,7 +498,7 @@ def plot_estimates(result, *, reference=None) -> Figure:
         ax.plot(np.array(list(ref.values())) / scale[idx], y[idx], "D", mfc="none",
                 color="tab:red", label="reference")
     ax.axvline(0.0, color="0.5", lw=0.6)
-    ax.set_yticks(y, labels, fontsize=7)
+    _name_ticks(ax.yaxis, y, labels)
     ax.set_xlabel("value / |estimate|", fontsize=8)
     ax.tick_params(labelsize=7)
     ax.grid(True, lw=0.3, axis="x")
