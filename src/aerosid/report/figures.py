@@ -252,6 +252,7 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: in
         ax.tick_params(labelsize=7)
         ax.grid(True, lw=0.3)
     _label_lowest_panels(axes, "time [s]")
+    _fixed_ticks(axes.flat)
     src = data.metadata.get("source", "")
     fig.suptitle(Path(str(src)).name if src else "flight data", fontsize=10)
     return save_figure(fig, path, dpi=dpi)
