@@ -141,12 +141,14 @@ def test_two_maneuvers_channel_map_status_and_json():
 
 
 def test_compile_options_fall_back_where_xla_lacks_them(monkeypatch):
-    from aerosid.estimation.frequency import output_error as oe
+    """The XLA CPU options of filter error and FD output error are dropped (plain jit) where
+    the installed XLA does not know them."""
+    from aerosid.estimation import _compile
 
-    assert oe._compiler_options() in (None, oe._CPU_COMPILE)
-    monkeypatch.setattr(oe, "_CPU_COMPILE", {"xla_no_such_option_in_any_version": 1})
-    oe._compiler_options.cache_clear()
+    assert _compile.cpu_compiler_options() in (None, _compile._CPU_COMPILE)
+    monkeypatch.setattr(_compile, "_CPU_COMPILE", {"xla_no_such_option_in_any_version": 1})
+    _compile.cpu_compiler_options.cache_clear()
     try:
-        assert oe._compiler_options() is None
+        assert _compile.cpu_compiler_options() is None
     finally:
-        oe._compiler_options.cache_clear()
+        _compile.cpu_compiler_options.cache_clear()

@@ -47,10 +47,12 @@ def save_figure(fig: Figure, path, *, dpi: int = 100) -> Path:
     """Write ``fig`` to ``path`` atomically (format from the extension); return the path."""
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
+    if fmt == "png":
+        return write_bytes(path, figure_png(fig, dpi=dpi))  # atomic, with the usual mode
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi)
-    return write_bytes(path, buf.getvalue())  # atomic, with the usual file mode
+    return write_bytes(path, buf.getvalue())
 
 
 def _panel_figure(width: float, height: float, *, left: float = 0.85, right: float = 0.2,
@@ -112,6 +114,106 @@ def _small_ticks(ax, *, integer_x: bool = False) -> None:
         ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
 
 
+def _fixed_ticks(axes) -> None:
+    """Draw the ticks, grid lines and tick labels of ``axes`` as a few plain artists.
+
+    Matplotlib builds five artists per tick (tick mark, grid line, label and their
+    twins on the other side) anew for every drawing: in a figure of small panels that
+    is two thirds of the drawing time. Here each axis gets one line of tick-mark
+    markers, one collection of grid lines and a text per label, at the ticks and with
+    the labels that matplotlib would draw for the final limits (its locator and
+    formatter, its label visibility and grid settings, its sizes and pads); the axis
+    itself then has no ticks, and its label is moved out by the tick labels' width.
+    Call it once the panels' data and limits are final: the ticks no longer follow
+    later changes of the limits.
+    """
+    fixed = [(ax, axis) for ax in axes if ax.get_visible() and ax.axison
+             for axis in (ax.xaxis, ax.yaxis)]
+    # ticks first, for all axes: shared axes share one locator, which is then set to none
+    ticks = [_axis_ticks(ax, axis) for ax, axis in fixed]
+    for (ax, axis), (locs, labels, offset) in zip(fixed, ticks, strict=True):
+        _draw_ticks(ax, axis, locs, labels, offset)
+
+
+def _axis_ticks(ax, axis) -> tuple[list, list, str]:
+    """Tick locations inside the final limits (which it freezes), their labels and the
+    formatter's offset text (``''`` when none)."""
+    view = axis.get_view_interval()
+    (ax.set_xlim if axis is ax.xaxis else ax.set_ylim)(*view)   # no more autoscaling
+    scale = axis.get_transform().transform
+    lo, hi = sorted(scale(np.asarray(view, dtype=float)))
+    slack = 1e-9 * (hi - lo)
+    every = np.asarray(axis.get_majorticklocs(), dtype=float)
+    formatter = axis.get_major_formatter()
+    labels = formatter.format_ticks(every)        # all of them, as matplotlib formats them
+    inside = (scale(every) >= lo - slack) & (scale(every) <= hi + slack)
+    return (every[inside].tolist(), [t for t, keep in zip(labels, inside, strict=True) if keep],
+            formatter.get_offset() if hasattr(formatter, "get_offset") else "")
+
+
+def _draw_ticks(ax, axis, locs, labels, offset) -> None:
+    """Tick marks, grid lines and labels of one axis as plain artists (see _fixed_ticks)."""
+    from matplotlib import markers, rcParams
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+    from matplotlib.transforms import ScaledTranslation
+
+    x = axis is ax.xaxis
+    name = "xtick" if x else "ytick"
+    kw = axis.get_tick_params()
+    axis.set_major_locator(NullLocator())
+    axis.set_minor_locator(NullLocator())
+    if not locs:
+        return
+    blend = ax.get_xaxis_transform() if x else ax.get_yaxis_transform()
+    if kw.get("gridOn"):
+        ends = [[(v, 0.0), (v, 1.0)] if x else [(0.0, v), (1.0, v)] for v in locs]
+        ax.add_collection(LineCollection(
+            ends, transform=blend, colors=kw.get("grid_color", rcParams["grid.color"]),
+            linewidths=kw.get("grid_lw", rcParams["grid.linewidth"]), zorder=1.5),
+            autolim=False)
+    size, pad = rcParams[f"{name}.major.size"], rcParams[f"{name}.major.pad"]
+    if kw.get("bottom" if x else "left", True):
+        zeros = [0.0] * len(locs)
+        ax.add_artist(Line2D(locs if x else zeros, zeros if x else locs, ls="none",
+                             marker=markers.TICKDOWN if x else markers.TICKLEFT, ms=size,
+                             mew=rcParams[f"{name}.major.width"],
+                             color=rcParams[f"{name}.color"], transform=blend,
+                             clip_on=False, zorder=2.5))
+    fontsize = kw.get("labelsize", rcParams[f"{name}.labelsize"])
+    if not kw.get("labelbottom" if x else "labelleft", True):
+        return
+    gap = (size + pad) / 72.0
+    shift = ScaledTranslation(0.0, -gap, ax.figure.dpi_scale_trans) if x else \
+        ScaledTranslation(-gap, 0.0, ax.figure.dpi_scale_trans)
+    rotation = kw.get("rotation", 0.0)
+    for v, text in zip(locs, labels, strict=True):
+        ax.text(v if x else 0.0, 0.0 if x else v, text, transform=blend + shift,
+                fontsize=fontsize, ha="center" if x else "right",
+                va="top" if x else "center_baseline", rotation=rotation, clip_on=False)
+    if offset:
+        ax.annotate(offset, (1.0, 0.0) if x else (0.0, 1.0), xycoords="axes fraction",
+                    fontsize=fontsize, ha="right" if x else "left", va="top" if x else "bottom",
+                    xytext=(0.0, -(size + pad) - 1.4 * fontsize) if x else (0.0, 2.0),
+                    textcoords="offset points")
+    across = x == (rotation % 180 == 0)               # the labels' extent away from the axis
+    extent = 0.9 * fontsize if across else _text_width(labels, fontsize)
+    axis.labelpad = rcParams["axes.labelpad"] + size + pad + extent
+
+
+def _text_width(texts, fontsize: float) -> float:
+    """Width [pt] of the widest of ``texts`` in the default font (measured: the strings
+    within three characters of the longest)."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import text_to_path
+
+    prop = FontProperties(size=fontsize)
+    texts = {t for t in texts if t}
+    most = max(map(len, texts), default=0)
+    return max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[0]
+                for t in texts if len(t) >= most - 3), default=0.0)
+
+
 def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: int = 4,
                   dpi: int = 100) -> Path:
     """Plot every channel of ``data`` against time, one small panel each, to a PNG.
@@ -150,6 +252,7 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: in
         ax.tick_params(labelsize=7)
         ax.grid(True, lw=0.3)
     _label_lowest_panels(axes, "time [s]")
+    _fixed_ticks(axes.flat)
     src = data.metadata.get("source", "")
     fig.suptitle(Path(str(src)).name if src else "flight data", fontsize=10)
     return save_figure(fig, path, dpi=dpi)
@@ -198,12 +301,24 @@ def _label(name: str, units=None) -> str:
 
 
 def figure_png(fig: Figure, *, dpi: int = 80) -> bytes:
-    """The figure as PNG bytes (for embedding)."""
-    import io
+    """The figure as PNG bytes, drawn on the Agg canvas at ``dpi``.
 
-    FigureCanvasAgg(fig)
+    Written as RGB (the figures are opaque: an alpha channel only adds bytes) with zlib
+    level 3 (PIL's default 6 takes a quarter longer for 1 % smaller files).
+    """
+    from PIL import Image
+
+    canvas = FigureCanvasAgg(fig)
+    saved = fig.dpi
+    fig.set_dpi(dpi)
+    try:
+        canvas.draw()
+        image = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(),
+                                 "raw", "RGBA", 0, 1).convert("RGB")
+    finally:
+        fig.set_dpi(saved)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    image.save(buf, format="png", compress_level=3)
     return buf.getvalue()
 
 
@@ -250,6 +365,7 @@ def plot_time_histories(result, *, units=None, max_maneuvers: int = 3, title: st
         ax.grid(True, lw=0.3)
     if result.outputs:
         axes[0, 0].legend(fontsize=7, loc="best")
+    _fixed_ticks(axes.flat)
     extra = f" ({left} more maneuvers not shown)" if left else ""
     fig.suptitle((title or "measured and model outputs, inputs") + extra, fontsize=10)
     return fig
@@ -306,6 +422,7 @@ def plot_residuals(result, *, units=None, max_lag: int | None = None,
     for ax in axes.flat:
         _small_ticks(ax)
         ax.grid(True, lw=0.3)
+    _fixed_ticks(axes.flat)
     fig.suptitle("residuals z − y and their autocorrelation (band: 95 % white noise)",
                  fontsize=10)
     return fig
@@ -317,7 +434,9 @@ def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
     c = np.asarray(result.correlation) if names else np.zeros((0, 0))
     n = len(names)
     size = min(max(3.5, 0.42 * n + 2.0), 12.0)
-    fig = Figure(figsize=(size + 1.2, size), layout="constrained")
+    names_in = (_text_width(names, 7) + 12.0) / 72.0      # tick labels, ticks and pads
+    fig = _panel_figure(size + 1.2 + names_in, size + names_in, left=names_in + 0.1,
+                        bottom=names_in + 0.1, top=0.35, right=0.1)
     ax = fig.subplots()
     if n == 0:
         ax.text(0.5, 0.5, "no free parameters", ha="center", va="center")
@@ -325,15 +444,26 @@ def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
         return fig
     im = ax.imshow(c, cmap="RdBu_r", vmin=-1, vmax=1)
     fig.colorbar(im, ax=ax, shrink=0.8, label="ρ")
-    ax.set_xticks(range(n), names, rotation=90, fontsize=7)
-    ax.set_yticks(range(n), names, fontsize=7)
+    for axis in (ax.xaxis, ax.yaxis):   # locator and formatter: set_ticks would build ticks
+        _name_ticks(axis, range(n), names)
+    ax.tick_params(labelsize=7)
+    ax.tick_params(axis="x", labelrotation=90)
     big = [(i, j) for i in range(n) for j in range(n) if i != j and abs(c[i, j]) > threshold]
     for i, j in big:
         ax.add_patch(_rect((j - 0.5, i - 0.5)))
         ax.text(j, i, f"{c[i, j]:.2f}", ha="center", va="center", fontsize=6, color="w")
     _title(ax, f"parameter correlations (boxed: |ρ| > {threshold:g}, {len(big) // 2} pairs)",
                  fontsize=9)
+    _fixed_ticks([ax])
     return fig
+
+
+def _name_ticks(axis, locations, names) -> None:
+    """Ticks at ``locations`` labelled ``names`` (for :func:`_fixed_ticks`)."""
+    from matplotlib.ticker import FixedFormatter, FixedLocator
+
+    axis.set_major_locator(FixedLocator(list(locations)))
+    axis.set_major_formatter(FixedFormatter(list(names)))
 
 
 def _rect(xy):
@@ -354,7 +484,9 @@ def plot_estimates(result, *, reference=None) -> Figure:
     names = list(result.free_names)
     vals, std = result.values, result.std
     n = max(len(names), 1)
-    fig = Figure(figsize=(7.5, 0.32 * n + 1.4), layout="constrained")
+    labels = [f"{k} = {vals[k]:.4g}" for k in names]
+    fig = _panel_figure(7.5, 0.32 * n + 1.4, left=(_text_width(labels, 7) + 12.0) / 72.0 + 0.1,
+                        top=0.35)
     ax = fig.subplots()
     y = np.arange(len(names))[::-1]
     scale = np.array([abs(vals[k]) if vals[k] != 0 else 1.0 for k in names])
@@ -367,12 +499,13 @@ def plot_estimates(result, *, reference=None) -> Figure:
         ax.plot(np.array(list(ref.values())) / scale[idx], y[idx], "D", mfc="none",
                 color="tab:red", label="reference")
     ax.axvline(0.0, color="0.5", lw=0.6)
-    ax.set_yticks(y, [f"{k} = {vals[k]:.4g}" for k in names], fontsize=7)
+    _name_ticks(ax.yaxis, y, labels)
     ax.set_xlabel("value / |estimate|", fontsize=8)
     ax.tick_params(labelsize=7)
     ax.grid(True, lw=0.3, axis="x")
     ax.legend(fontsize=7, loc="best")
     _title(ax, "parameter estimates with ±2σ Cramér–Rao bounds", fontsize=9)
+    _fixed_ticks([ax])
     return fig
 
 
@@ -404,6 +537,7 @@ def plot_convergence(result) -> Figure:
     for ax in (a1, a2):
         _small_ticks(ax, integer_x=True)
         ax.grid(True, lw=0.3)
+    _fixed_ticks((a1, a2))
     return fig
 
 
@@ -411,7 +545,7 @@ def plot_eigenvalues(eigenvalues, *, title: str = "eigenvalues of the identified
                      ) -> Figure:
     """Eigenvalues [1/s] in the complex plane, annotated with ω_n [rad/s] and ζ."""
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
-    fig = Figure(figsize=(5.5, 4.2), layout="constrained")
+    fig = _panel_figure(5.5, 4.2, top=0.35, right=0.6)  # room for the last annotation
     ax = fig.subplots()
     ax.axhline(0, color="0.5", lw=0.6)
     ax.axvline(0, color="0.5", lw=0.6)
@@ -430,6 +564,7 @@ def plot_eigenvalues(eigenvalues, *, title: str = "eigenvalues of the identified
     ax.tick_params(labelsize=7)
     ax.grid(True, lw=0.3)
     _title(ax, title, fontsize=9)
+    _fixed_ticks([ax])
     return fig
 
 
@@ -478,6 +613,7 @@ def plot_spectra(result, *, units=None, spectra: dict | None = None) -> Figure:
     fig = _panel_figure(5.0 * ncols + 0.5, 1.6 * nrows + 0.9, wspace=0.3)
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
     flat = list(axes.T.flat) if ncols > 1 else list(axes.flat)
+    legend = {}                                   # one legend for the figure: label -> line
     for k, ax in enumerate(flat):
         if k >= len(names):
             ax.set_visible(False)
@@ -487,15 +623,18 @@ def plot_spectra(result, *, units=None, spectra: dict | None = None) -> Figure:
         curves = spectra[name]
         for label, (color, ls) in _SPECTRUM_STYLE.items():
             if label in curves:
-                ax.semilogy(curves["frequency"], curves[label], lw=0.9, color=color, ls=ls,
-                            label=label)
+                legend[label], = ax.semilogy(curves["frequency"], curves[label], lw=0.9,
+                                             color=color, ls=ls, label=label)
         ax.set_ylabel(f"{name} [{u}²/Hz]" if u else f"{name} [1/Hz]", fontsize=7)
         _small_ticks(ax)
         _log_y(ax)
         ax.grid(True, lw=0.3)
-        ax.legend(fontsize=6, loc="upper right")
     _label_lowest_panels(axes, "frequency [Hz]")
+    _fixed_ticks(axes.flat)
     fig.suptitle("power spectral densities (Welch), maneuver 1", fontsize=10)
+    order = [k for k in _SPECTRUM_STYLE if k in legend]
+    fig.legend([legend[k] for k in order], order, loc="upper right", ncols=len(order),
+               fontsize=7, frameon=False, bbox_to_anchor=(0.99, 1.0))
     return fig
 
 
