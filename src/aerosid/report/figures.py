@@ -139,7 +139,9 @@ def _axis_ticks(ax, axis) -> tuple[list, list, str]:
     """Tick locations inside the final limits (which it freezes), their labels and the
     formatter's offset text (``''`` when none)."""
     view = axis.get_view_interval()
-    (ax.set_xlim if axis is ax.xaxis else ax.set_ylim)(*view)   # no more autoscaling
+    x = axis is ax.xaxis
+    if ax.get_autoscalex_on() if x else ax.get_autoscaley_on():   # else frozen already (a
+        (ax.set_xlim if x else ax.set_ylim)(*view)   # shared sibling's): no more autoscaling
     scale = axis.get_transform().transform
     lo, hi = sorted(scale(np.asarray(view, dtype=float)))
     slack = 1e-9 * (hi - lo)
@@ -621,10 +623,12 @@ def plot_spectra(result, *, units=None, spectra: dict | None = None) -> Figure:
         name = names[k]
         _, u = display_unit(name, units)
         curves = spectra[name]
+        ax.set_yscale("log")      # once: semilogy would reset the axis for every curve
+        frequency = np.asarray(curves["frequency"], dtype=float)
         for label, (color, ls) in _SPECTRUM_STYLE.items():
             if label in curves:
-                legend[label], = ax.semilogy(curves["frequency"], curves[label], lw=0.9,
-                                             color=color, ls=ls, label=label)
+                legend[label], = ax.plot(frequency, np.asarray(curves[label], dtype=float),
+                                         lw=0.9, color=color, ls=ls, label=label)
         ax.set_ylabel(f"{name} [{u}²/Hz]" if u else f"{name} [1/Hz]", fontsize=7)
         _small_ticks(ax)
         _log_y(ax)

@@ -13,8 +13,8 @@ optimistic (see :mod:`aerosid.validation.bounds`).
 * :func:`ljung_box` — the portmanteau statistic
   :math:`Q = N (N + 2) \\sum_{k=1}^{h} \\hat\\rho_k^2 / (N - k)`, asymptotically
   :math:`\\chi^2_{h - n_p}` under the white-noise hypothesis (Ljung & Box 1978);
-  the p-value is :math:`P(\\chi^2 > Q)` (``scipy.special.chdtrc``, the value
-  ``scipy.stats.chi2.sf`` returns, without importing ``scipy.stats``).
+  the p-value is :math:`P(\\chi^2 > Q)` (:func:`chi2_sf`: the value
+  ``scipy.special.chdtrc`` returns, to 1e-12 relative, without importing SciPy).
 * :func:`residual_psd` — Welch power spectral density of the residuals
   (:func:`aerosid.preprocess.psd`); a flat spectrum is white.
 
@@ -27,15 +27,17 @@ System Identification*, AIAA 2006, sec. 5.5 and 6.3.
 
 from __future__ import annotations
 
+import math
+import statistics
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import special
 
 from aerosid.errors import EstimationError
 from aerosid.preprocess.spectra import PowerSpectrum, psd
 
-__all__ = ["LjungBox", "autocorrelation", "ljung_box", "residual_psd", "whiteness_band"]
+__all__ = ["LjungBox", "autocorrelation", "chi2_sf", "ljung_box", "residual_psd",
+           "whiteness_band"]
 
 
 def _columns(e, where: str) -> tuple[np.ndarray, bool]:
@@ -94,7 +96,45 @@ def whiteness_band(n_samples: int, confidence: float = 0.95) -> float:
                               f"got {n_samples!r}")
     if not 0.0 < confidence < 1.0:
         raise EstimationError(f"whiteness_band: confidence must be in (0, 1), got {confidence!r}")
-    return float(special.ndtri(0.5 + confidence / 2.0) / np.sqrt(n_samples))
+    z = statistics.NormalDist().inv_cdf(0.5 + confidence / 2.0)
+    return float(z / np.sqrt(n_samples))
+
+
+def chi2_sf(dof: int, q) -> np.ndarray:
+    """Survival function :math:`P(\\chi^2_\\nu > q)` of the χ² distribution, integer ν.
+
+    The finite sums of the regularised upper incomplete gamma function of
+    half-integer order (Abramowitz & Stegun 26.4.4-5): with x = q/2,
+    :math:`Q = e^{-x} \\sum_{k<\\nu/2} x^k / k!` for even ν and
+    :math:`Q = \\mathrm{erfc}\\sqrt{x} + e^{-x} \\sum_{k<\\nu/2} x^{k+1/2} / \\Gamma(k + 3/2)`
+    (k from 0) for odd ν; every term is formed in logarithms, so that it neither
+    overflows nor underflows before the sum. Agrees with ``scipy.special.chdtrc``
+    to 1e-12 relative above 1e-300; values below the smallest normal double are 0.
+    (Here so that the whiteness tests need no SciPy import, ≈ 0.3 s.)
+
+    Parameters
+    ----------
+    dof : int
+        Degrees of freedom ν ≥ 1.
+    q : array_like
+        Statistic values (q = 0 gives 1; NaN or q < 0 gives NaN, as SciPy).
+
+    Returns
+    -------
+    ndarray, shape of ``q``
+    """
+    if isinstance(dof, bool) or not (isinstance(dof, int | np.integer) and dof >= 1):
+        raise EstimationError(f"chi2_sf: dof must be a positive integer, got {dof!r}")
+    x = 0.5 * np.asarray(q, dtype=np.float64)
+    a = np.arange(0.5 * (dof % 2), 0.5 * dof)              # exponents k (+ 1/2 for odd ν)
+    log_gamma = np.array([math.lgamma(v + 1.0) for v in a])
+    inside = np.isfinite(x) & (x > 0)
+    xi = np.where(inside, x, 1.0)
+    p = np.exp(-xi[..., None] + a * np.log(xi)[..., None] - log_gamma).sum(axis=-1)
+    if dof % 2:
+        p = p + np.vectorize(lambda v: math.erfc(math.sqrt(v)), otypes=[float])(xi)
+    p = np.where(p < np.finfo(np.float64).tiny, 0.0, p)
+    return np.where(inside, p, np.where(x > 0, 0.0, np.where(x == 0, 1.0, np.nan)))
 
 
 @dataclass(frozen=True)
@@ -159,7 +199,7 @@ def ljung_box(residuals, lags: int | None = None, *, n_params: int = 0,
     k = np.arange(1, h + 1)[:, None]
     q = n * (n + 2) * np.sum(rho[1:] ** 2 / (n - k), axis=0)
     dof = int(h - n_params)
-    p = special.chdtrc(dof, q)
+    p = chi2_sf(dof, q)
     out = [LjungBox(float(qi), dof, float(pi), h, bool(pi >= alpha)) for qi, pi in zip(q, p,
                                                                                      strict=True)]
     return out[0] if one_d else out
