@@ -100,6 +100,7 @@ from scipy import linalg, special
 
 from aerosid.data import frozen_array
 from aerosid.errors import EstimationError, OptionError
+from aerosid.estimation._convolution import convolve_columns
 from aerosid.estimation.results import jsonable
 
 __all__ = [
@@ -252,17 +253,6 @@ def _inv(a: np.ndarray) -> np.ndarray:
         return linalg.inv(a, check_finite=False)
     except linalg.LinAlgError:  # pragma: no cover - degenerate
         return np.full(a.shape, np.nan)
-
-
-def convolve_columns(c: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Full linear convolution of the vector ``c`` (k,) with each column of ``X`` (n, p).
-
-    Returns shape (k + n − 1, p); computed with one real FFT of a power-of-two length.
-    """
-    m = c.size + X.shape[0] - 1
-    size = 1 << (m - 1).bit_length()
-    spectrum = np.fft.rfft(c, size)[:, None] * np.fft.rfft(X, size, axis=0)
-    return np.fft.irfft(spectrum, size, axis=0)[:m]
 
 
 def colored_residual_covariance(

@@ -121,26 +121,25 @@ def cross_correlation(residuals, *, unbiased: bool = True) -> np.ndarray:
 
 
 def _double_sum(G: np.ndarray, r: np.ndarray, max_lag: int, symmetry: str) -> np.ndarray:
-    """Σ_i Σ_j G_iᵀ R_vv(i − j) G_j for one maneuver; G (N, m, p), r (N, m, m).
+    """Σ_i Σ_j G_iᵀ R_vv(i − j) G_j for one maneuver; G (N, m, p), r (N, m, m)."""
+    # NumPy alone (estimation.regression would import SciPy's linear algebra, ≈ 0.2 s)
+    from aerosid.estimation._convolution import convolve_columns
 
-    Evaluated in the frequency domain, all output pairs at once: with the lags
-    −L … L laid out circularly over a length of at least 2N − 1 (so that no product
-    wraps round), the double sum is Parseval's Σ_k Ĝ(k)ᴴ Ĥ(k) Ĝ(k) / size of the
-    real FFTs (interior bins counted twice). NumPy alone: no SciPy import.
-    """
-    n, m, _ = G.shape
+    n, m, p = G.shape
+    out = np.zeros((p, p))
     L = min(max_lag, n - 1)
-    size = 1 << (2 * n - 2).bit_length()
-    h = np.zeros((size, m, m))
-    h[: L + 1] = r[: L + 1]
-    neg = r[1: L + 1] if symmetry == "sidpac" else r[1: L + 1].transpose(0, 2, 1)
-    if L:
-        h[size - L:] = neg[::-1]            # lag −l sits at size − l
-    g = np.fft.rfft(G, size, axis=0)        # (size/2 + 1, m, p)
-    weight = np.full(g.shape[0], 2.0)
-    weight[[0, -1]] = 1.0                   # the zero and Nyquist bins occur once
-    hg = np.einsum("kab,kbq->kaq", np.fft.rfft(h, axis=0), g)
-    return np.einsum("k,kap,kaq->pq", weight, g.conj(), hg).real / size
+    for a in range(m):
+        for b in range(m):
+            pos = r[: L + 1, a, b]
+            neg = r[1: L + 1, a, b] if symmetry == "sidpac" else r[1: L + 1, b, a]
+            c = np.zeros(2 * n - 1)
+            c[n - 1: n + L] = pos
+            c[n - 1 - L: n - 1] = neg[::-1]
+            if not np.any(c):
+                continue
+            Tg = convolve_columns(c, G[:, b, :])[n - 1: 2 * n - 1]
+            out += G[:, a, :].T @ Tg
+    return out
 
 
 def colored_residual_covariance(sensitivities: Sequence, residuals: Sequence, R, *,
