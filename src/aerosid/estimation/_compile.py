@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from functools import cache
 
-from aerosid.models._jax import jax
+from aerosid.models._jax import cpu_options
 
 __all__ = ["cpu_compiler_options"]
 
@@ -22,10 +22,4 @@ _CPU_COMPILE = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitter
 @cache
 def cpu_compiler_options() -> dict | None:
     """The options above on the CPU backend where this jax/XLA knows them, else None."""
-    if jax.default_backend() != "cpu":
-        return None
-    try:
-        jax.jit(lambda v: v + 1, compiler_options=_CPU_COMPILE).lower(0.0).compile()
-    except (TypeError, jax.errors.JaxRuntimeError):
-        return None
-    return _CPU_COMPILE
+    return cpu_options(_CPU_COMPILE)

@@ -24,7 +24,7 @@ from aerosid.models._store import get_store
 
 jax.config.update("jax_enable_x64", True)
 
-__all__ = ["StoredJit", "jax", "jnp", "stored_jit", "structure_digest"]
+__all__ = ["StoredJit", "cpu_options", "jax", "jnp", "stored_jit", "structure_digest"]
 
 #: what a kernel that could not be exported is stored as (so that it is not tried again)
 _NOT_EXPORTABLE = b""
@@ -114,6 +114,35 @@ def _skip_lapack_when_free() -> None:
 
 
 _skip_lapack_when_free()
+
+
+def cpu_options(options: dict) -> dict | None:
+    """XLA's ``options`` where the backend is the CPU and this jax/XLA knows them, else None.
+
+    Parameters
+    ----------
+    options : dict
+        ``compiler_options`` for :func:`jax.jit` (XLA flag names to values).
+
+    Returns
+    -------
+    dict or None
+        ``options`` itself, or None on another backend or where compiling a trivial
+        kernel with them fails (an XLA that lacks one of them).
+    """
+    return _known_cpu_options(tuple(sorted(options.items())))
+
+
+@functools.cache
+def _known_cpu_options(items: tuple) -> dict | None:
+    if jax.default_backend() != "cpu":
+        return None
+    options = dict(items)
+    try:
+        jax.jit(lambda v: v + 1, compiler_options=options).lower(0.0).compile()
+    except (TypeError, jax.errors.JaxRuntimeError):
+        return None
+    return options
 
 
 class StoredJit:

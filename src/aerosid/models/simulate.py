@@ -85,7 +85,7 @@ import numpy as np
 
 from aerosid.data import check_uniform_time
 from aerosid.errors import ModelError
-from aerosid.models._jax import StoredJit, jax, jnp, structure_digest
+from aerosid.models._jax import StoredJit, cpu_options, jax, jnp, structure_digest
 
 __all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate"]
 
@@ -246,6 +246,14 @@ def _exact_linear_step(matrices, biases, p, dt):
     return advance
 
 
+#: XLA's CPU options of the moment passes: the classic loop emitters compile the
+#: sensitivity pass in about 2/3 of the time and run it as fast (HFB-320 output error,
+#: first estimate 2.85 -> 2.0 s CPU, warm 12-14 ms either way; LLVM's level 1 on top
+#: compiles quicker still but runs the pass about 45 % slower). Rounding may differ
+#: (the order of some reductions), not what is computed.
+_MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False}
+
+
 class Simulator:
     """Compiled simulation and sensitivity functions for one model structure.
 
@@ -313,10 +321,14 @@ class Simulator:
         self._jac = self._compiled("jacobian", self._jacobian, ("positions",))
         # the same pass with the moments summed inside (long records in stretches), and
         # over maneuvers of equal length at once (leading axis: maneuver)
-        self._mom = self._compiled("moments", self._moments, ("positions", "contract"))
-        self._mom_joint = self._compiled("moments_joint", self._moments_joint, ("positions",))
+        # (with XLA's classic loop emitters on the CPU: _MOMENTS_CPU)
+        options = cpu_options(_MOMENTS_CPU)
+        loops = {"compiler_options": options} if options else {}
+        self._mom = self._compiled("moments", self._moments, ("positions", "contract"), **loops)
+        self._mom_joint = self._compiled("moments_joint", self._moments_joint, ("positions",),
+                                         **loops)
 
-    def _compiled(self, name: str, fn, static: tuple[str, ...] = ()) -> StoredJit:
+    def _compiled(self, name: str, fn, static: tuple[str, ...] = (), **jit_options) -> StoredJit:
         """``fn`` jitted, its traced kernels keyed on this simulator's structure."""
         def key(signature, static_values):
             model, lay = self.model, self.layout
@@ -338,7 +350,7 @@ class Simulator:
                  None if gain is None else (gain.shape, gain.tobytes().hex())),
                 traced=[(one_step, (full, t0, u0))], modules=("aerosid.models.simulate",))
 
-        return StoredJit(fn, key, static)
+        return StoredJit(fn, key, static, **jit_options)
 
     # ---------------------------------------------------------------- pure kernels
     def _setup(self, full, t, u):
