@@ -325,8 +325,8 @@ class Simulator:
         options = cpu_options(_MOMENTS_CPU)
         loops = {"compiler_options": options} if options else {}
         self._mom = self._compiled("moments", self._moments, ("positions", "contract"), **loops)
-        self._mom_joint = self._compiled("moments_joint", self._moments_joint, ("positions",),
-                                         **loops)
+        # (its free entries passed as data, so that free sets of one size share a kernel)
+        self._mom_joint = self._compiled("moments_joint", self._moments_joint, **loops)
 
     def _compiled(self, name: str, fn, static: tuple[str, ...] = (), **jit_options) -> StoredJit:
         """``fn`` jitted, its traced kernels keyed on this simulator's structure."""
@@ -477,7 +477,7 @@ class Simulator:
         idx = jnp.array(positions, dtype=jnp.int32)
 
         def y_of(s):
-            y = self._outputs(full.at[idx].set(s), t, u, z)
+            y = self._outputs(_placed(full, idx, s), t, u, z)
             return y, y
 
         J, y = jax.jacfwd(y_of, has_aux=True)(sub)  # the outputs come with the tangents
@@ -512,12 +512,12 @@ class Simulator:
         idx = jnp.array(positions, dtype=jnp.int32)
 
         def first(s, _):
-            p, x0, by, _, _ = self._setup(full.at[idx].set(s), t, u)
+            p, x0, by, _, _ = self._setup(_placed(full, idx, s), t, u)
             return self._observe(p, by, t[:1], x0[None, :], u[:1]), \
                 self._start_state(p, x0, t, u, z)
 
         (y0, x_start), (J0, S0) = _tangents(first, sub, jnp.zeros(0),
-                                            jnp.zeros((0, len(positions))))
+                                            jnp.zeros((0, sub.shape[0])))
         n_steps = t.shape[0] - 1
         C = min(self.chunk, n_steps)
         n_chunks = -(-n_steps // C)
@@ -562,7 +562,7 @@ class Simulator:
         (as in forward mode through the integration).
         """
         def params(s):
-            p, _, by, _, _ = self._setup(full.at[idx].set(s), t, u)
+            p, _, by, _, _ = self._setup(_placed(full, idx, s), t, u)
             return p, by
 
         p, _ = params(sub)
@@ -606,7 +606,9 @@ class Simulator:
 
     def _moments_joint(self, theta, index, full, t, u, z, positions):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
-        free-parameter vector: maneuver m's entries at ``positions`` are ``theta[index[m]]``."""
+        free-parameter vector: maneuver m's entries at ``positions`` are ``theta[index[m]]``
+        (an array here, not static; a position of ``full.shape[1]`` and an index of -1 are
+        padding: placed nowhere, summed nowhere)."""
         def one(*a):
             return self._moments(*a, _NO_WEIGHT, positions, _per_output)
 
@@ -672,10 +674,12 @@ class Simulator:
         all formed inside the compiled pass (numpy arrays). Arrays kept on the
         device (:meth:`on_device`) across calls save their transfer.
         """
-        y, JtJ, Jte = self._mom_joint(*_device(np.asarray(theta, dtype=np.float64), index,
-                                               full, t, u, z),
-                                      positions=tuple(int(i) for i in positions))
-        return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
+        theta = np.asarray(theta, dtype=np.float64)
+        n = theta.shape[0]
+        positions, index = _padded(positions, index, self.layout.size)
+        theta = np.concatenate([theta, np.zeros(max(0, FREE_BUCKET - n))])
+        y, JtJ, Jte = self._mom_joint(*_device(theta, index, full, t, u, z, positions))
+        return np.asarray(y), np.asarray(JtJ)[:, :n, :n], np.asarray(Jte)[:, :n]
 
     @staticmethod
     def on_device(*arrays):
@@ -711,6 +715,26 @@ def _tangents(fn, sub, primal, carried):
 
 
 _NO_WEIGHT = np.zeros(0)
+
+#: free sets of fewer entries are padded to this many (a maneuver's at most to the layout's
+#: size) in the joint moments pass, whose free entries are data: the small sets of a case's
+#: stages and validation steps (e.g. ATTAS cross-validation: 8 and 4) share one kernel
+FREE_BUCKET = 8
+
+
+def _placed(full, idx, s):
+    """``full`` with ``s`` at the positions ``idx``; a position ``len(full)`` places nothing."""
+    return jnp.concatenate([full, jnp.zeros(1, full.dtype)]).at[idx].set(s)[:-1]
+
+
+def _padded(positions, index, size):
+    """``positions`` (n_sub,) and ``index`` (M, n_sub) padded to ``FREE_BUCKET`` columns
+    (at most ``size``): the padding places nowhere (position ``size``), sums nowhere (-1)."""
+    positions = np.asarray(positions, dtype=np.int32)
+    index = np.asarray(index, dtype=np.int32)
+    pad = max(0, min(FREE_BUCKET, size) - positions.shape[0])
+    return (np.concatenate([positions, np.full(pad, size, np.int32)]),
+            np.concatenate([index, np.full((index.shape[0], pad), -1, np.int32)], axis=1))
 
 
 def _device(*arrays):
