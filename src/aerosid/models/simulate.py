@@ -325,8 +325,11 @@ class Simulator:
         options = cpu_options(_MOMENTS_CPU)
         loops = {"compiler_options": options} if options else {}
         self._mom = self._compiled("moments", self._moments, ("positions", "contract"), **loops)
-        # (its free entries passed as data, so that free sets of one size share a kernel)
-        self._mom_joint = self._compiled("moments_joint", self._moments_joint, **loops)
+        self._mom_joint = self._compiled("moments_joint", self._moments_joint, ("positions",),
+                                         **loops)
+        # the same for small free sets, their entries passed as data (padded): one kernel
+        # serves them all (a traced scatter runs the pass about 10 % slower than a static one)
+        self._mom_small = self._compiled("moments_joint_small", self._moments_joint, **loops)
 
     def _compiled(self, name: str, fn, static: tuple[str, ...] = (), **jit_options) -> StoredJit:
         """``fn`` jitted, its traced kernels keyed on this simulator's structure."""
@@ -607,7 +610,7 @@ class Simulator:
     def _moments_joint(self, theta, index, full, t, u, z, positions):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
         free-parameter vector: maneuver m's entries at ``positions`` are ``theta[index[m]]``
-        (an array here, not static; a position of ``full.shape[1]`` and an index of -1 are
+        (static, or an array where a position of ``full.shape[1]`` and an index of -1 are
         padding: placed nowhere, summed nowhere)."""
         def one(*a):
             return self._moments(*a, _NO_WEIGHT, positions, _per_output)
@@ -676,9 +679,13 @@ class Simulator:
         """
         theta = np.asarray(theta, dtype=np.float64)
         n = theta.shape[0]
+        if len(positions) > FREE_BUCKET:
+            y, JtJ, Jte = self._mom_joint(*_device(theta, index, full, t, u, z),
+                                          positions=tuple(int(i) for i in positions))
+            return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
         positions, index = _padded(positions, index, self.layout.size)
         theta = np.concatenate([theta, np.zeros(max(0, FREE_BUCKET - n))])
-        y, JtJ, Jte = self._mom_joint(*_device(theta, index, full, t, u, z, positions))
+        y, JtJ, Jte = self._mom_small(*_device(theta, index, full, t, u, z, positions))
         return np.asarray(y), np.asarray(JtJ)[:, :n, :n], np.asarray(Jte)[:, :n]
 
     @staticmethod
@@ -716,9 +723,10 @@ def _tangents(fn, sub, primal, carried):
 
 _NO_WEIGHT = np.zeros(0)
 
-#: free sets of fewer entries are padded to this many (a maneuver's at most to the layout's
-#: size) in the joint moments pass, whose free entries are data: the small sets of a case's
-#: stages and validation steps (e.g. ATTAS cross-validation: 8 and 4) share one kernel
+#: free sets of at most this many entries go through the joint moments pass whose free
+#: entries are data, padded to this many (a maneuver's at most to the layout's size): the
+#: small sets of a case's stages and validation steps (ATTAS cross-validation: 8 and 4)
+#: share one compiled kernel
 FREE_BUCKET = 8
 
 
