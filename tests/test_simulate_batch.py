@@ -37,3 +37,27 @@ def test_estimate_over_equal_and_unequal_maneuvers_recovers_truth():
     assert res.converged
     for name in ("Z_alpha", "M_alpha", "M_q", "M_de"):
         assert abs(res.values[name] - sp.truth[name]) < 3 * res.std[name], name
+
+
+def test_small_free_sets_share_one_kernel_and_equal_the_static_pass():
+    """Free sets of at most FREE_BUCKET entries (here 4 and 2 of one layout) go through the
+    joint pass taking them as data: one compilation, moments equal to the static pass's."""
+    from aerosid.models.simulate import FREE_BUCKET
+
+    sp = short_period_problem(1)
+    problem = build_problem(sp.model, list(sp.data), parameters=sp.start)
+    sim, m = problem.simulator, problem.maneuvers[0]
+    assert len(m.positions) <= FREE_BUCKET
+    before = sim._mom_small._plain._cache_size()
+    for keep in (slice(None), slice(0, 2)):
+        positions = np.asarray(m.positions)[keep]
+        theta = np.asarray(problem.theta0)[keep] * 1.1
+        index = np.arange(theta.shape[0])[None, :]
+        y, A, b = sim.output_moments_batch(theta, index, m.full[None], m.time[None],
+                                           m.inputs[None], m.measured[None], positions)
+        y1, A1, b1 = sim.output_moments(theta, m.full, m.time, m.inputs, m.measured, positions)
+        assert A.shape == A1.shape and b.shape == b1.shape
+        assert np.allclose(y[0], y1, rtol=1e-13, atol=1e-15)
+        assert np.allclose(A, A1, rtol=1e-12, atol=0)
+        assert np.allclose(b, b1, rtol=1e-12, atol=1e-18)
+    assert sim._mom_small._plain._cache_size() - before <= 1
