@@ -69,11 +69,13 @@ Caching
 -------
 One :class:`Simulator` is kept per (model, integrator, delay/stabilisation
 structure); its ``jax.jit`` functions compile once per data shape and set of
-free entries and are then reused across iterations, relaxation rounds,
-maneuvers of equal length and repeated calls. With a kernel store set (``aerosid
-run``) the traced functions are kept between processes as :mod:`jax.export`
-modules keyed on the model's structure (:class:`~aerosid.models._jax.StoredJit`),
-so that a later run neither traces nor (with JAX's compilation cache) compiles them.
+free entries (the joint moments pass once per data shape for all free sets of at
+most ``FREE_BUCKET`` entries, which it takes as data) and are then reused across
+iterations, relaxation rounds, maneuvers of equal length and repeated calls.
+With a kernel store set (``aerosid run``) the traced functions are kept between
+processes as :mod:`jax.export` modules keyed on the model's structure
+(:class:`~aerosid.models._jax.StoredJit`), so that a later run neither
+traces nor (with JAX's compilation cache) compiles them.
 """
 
 from __future__ import annotations
@@ -85,7 +87,7 @@ import numpy as np
 
 from aerosid.data import check_uniform_time
 from aerosid.errors import ModelError
-from aerosid.models._jax import StoredJit, jax, jnp, structure_digest
+from aerosid.models._jax import StoredJit, cpu_options, jax, jnp, structure_digest
 
 __all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate"]
 
@@ -246,6 +248,14 @@ def _exact_linear_step(matrices, biases, p, dt):
     return advance
 
 
+#: XLA's CPU options of the moment passes: the classic loop emitters compile the
+#: sensitivity pass in about 2/3 of the time and run it as fast (HFB-320 output error,
+#: first estimate 2.85 -> 2.0 s CPU, warm 12-14 ms either way; LLVM's level 1 on top
+#: compiles quicker still but runs the pass about 45 % slower). Rounding may differ
+#: (the order of some reductions), not what is computed.
+_MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False}
+
+
 class Simulator:
     """Compiled simulation and sensitivity functions for one model structure.
 
@@ -313,10 +323,17 @@ class Simulator:
         self._jac = self._compiled("jacobian", self._jacobian, ("positions",))
         # the same pass with the moments summed inside (long records in stretches), and
         # over maneuvers of equal length at once (leading axis: maneuver)
-        self._mom = self._compiled("moments", self._moments, ("positions", "contract"))
-        self._mom_joint = self._compiled("moments_joint", self._moments_joint, ("positions",))
+        # (with XLA's classic loop emitters on the CPU: _MOMENTS_CPU)
+        options = cpu_options(_MOMENTS_CPU)
+        loops = {"compiler_options": options} if options else {}
+        self._mom = self._compiled("moments", self._moments, ("positions", "contract"), **loops)
+        self._mom_joint = self._compiled("moments_joint", self._moments_joint, ("positions",),
+                                         **loops)
+        # the same for small free sets, their entries passed as data (padded): one kernel
+        # serves them all (a traced scatter runs the pass about 10 % slower than a static one)
+        self._mom_small = self._compiled("moments_joint_small", self._moments_joint, **loops)
 
-    def _compiled(self, name: str, fn, static: tuple[str, ...] = ()) -> StoredJit:
+    def _compiled(self, name: str, fn, static: tuple[str, ...] = (), **jit_options) -> StoredJit:
         """``fn`` jitted, its traced kernels keyed on this simulator's structure."""
         def key(signature, static_values):
             model, lay = self.model, self.layout
@@ -338,7 +355,7 @@ class Simulator:
                  None if gain is None else (gain.shape, gain.tobytes().hex())),
                 traced=[(one_step, (full, t0, u0))], modules=("aerosid.models.simulate",))
 
-        return StoredJit(fn, key, static)
+        return StoredJit(fn, key, static, **jit_options)
 
     # ---------------------------------------------------------------- pure kernels
     def _setup(self, full, t, u):
@@ -465,7 +482,7 @@ class Simulator:
         idx = jnp.array(positions, dtype=jnp.int32)
 
         def y_of(s):
-            y = self._outputs(full.at[idx].set(s), t, u, z)
+            y = self._outputs(_placed(full, idx, s), t, u, z)
             return y, y
 
         J, y = jax.jacfwd(y_of, has_aux=True)(sub)  # the outputs come with the tangents
@@ -500,12 +517,12 @@ class Simulator:
         idx = jnp.array(positions, dtype=jnp.int32)
 
         def first(s, _):
-            p, x0, by, _, _ = self._setup(full.at[idx].set(s), t, u)
+            p, x0, by, _, _ = self._setup(_placed(full, idx, s), t, u)
             return self._observe(p, by, t[:1], x0[None, :], u[:1]), \
                 self._start_state(p, x0, t, u, z)
 
         (y0, x_start), (J0, S0) = _tangents(first, sub, jnp.zeros(0),
-                                            jnp.zeros((0, len(positions))))
+                                            jnp.zeros((0, sub.shape[0])))
         n_steps = t.shape[0] - 1
         C = min(self.chunk, n_steps)
         n_chunks = -(-n_steps // C)
@@ -550,7 +567,7 @@ class Simulator:
         (as in forward mode through the integration).
         """
         def params(s):
-            p, _, by, _, _ = self._setup(full.at[idx].set(s), t, u)
+            p, _, by, _, _ = self._setup(_placed(full, idx, s), t, u)
             return p, by
 
         p, _ = params(sub)
@@ -594,7 +611,9 @@ class Simulator:
 
     def _moments_joint(self, theta, index, full, t, u, z, positions):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
-        free-parameter vector: maneuver m's entries at ``positions`` are ``theta[index[m]]``."""
+        free-parameter vector: maneuver m's entries at ``positions`` are ``theta[index[m]]``
+        (static, or an array where a position of ``full.shape[1]`` and an index of -1 are
+        padding: placed nowhere, summed nowhere)."""
         def one(*a):
             return self._moments(*a, _NO_WEIGHT, positions, _per_output)
 
@@ -660,10 +679,16 @@ class Simulator:
         all formed inside the compiled pass (numpy arrays). Arrays kept on the
         device (:meth:`on_device`) across calls save their transfer.
         """
-        y, JtJ, Jte = self._mom_joint(*_device(np.asarray(theta, dtype=np.float64), index,
-                                               full, t, u, z),
-                                      positions=tuple(int(i) for i in positions))
-        return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
+        theta = np.asarray(theta, dtype=np.float64)
+        n = theta.shape[0]
+        if len(positions) > FREE_BUCKET:
+            y, JtJ, Jte = self._mom_joint(*_device(theta, index, full, t, u, z),
+                                          positions=tuple(int(i) for i in positions))
+            return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
+        positions, index = _padded(positions, index, self.layout.size)
+        theta = np.concatenate([theta, np.zeros(max(0, FREE_BUCKET - n))])
+        y, JtJ, Jte = self._mom_small(*_device(theta, index, full, t, u, z, positions))
+        return np.asarray(y), np.asarray(JtJ)[:, :n, :n], np.asarray(Jte)[:, :n]
 
     @staticmethod
     def on_device(*arrays):
@@ -699,6 +724,27 @@ def _tangents(fn, sub, primal, carried):
 
 
 _NO_WEIGHT = np.zeros(0)
+
+#: free sets of at most this many entries go through the joint moments pass whose free
+#: entries are data, padded to this many (a maneuver's at most to the layout's size): the
+#: small sets of a case's stages and validation steps (ATTAS cross-validation: 8 and 4)
+#: share one compiled kernel
+FREE_BUCKET = 8
+
+
+def _placed(full, idx, s):
+    """``full`` with ``s`` at the positions ``idx``; a position ``len(full)`` places nothing."""
+    return jnp.concatenate([full, jnp.zeros(1, full.dtype)]).at[idx].set(s)[:-1]
+
+
+def _padded(positions, index, size):
+    """``positions`` (n_sub,) and ``index`` (M, n_sub) padded to ``FREE_BUCKET`` columns
+    (at most ``size``): the padding places nowhere (position ``size``), sums nowhere (-1)."""
+    positions = np.asarray(positions, dtype=np.int32)
+    index = np.asarray(index, dtype=np.int32)
+    pad = max(0, min(FREE_BUCKET, size) - positions.shape[0])
+    return (np.concatenate([positions, np.full(pad, size, np.int32)]),
+            np.concatenate([index, np.full((index.shape[0], pad), -1, np.int32)], axis=1))
 
 
 def _device(*arrays):
