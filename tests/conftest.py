@@ -1,8 +1,11 @@
-"""Shared fixtures: the reference flight data in ../shared/data (skipped when absent)."""
+"""Shared fixtures: the reference flight data in ../shared/data (skipped when absent), the
+airship example's flight module."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -18,6 +21,16 @@ def shared_file(relative: str) -> Path:
         pytest.skip(f"reference data {path} not found "
                     "(../shared/data is absent outside the project)")
     return path
+
+
+def airship_flight_module():
+    """``examples/airship/flight.py`` imported as the module ``airship_flight``."""
+    spec = importlib.util.spec_from_file_location("airship_flight",
+                                                  ROOT / "examples" / "airship" / "flight.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod          # dataclasses look their module up
+    spec.loader.exec_module(mod)
+    return mod
 
 
 @pytest.fixture(scope="session")

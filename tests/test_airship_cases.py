@@ -5,9 +5,7 @@ the simulated flights start in)."""
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +14,7 @@ import pytest
 from aerosid.analysis.airship import lotte_a_priori, study_derivatives
 from aerosid.cases import load_case, run_case
 from aerosid.cases.schema import MethodSpec
+from conftest import airship_flight_module
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "airship"
 CASES = ("lon_output_error", "lon_reduced_sin_theta", "lon_filter_error",
@@ -23,19 +22,11 @@ CASES = ("lon_output_error", "lon_reduced_sin_theta", "lon_filter_error",
 FIR_CUTOFF, DT = 1.69, 0.05
 
 
-def _flight_module():
-    spec = importlib.util.spec_from_file_location("airship_flight", EXAMPLE / "flight.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod          # dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
     """The example folder's case files and model.py next to freshly generated flights."""
     root = tmp_path_factory.mktemp("airship")
-    _flight_module().write_flights(root / "data")
+    airship_flight_module().write_flights(root / "data")
     for f in [*(f"{c}.toml" for c in CASES), "model.py"]:
         shutil.copy(EXAMPLE / f, root / f)
     return root
@@ -105,7 +96,7 @@ def plain_runs(folder):
     """The cases of PLAIN without the prefilter on the noisy flights and on their noise-free
     twins (same inputs and sensor offsets)."""
     quiet = folder / "noise_free"
-    _flight_module().write_flights(quiet / "data", ["lon_3211_a", "lon_3211_b", "lat_3211"],
+    airship_flight_module().write_flights(quiet / "data", ["lon_3211_a", "lon_3211_b", "lat_3211"],
                                    noise_free=True)
     for c in PLAIN:
         shutil.copy(EXAMPLE / f"{c}.toml", quiet / f"{c}.toml")

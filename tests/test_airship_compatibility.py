@@ -5,27 +5,18 @@ generated the data."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import shutil
-import sys
 from pathlib import Path
 
 import pytest
 
 import aerosid
 from aerosid.cases import load_case, run_case
+from conftest import airship_flight_module
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "airship"
 SEEDS = (8, 9, 10)          # 8: the example's flight (flight.FLIGHTS); 9, 10: its noise redrawn
-
-
-def _flight_module():
-    spec = importlib.util.spec_from_file_location("airship_flight", EXAMPLE / "flight.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod          # dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _case_folder(root: Path, flight) -> Path:
@@ -39,7 +30,7 @@ def _case_folder(root: Path, flight) -> Path:
 
 @pytest.fixture(scope="module")
 def truth():
-    fl = _flight_module()
+    fl = airship_flight_module()
     return {"ax_bias": fl.OFFSETS["ax"], "az_bias": fl.OFFSETS["az"], "q_bias": fl.OFFSETS["q"],
             "theta_bias": fl.OFFSETS["theta"], "wA_bias": fl.OFFSETS["w_A"],
             "uA_scale": fl.SCALE["u_A"], "gps_delay": fl.GPS_DELAY}
@@ -48,7 +39,7 @@ def truth():
 @pytest.fixture(scope="module")
 def flights(tmp_path_factory):
     """Case files on the noise-free sensor flight and on the noisy one for each seed."""
-    fl = _flight_module()
+    fl = airship_flight_module()
     root = tmp_path_factory.mktemp("compatibility")
     sensors = fl.FLIGHTS["sensors_3211"]
     cases = {"clean": _case_folder(root / "clean",
@@ -62,7 +53,7 @@ def flights(tmp_path_factory):
 def test_held_process_noise_is_the_imus():
     """The filter-error stage holds F = σ √Δt of the simulated IMU (flight.NOISE at
     flight.DT; on w the accelerometer's and u0 times the gyro's), to the case's 4 digits."""
-    fl = _flight_module()
+    fl = airship_flight_module()
     (fe,) = [s for s in load_case(EXAMPLE / "compatibility.toml").stages
              if s.method.name == "filter_error"]
     options = fe.method.options

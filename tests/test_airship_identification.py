@@ -2,26 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import aerosid
 from aerosid.models.turbulence import dryden, dryden_scales
 from aerosid.validation.transforms import prefilter_bounds
-
-_FLIGHT = Path(__file__).resolve().parents[1] / "examples" / "airship" / "flight.py"
-
-
-def _flight_module():
-    spec = importlib.util.spec_from_file_location("airship_flight", _FLIGHT)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod          # dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
+from conftest import airship_flight_module
 
 
 @pytest.mark.slow
@@ -30,7 +17,7 @@ def test_identified_longitudinal_derivatives_within_3_sigma_of_the_linearised_mo
     model, noise and sensor offsets; output error on the study's longitudinal model (u, w, q, θ;
     outputs u_A, w_A, q, θ, a_z; Zθ and Mθ fixed as in sect. 6.2) recovers every free
     derivative of the model's linearisation at the trim within 3 Cramér–Rao bounds."""
-    fl = _flight_module()
+    fl = airship_flight_module()
     flights = [fl.simulate_flight(seed, amplitude=np.radians(1.0), step_time=4.0)
                for seed in (1, 2)]
     truth = flights[0].truth
