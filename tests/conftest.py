@@ -34,6 +34,19 @@ def airship_flight_module():
 
 
 @pytest.fixture(scope="session")
+def hfb320_cli_run(tmp_path_factory) -> Path:
+    """Output folder of one ``aerosid run examples/hfb320_output_error.toml`` (result.json and
+    report.html) shared by the report tests; they only read it."""
+    from aerosid.cli import main
+
+    shared_file("fvsysid/hfb320_1_10.asc")
+    out = tmp_path_factory.mktemp("hfb320-cli")
+    assert main(["run", str(ROOT / "examples/hfb320_output_error.toml"), "--quiet",
+                 "--output", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="session")
 def shared_data() -> Path:
     """Folder of the reference flight data; skips when absent."""
     if not SHARED_DATA.is_dir():

@@ -18,17 +18,8 @@ from conftest import ROOT, shared_file
 FIGURE_IDS = ("fig-time", "fig-res", "fig-corr", "fig-est", "fig-conv", "fig-eig", "fig-spec")
 
 
-@pytest.fixture(scope="module")
-def hfb_run(tmp_path_factory):
-    shared_file("fvsysid/hfb320_1_10.asc")
-    out = tmp_path_factory.mktemp("hfb")
-    assert main(["run", str(ROOT / "examples/hfb320_output_error.toml"), "--quiet",
-                 "--output", str(out)]) == 0
-    return out
-
-
-def test_hfb320_result_round_trips_losslessly(hfb_run):
-    text = (hfb_run / "result.json").read_text()
+def test_hfb320_result_round_trips_losslessly(hfb320_cli_run):
+    text = (hfb320_cli_run / "result.json").read_text()
     r = EstimationResult.from_json(text)
     again = EstimationResult.from_json(r.to_json())
     assert again.to_dict() == r.to_dict()
@@ -44,8 +35,8 @@ def test_hfb320_result_round_trips_losslessly(hfb_run):
     assert again.values["Cm_q"] == pytest.approx(-27.057, abs=2e-3)
 
 
-def test_hfb320_report_is_complete_and_self_contained(hfb_run):
-    page = (hfb_run / "report.html").read_text()
+def test_hfb320_report_is_complete_and_self_contained(hfb320_cli_run):
+    page = (hfb320_cli_run / "report.html").read_text()
     for section in ("Case summary", "Data provenance", "Settings", "Warnings", "Parameters",
                     "Correlations", "Fit metrics", "Figures"):
         assert f"<h2>{section}</h2>" in page
@@ -59,9 +50,9 @@ def test_hfb320_report_is_complete_and_self_contained(hfb_run):
     assert "linearised at the initial state" in page  # the HFB-320 model is nonlinear
 
 
-def test_report_cli_rebuilds_and_reports_bad_input(hfb_run, tmp_path, capsys):
+def test_report_cli_rebuilds_and_reports_bad_input(hfb320_cli_run, tmp_path, capsys):
     out = tmp_path / "again.html"
-    assert main(["report", str(hfb_run / "result.json"), "-o", str(out)]) == 0
+    assert main(["report", str(hfb320_cli_run / "result.json"), "-o", str(out)]) == 0
     assert out.read_text().count("data:image/png;base64,") == len(FIGURE_IDS)
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")

@@ -11,9 +11,6 @@ import sys
 import numpy as np
 import pytest
 
-from aerosid.cli import main
-from conftest import ROOT, shared_file
-
 _PROBE = """
 import sys
 from aerosid.cli import main
@@ -22,17 +19,8 @@ print(status, *(m in sys.modules for m in ("jax", "scipy.stats", "scipy.signal")
 """
 
 
-@pytest.fixture(scope="module")
-def hfb_run(tmp_path_factory):
-    shared_file("fvsysid/hfb320_1_10.asc")
-    out = tmp_path_factory.mktemp("hfb-stored")
-    assert main(["run", str(ROOT / "examples/hfb320_output_error.toml"), "--quiet",
-                 "--output", str(out)]) == 0
-    return out
-
-
-def test_result_json_stores_the_figure_data(hfb_run):
-    figures = json.loads((hfb_run / "result.json").read_text())["figures"]
+def test_result_json_stores_the_figure_data(hfb320_cli_run):
+    figures = json.loads((hfb320_cli_run / "result.json").read_text())["figures"]
     lam = np.array(figures["eigenvalues"]["real"]) + 1j * np.array(figures["eigenvalues"]["imag"])
     assert lam.size == 4 and np.all(lam.real < 0)  # HFB-320: short period and phugoid, stable
     assert "linearised at the initial state" in figures["eigenvalue_caption"]
@@ -44,13 +32,13 @@ def test_result_json_stores_the_figure_data(hfb_run):
         assert len(figures["spectra"][o]["measured"]) == len(figures["spectra"][o]["frequency"])
 
 
-def test_report_rebuilt_without_jax_scipy_stats_or_signal(hfb_run, tmp_path):
+def test_report_rebuilt_without_jax_scipy_stats_or_signal(hfb320_cli_run, tmp_path):
     again = tmp_path / "again.html"
-    proc = subprocess.run([sys.executable, "-c", _PROBE, str(hfb_run / "result.json"),
+    proc = subprocess.run([sys.executable, "-c", _PROBE, str(hfb320_cli_run / "result.json"),
                            str(again)], capture_output=True, text=True, check=True)
     assert proc.stdout.split() == ["0", "False", "False", "False"], proc.stderr[-2000:]
 
     def body(page):  # the page without its time stamp
         return re.sub(r"report generated [^<]*", "", page.read_text())
 
-    assert body(again) == body(hfb_run / "report.html")
+    assert body(again) == body(hfb320_cli_run / "report.html")
