@@ -5,7 +5,9 @@ Run from the project root::
     .venv/bin/python benchmarks/bench_cli.py [--repeat 3] [--cases hfb320_output_error ...]
         [--against OLD/src] [--no-report]
 
-For each ``examples/*.toml`` it runs, each in a fresh process with
+For each example case, ``examples/*.toml`` and the studies' ``examples/*/*.toml`` (named
+``airship/lon_output_error`` and so on; a study's simulated flights are written first by its
+own script, :data:`STUDY_DATA`, when they are missing), it runs, each in a fresh process with
 ``AEROSID_CACHE_DIR`` pointing at a new temporary folder:
 
 1. ``aerosid run CASE --no-report`` with the compilation cache empty (cold),
@@ -28,8 +30,14 @@ those recorded in ``../shared/data/README.md`` (marked "rec."). The last lines a
 Markdown table of the README's "Speed" section.
 
 ``--against SRC`` times another aerosid source folder (an older checkout's ``src/``) case by
-case in the same run and compares the two trees' result.json: every number they share must
-agree to 1e-10 relative (the largest difference is printed; a larger one fails the run).
+case in the same run and compares the two trees' result.json, every number they share
+(:func:`compare_records`). Two differences are printed: the plain relative one,
+``|x - y| / max(|x|, |y|)``, and the one relative to the number's own scale, which decides
+(a larger one than 1e-10 fails the run). The scale is ``max(|x|, |y|)`` except for a
+covariance entry, whose scale is ``sqrt(C_ii C_jj)`` (its bounds' product: an off-diagonal
+near zero is a difference of large terms and carries rounding of that size, as the two
+mirror entries of one result differ by it), and for numbers in standard deviations
+(``extras/step_in_std``, the step of each iteration), whose scale is one standard deviation.
 """
 
 from __future__ import annotations
@@ -38,12 +46,14 @@ import argparse
 import json
 import math
 import os
+import re
 import resource
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,11 +68,15 @@ PEER_CPU_S = {
 #: CPU budgets [s] of a fresh ``aerosid run CASE --no-report``: (empty cache, cache filled);
 #: the filter-error cases (a filter-error stage) have their own, the regressions one
 BUDGET_S = {"default": (3.0, 1.5), "filter_error": (6.0, 3.0), "regression": (1.0, 1.0)}
-#: cases without JAX-compiled estimation (least squares, stepwise, orthogonal functions)
-REGRESSION_CASES = ("offit_demo_orthogonal", "swr_demo_stepwise", "twin_otter_cn_least_squares",
-                    "twin_otter_lateral_coefficients")
-#: cases with a filter-error stage
-FILTER_ERROR_CASES = ("hfb320_filter_error", "hfb320_three_stage")
+#: methods without JAX-compiled estimation: a case of these alone has the regression budget
+REGRESSION_METHODS = {"least_squares", "stepwise", "orthogonal", "coefficients"}
+#: study folder -> (script that writes its simulated flights, a file it writes)
+STUDY_DATA = {
+    "airship": ("examples/airship/generate_data.py", "examples/airship/data/lon_3211_a.csv"),
+    "glider": ("examples/glider/run_glider.py", "out/glider/flight.csv"),
+    "tailsitter": ("examples/tailsitter/simulate_flights.py",
+                   "out/tailsitter/tailsitter_id.csv"),
+}
 #: largest relative difference allowed between the trees' reported numbers
 RTOL = 1e-10
 # keys of result.json that differ between runs by nature (none are estimates)
@@ -73,9 +87,11 @@ _WARM = """
 import sys, time
 from aerosid.cases import load_case, run_case
 case = load_case(sys.argv[1])
+c0 = time.process_time()
 run_case(case, progress=False, colored_bounds=False)
+first = time.process_time() - c0
 best = None
-for _ in range(int(sys.argv[2])):
+for _ in range(int(sys.argv[2]) if first < 10.0 else 1):  # long cases: one timed run
     c0, w0 = time.process_time(), time.perf_counter()
     run_case(case, progress=False, colored_bounds=False)
     c, w = time.process_time() - c0, time.perf_counter() - w0
@@ -103,6 +119,34 @@ def _aerosid(*args) -> list[str]:
 
 def _median(pairs):
     return (statistics.median(p[0] for p in pairs), statistics.median(p[1] for p in pairs))
+
+
+def case_name(case: Path) -> str:
+    """``stem`` of a top-level example, ``study/stem`` of a study's case."""
+    rel = case.relative_to(ROOT / "examples").with_suffix("")
+    return rel.as_posix()
+
+
+def budget_kind(case: Path) -> str:
+    """Key of :data:`BUDGET_S` for a case file: by the methods of its estimate or stages."""
+    with case.open("rb") as fh:
+        spec = tomllib.load(fh)
+    methods = {spec.get("method", {}).get("name")}
+    methods |= {stage.get("method") for stage in spec.get("stage", [])}
+    methods.discard(None)
+    if "filter_error" in methods:
+        return "filter_error"
+    return "regression" if methods <= REGRESSION_METHODS else "default"
+
+
+def ensure_study_data(cases: list[Path]) -> None:
+    """Write the simulated flights of each study among ``cases`` whose files are missing."""
+    for study in sorted({c.parent.name for c in cases} & STUDY_DATA.keys()):
+        script, sentinel = STUDY_DATA[study]
+        if not (ROOT / sentinel).is_file():
+            print(f"writing the {study} study's flights: {script}", flush=True)
+            subprocess.run([sys.executable, script], cwd=ROOT, check=True,
+                           capture_output=True, text=True)
 
 
 def bench_case(case: Path, repeat: int, base_env: dict, report: bool = True) -> tuple[dict, dict]:
@@ -144,22 +188,39 @@ def _numbers(tree, path=""):
         yield path, float(tree)
 
 
-def compare_records(a: dict, b: dict) -> tuple[int, float, str]:
-    """(numbers compared, largest relative difference, where) over the numbers both share.
+def _scale(path: str, x: float, y: float, record: dict) -> float:
+    """The scale a difference of the number at ``path`` is measured against (module doc)."""
+    m = re.fullmatch(r"((?:/\w+)*/covariance)\[(\d+)\]\[(\d+)\]", path)
+    if m:
+        cov = record
+        for key in m.group(1).strip("/").split("/"):
+            cov = cov[key]
+        i, j = int(m.group(2)), int(m.group(3))
+        return math.sqrt(abs(cov[i][i] * cov[j][j]))
+    if "/step_in_std[" in path:
+        return max(abs(x), abs(y), 1.0)
+    return max(abs(x), abs(y))
 
-    The difference of a pair is ``|x - y| / max(|x|, |y|, 1e-300)``; values below 1e-300
-    in magnitude on both sides count as equal.
+
+def compare_records(a: dict, b: dict) -> tuple[int, tuple[float, str], tuple[float, str]]:
+    """(numbers compared, (largest relative difference, where), (largest difference relative
+    to the number's scale, where)) over the numbers both share.
+
+    The relative difference of a pair is ``|x - y| / max(|x|, |y|)``, the scaled one
+    ``|x - y| / scale`` (:func:`_scale`); values below 1e-300 in magnitude on both sides count
+    as equal.
     """
     na, nb = dict(_numbers(a)), dict(_numbers(b))
-    worst, where, n = 0.0, "", 0
+    worst = {"rel": (0.0, ""), "scaled": (0.0, "")}
+    n = 0
     for key in na.keys() & nb.keys():
         x, y = na[key], nb[key]
         n += 1
-        scale = max(abs(x), abs(y))
-        rel = 0.0 if scale < 1e-300 else abs(x - y) / scale
-        if rel > worst or math.isnan(rel):
-            worst, where = rel, key
-    return n, worst, where
+        for kind, scale in (("rel", max(abs(x), abs(y))), ("scaled", _scale(key, x, y, a))):
+            d = 0.0 if scale < 1e-300 else abs(x - y) / scale
+            if d > worst[kind][0] or math.isnan(d):
+                worst[kind] = (d, key)
+    return n, worst["rel"], worst["scaled"]
 
 
 def _fmt(pair) -> str:
@@ -196,21 +257,20 @@ def measured_peers() -> dict[str, tuple[str, float]]:
 
 def _row(case: Path, r: dict, peers: dict) -> str:
     """The Markdown table row of one case."""
-    measured = peers.get(case.stem)
-    peer = measured or PEER_CPU_S.get(case.stem)
+    measured = peers.get(case_name(case))
+    peer = measured or PEER_CPU_S.get(case_name(case))
     ratio = (f"{peer[1] / r['cached'][0]:.0f}× / {peer[1] / r['warm'][0]:,.0f}×" if peer
              else "–")
     peer_text = f"{peer[0]} {peer[1]:.1f}{'' if measured else ' (rec.)'}" if peer else "–"
-    return (f"| `{case.stem}` | {_fmt(r['cold'])} | {_fmt(r['cached'])} | "
+    return (f"| `{case_name(case)}` | {_fmt(r['cold'])} | {_fmt(r['cached'])} | "
             f"{_fmt(r['report'])} | {_fmt(r['rebuild'])} | "
             f"{r['warm'][0] * 1e3:.0f} / {r['warm'][1] * 1e3:.0f} ms | {peer_text} | {ratio} |")
 
 
-def _over_budget(name: str, r: dict) -> list[str]:
+def _over_budget(case: Path, r: dict) -> list[str]:
     """``case (scenario CPU > budget)`` for each budget of :data:`BUDGET_S` the case exceeds."""
-    kind = ("regression" if name in REGRESSION_CASES else
-            "filter_error" if name in FILTER_ERROR_CASES else "default")
-    return [f"{name} ({scenario} {r[scenario][0]:.2f} s > {limit:g} s)"
+    kind = budget_kind(case)
+    return [f"{case_name(case)} ({scenario} {r[scenario][0]:.2f} s > {limit:g} s)"
             for scenario, limit in zip(("cold", "cached"), BUDGET_S[kind], strict=True)
             if r[scenario][0] > limit]
 
@@ -218,7 +278,9 @@ def _over_budget(name: str, r: dict) -> list[str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs per scenario (median)")
-    ap.add_argument("--cases", nargs="*", help="case names (default: every examples/*.toml)")
+    ap.add_argument("--cases", nargs="*",
+                    help="case names, e.g. hfb320_output_error airship/lon_output_error "
+                         "(default: every example case)")
     ap.add_argument("--no-report", action="store_true",
                     help="leave out the runs with the HTML report and `aerosid report`")
     ap.add_argument("--against", metavar="SRC",
@@ -228,16 +290,18 @@ def main() -> int:
     if not SHARED.is_dir():
         print(f"skipped: {SHARED} not found (the example cases read the reference data)")
         return 0
-    cases = sorted((ROOT / "examples").glob("*.toml"))
+    cases = sorted((ROOT / "examples").glob("*.toml")) + sorted(
+        (ROOT / "examples").glob("*/*.toml"))
     if args.cases:
-        cases = [c for c in cases if c.stem in args.cases]
+        cases = [c for c in cases if case_name(c) in args.cases]
+    ensure_study_data(cases)
     print(f"machine: {os.cpu_count()} CPUs; medians of {args.repeat} runs, CPU / wall [s]")
     trees = [("this", dict(os.environ, PYTHONPATH=str(ROOT / "src")))]
     if args.against:
         trees.append(("against", dict(os.environ, PYTHONPATH=str(Path(args.against).resolve()))))
     for label, env in trees:
         _startup(label, env, args.repeat)
-    peers = measured_peers() if any(c.stem in PEER_CPU_S for c in cases) else {}
+    peers = measured_peers() if any(case_name(c) in PEER_CPU_S for c in cases) else {}
     tables = {label: [] for label, _ in trees}
     over = {label: [] for label, _ in trees}
     failed = []
@@ -246,15 +310,17 @@ def main() -> int:
         for label, env in trees:
             r, records[label] = bench_case(case, args.repeat, env, not args.no_report)
             tables[label].append(_row(case, r, peers))
-            over[label].extend(_over_budget(case.stem, r))
+            over[label].extend(_over_budget(case, r))
             print(f"[{label}] {tables[label][-1]}", flush=True)
         if args.against:
-            n, worst, where = compare_records(records["this"], records["against"])
-            verdict = "ok" if worst <= RTOL else "DIFFERENT"
-            print(f"  result.json: {n} shared numbers, largest relative difference "
-                  f"{worst:.2e} at {where or '–'} ({verdict})", flush=True)
-            if worst > RTOL or n == 0:
-                failed.append(case.stem)
+            n, (rel, rel_at), (scaled, scaled_at) = compare_records(records["this"],
+                                                                     records["against"])
+            verdict = "ok" if scaled <= RTOL else "DIFFERENT"
+            print(f"  result.json: {n} shared numbers; largest relative difference {rel:.2e} "
+                  f"at {rel_at or '–'}; relative to its scale {scaled:.2e} at "
+                  f"{scaled_at or '–'} ({verdict})", flush=True)
+            if scaled > RTOL or n == 0:
+                failed.append(case_name(case))
     head = ("| case | `run --no-report`, empty cache | cache filled | with report, cached "
             "| `aerosid report` | warm estimate | peer CPU [s] | peer / aerosid CPU "
             "(cache filled / warm) |\n|---|---|---|---|---|---|---|---|")
