@@ -19,7 +19,8 @@ own script, :data:`STUDY_DATA`, when they are missing), it runs, each in a fresh
 
 CPU is user + system time of the child process (all its threads), wall the elapsed
 time; each entry is the median of ``--repeat`` runs (the cold one gets a new empty
-cache each time). It also times ``aerosid --help`` and a case file with a typo.
+cache each time). It also times ``aerosid --help``, a case file with a typo and one whose
+data file is missing.
 ``--no-report`` leaves out runs 3 and 4 (the report's columns show "–"). After the
 table it names the cases whose CPU seconds exceed the command-line budgets (``BUDGET_S``).
 
@@ -228,17 +229,22 @@ def _fmt(pair) -> str:
 
 
 def _startup(label: str, base_env: dict, repeat: int) -> None:
-    """Print the times of ``aerosid --help`` and of a case file with a typo."""
+    """Print the times of ``aerosid --help``, of a case file with a typo and of one whose
+    data file is missing."""
     helps = [_timed(_aerosid("--help"), base_env)[:2] for _ in range(repeat)]
-    with tempfile.TemporaryDirectory() as tmp:
-        bad = Path(tmp) / "typo.toml"
-        bad.write_text((ROOT / "examples" / "hfb320_output_error.toml").read_text()
-                       .replace("[method]", "[methdo]"))
-        typo = [_timed(_aerosid("run", bad, "--quiet"), base_env) for _ in range(repeat)]
-    if not all(t[2].returncode == 2 for t in typo):
-        raise RuntimeError("the case file with a typo must exit with status 2")
     print(f"[{label}] aerosid --help                 {_fmt(_median(helps))}")
-    print(f"[{label}] aerosid run CASE-WITH-TYPO     {_fmt(_median([t[:2] for t in typo]))}")
+    text = (ROOT / "examples" / "hfb320_output_error.toml").read_text()
+    bad_cases = {"CASE-WITH-TYPO  ": text.replace("[method]", "[methdo]"),
+                 "CASE-NO-DATAFILE": re.sub(r'files = \[".*"\]', 'files = ["missing.asc"]',
+                                            text, count=1)}
+    for what, body in bad_cases.items():
+        with tempfile.TemporaryDirectory() as tmp:
+            bad = Path(tmp) / "bad.toml"
+            bad.write_text(body)
+            runs = [_timed(_aerosid("run", bad, "--quiet"), base_env) for _ in range(repeat)]
+        if not all(t[2].returncode == 2 for t in runs):
+            raise RuntimeError(f"aerosid run {what.strip()} must exit with status 2")
+        print(f"[{label}] aerosid run {what}   {_fmt(_median([t[:2] for t in runs]))}")
 
 
 def measured_peers() -> dict[str, tuple[str, float]]:

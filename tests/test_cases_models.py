@@ -24,7 +24,11 @@ FACTORY = ("from aerosid import model_factory\n"
 
 
 def _case(folder: Path, source: str, options: str = "", name: str = "case.toml") -> Path:
+    """A case file naming ``source``, with a readable (short, all-zero) maneuver beside it:
+    the data are read before the model is built, so the model's errors are what remain."""
     folder.mkdir(parents=True, exist_ok=True)
+    (folder / "maneuver.csv").write_text("t,de,alpha,q\n" + "".join(
+        f"{0.1 * k:.1f},0,0,0\n" for k in range(20)))
     path = folder / name
     path.write_text(f'[data]\nfiles = ["maneuver.csv"]\n[model]\nsource = "{source}"\n'
                     + (f"options = {{ {options} }}\n" if options else "")

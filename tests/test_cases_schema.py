@@ -207,13 +207,24 @@ def test_terms_empty_without_constant(tmp_path):
         run_case(load_case(path))
 
 
-def test_a_bad_case_fails_without_importing_jax_or_scipy(tmp_path):
-    path = _write(tmp_path, _replace("tol_cost = 1e-4", 'tol_cost = "x"'))
+@pytest.mark.parametrize("old, new, message", [
+    ("tol_cost = 1e-4", 'tol_cost = "x"', "[method] tol_cost"),
+    (f'files = ["{HFB}"]', 'files = ["missing.asc"]', "missing.asc: file not found"),
+    ("[method]", '[validation]\nfiles = ["gone.asc"]\n[method]', "gone.asc: file not found"),
+    ('source = "aerosid.models.library:hfb320_longitudinal"', 'source = "os:system"',
+     "is not allowed"),
+])
+def test_a_bad_case_or_missing_data_fails_without_importing_jax_or_scipy(tmp_path, old, new,
+                                                                         message):
+    if "gone.asc" in new:
+        shared_file("fvsysid/hfb320_1_10.asc")  # read before the missing validation file
+    path = _write(tmp_path, _replace(old, new))
     code = ("import sys\nfrom aerosid.cli import main\nrc = main(['run', sys.argv[1]])\n"
             "print(rc, sorted(m for m in ('jax', 'scipy', 'matplotlib') if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
                           text=True, timeout=120)
     assert proc.stdout.split("\n")[0] == "2 []", proc.stdout + proc.stderr
+    assert message in proc.stderr
 
 
 # ----------------------------------------------------------------------------- fuzzing

@@ -35,7 +35,7 @@ from typing import Any
 from aerosid.cases._check import Where, check_signature_options, did_you_mean
 from aerosid.errors import AerosidError
 
-__all__ = ["ENTRY_POINT_GROUP", "load_model", "resolve_factory"]
+__all__ = ["ENTRY_POINT_GROUP", "check_source", "load_model", "resolve_factory"]
 
 #: entry-point group under which installed packages register model factories
 ENTRY_POINT_GROUP = "aerosid.models"
@@ -52,10 +52,8 @@ def _entry_points():
     return importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
 
 
-def _from_file(where_: str, name: str, base: Path, w: Where, allow_external: bool):
-    import hashlib
-    import importlib.util
-
+def _model_file(where_: str, base: Path, w: Where, allow_external: bool) -> Path:
+    """The resolved ``model.py`` a source names, checked to lie inside the case folder."""
     rel = Path(where_)
     if not allow_external and (rel.is_absolute() or ".." in rel.parts):
         raise w.error("source", f"model file {where_!r} must lie inside the case folder "
@@ -67,6 +65,13 @@ def _from_file(where_: str, name: str, base: Path, w: Where, allow_external: boo
                                 f"folder {base} (aerosid run --allow-external-model allows it)")
     if not file.is_file():
         raise w.error("source", f"model file {file} not found")
+    return file
+
+
+def _import_file(file: Path, name: str, w: Where):
+    import hashlib
+    import importlib.util
+
     module_name = "aerosid_case_model_" + hashlib.sha1(str(file).encode()).hexdigest()[:12]
     spec = importlib.util.spec_from_file_location(module_name, file)
     module = importlib.util.module_from_spec(spec)
@@ -80,6 +85,36 @@ def _from_file(where_: str, name: str, base: Path, w: Where, allow_external: boo
     return getattr(module, name, None), str(file)
 
 
+def check_source(source: str, *, base_dir, where: Where, allow_external: bool = False):
+    """Check that ``source`` names something a case file may name, importing nothing.
+
+    Returns what :func:`resolve_factory` loads: ``("entry point", ep)``,
+    ``("file", path, name)`` or ``("module", module, name)``. Raises
+    :class:`CaseFileError` for anything else.
+    """
+    w = where
+    if ":" not in source:
+        eps = {ep.name: ep for ep in _entry_points()}
+        if source not in eps:
+            raise w.error("source", f"{source!r} is not a registered model entry point"
+                                    f"{did_you_mean(source, eps)}; give 'module:function' "
+                                    f"— one of {_ALLOWED}")
+        return ("entry point", eps[source])
+    module, _, name = source.partition(":")
+    if not name.isidentifier() or not module:
+        raise w.error("source", f"{source!r} must look like 'module:function' or "
+                                "'model.py:function'")
+    if module.endswith(".py"):
+        return ("file", _model_file(module, Path(base_dir), w, allow_external), name)
+    if _DOTTED.match(module) and (module == _LIBRARY or module.startswith(_LIBRARY + ".")):
+        return ("module", module, name)
+    match = [ep for ep in _entry_points() if ep.value.replace(" ", "") == source]
+    if not match:
+        raise w.error("source", f"{source!r} is not allowed: a case file may name "
+                                f"{_ALLOWED}")
+    return ("entry point", match[0])
+
+
 def resolve_factory(source: str, *, base_dir, where: Where, allow_external: bool = False):
     """The model factory named by ``source`` (checked, not yet called).
 
@@ -87,35 +122,20 @@ def resolve_factory(source: str, *, base_dir, where: Where, allow_external: bool
     module. Raises :class:`CaseFileError` for anything a case file may not name.
     """
     w = where
-    base = Path(base_dir)
-    if ":" not in source:
-        eps = {ep.name: ep for ep in _entry_points()}
-        if source not in eps:
-            raise w.error("source", f"{source!r} is not a registered model entry point"
-                                    f"{did_you_mean(source, eps)}; give 'module:function' "
-                                    f"— one of {_ALLOWED}")
-        ep = eps[source]
-        factory, origin = _load_entry_point(ep, w), ep.value
+    kind, *what = check_source(source, base_dir=base_dir, where=w,
+                               allow_external=allow_external)
+    if kind == "entry point":
+        factory, origin = _load_entry_point(what[0], w), what[0].value
+    elif kind == "file":
+        factory, origin = _import_file(*what, w)
     else:
-        module, _, name = source.partition(":")
-        if not name.isidentifier() or not module:
-            raise w.error("source", f"{source!r} must look like 'module:function' or "
-                                    "'model.py:function'")
-        if module.endswith(".py"):
-            factory, origin = _from_file(module, name, base, w, allow_external)
-        elif _DOTTED.match(module) and (module == _LIBRARY or module.startswith(_LIBRARY + ".")):
-            try:
-                mod = importlib.import_module(module)
-            except ImportError:
-                raise w.error("source", f"{module!r} is not a module of aerosid's model "
-                                        "package") from None
-            factory, origin = getattr(mod, name, None), module
-        else:
-            match = [ep for ep in _entry_points() if ep.value.replace(" ", "") == source]
-            if not match:
-                raise w.error("source", f"{source!r} is not allowed: a case file may name "
-                                        f"{_ALLOWED}")
-            factory, origin = _load_entry_point(match[0], w), source
+        module, name = what
+        try:
+            mod = importlib.import_module(module)
+        except ImportError:
+            raise w.error("source", f"{module!r} is not a module of aerosid's model "
+                                    "package") from None
+        factory, origin = getattr(mod, name, None), module
     from aerosid.models.factory import is_model_factory
 
     if factory is None:

@@ -37,7 +37,7 @@ from aerosid.cases.job import (
     initial_state,
     run_adapter,
 )
-from aerosid.cases.models import load_model
+from aerosid.cases.models import check_source, load_model
 from aerosid.cases.pipeline import apply_pipeline
 from aerosid.cases.registry import method_entry
 from aerosid.cases.schema import Case
@@ -331,9 +331,15 @@ def _check_names(case: Case, model, data) -> None:
 
 def prepare(case: Case, *, allow_external_model: bool = False) -> Job:
     """The :class:`~aerosid.cases.job.Job` of ``case``: model built, data read and
-    prepared (identification and validation), names checked; nothing estimated."""
-    model = case_model(case, allow_external_model=allow_external_model) \
-        if _needs_model(case) or case.validation else None
+    prepared (identification and validation), names checked; nothing estimated.
+
+    The model source is checked first (:func:`~aerosid.cases.models.check_source`), then
+    the data are read, then the model is built: a source a case may not name and a missing
+    or unreadable data file are reported before the numerical stack (JAX) loads."""
+    needs_model = case.model is not None and (_needs_model(case) or bool(case.validation))
+    if needs_model:
+        check_source(case.model.source, base_dir=case.folder, where=Where(case.path, "model"),
+                     allow_external=allow_external_model)
     maneuvers = apply_pipeline(read_maneuvers(case.data, where=Where(case.path, "data")),
                                case.pipeline, path=case.path, constants=case.constants)
     validation = ()
@@ -342,6 +348,7 @@ def prepare(case: Case, *, allow_external_model: bool = False) -> Job:
             read_maneuvers(case.validation, where=Where(case.path, "validation")),
             case.pipeline, path=case.path, constants=case.constants))
     _check_time(case, [*maneuvers, *validation])
+    model = case_model(case, allow_external_model=allow_external_model) if needs_model else None
     _check_names(case, model, [*maneuvers, *validation])
     spec = case.model
     return Job(case=case, method=case.method, model=model,
