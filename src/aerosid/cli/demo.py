@@ -22,6 +22,9 @@ def demo(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
+    from aerosid.cli._cache import enable_compilation_cache
+
+    enable_compilation_cache()  # before JAX loads: a second demo does not compile again
     from aerosid.estimation import output_error
     from aerosid.testing import short_period_problem
 
