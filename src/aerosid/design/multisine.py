@@ -34,7 +34,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, minimize
 
 from aerosid.design.signals import (
     Multisine,
@@ -92,6 +91,8 @@ def _pnorm_and_grad(phi, a, wt, p):
 
 
 def _minimise_peak(phi0, a, omegas, tau, p_schedule):
+    from scipy.optimize import minimize  # here: importing scipy.optimize takes ~0.7 s
+
     wt = np.multiply.outer(tau, omegas)
     phi = np.asarray(phi0, dtype=float)
     for p in p_schedule:
@@ -109,6 +110,8 @@ def _start_at_zero(phi, a, omegas, length):
     up = np.flatnonzero((u[:-1] <= 0) & (u[1:] > 0))
     if up.size == 0:
         return phi
+    from scipy.optimize import brentq
+
     i = up[0]
     f = lambda t: float(np.sin(omegas * t + phi) @ a)
     t0 = brentq(f, tau[i], tau[i + 1]) if u[i] != 0 else tau[i]
