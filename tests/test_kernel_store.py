@@ -7,7 +7,7 @@ import pytest
 
 from aerosid.cli._cache import FolderStore
 from aerosid.models import _store
-from aerosid.models._jax import jax, jnp, stored_jit
+from aerosid.models._jax import _stored_name, jax, jnp, stored_jit
 
 
 class DictStore:
@@ -42,7 +42,7 @@ def test_stored_kernel_gives_the_numbers_of_jit(store):
     x, A = jnp.arange(3.0), jnp.diag(jnp.array([2.0, 3.0, 4.0])) + 0.1
     plain = jax.jit(_kernel)(x, A)
     first = stored_jit(_kernel, (x, A), lambda: "k1")(x, A)
-    assert list(store.data) == ["k1"] and store.data["k1"]
+    assert list(store.data) == [_stored_name("k1", {})] and store.data[_stored_name("k1", {})]
     calls = []
     second = stored_jit(lambda *a: calls.append(a) or _kernel(*a), (x, A), lambda: "k1")(x, A)
     assert calls == []  # loaded from the store: the function is not traced again
@@ -54,7 +54,7 @@ def test_stored_kernel_gives_the_numbers_of_jit(store):
 
 def test_damaged_entry_is_traced_again(store):
     x, A = jnp.arange(3.0), jnp.eye(3) * 2.0
-    store.data["k2"] = b"not an exported module"
+    store.data[_stored_name("k2", {})] = b"Xnot a compiled kernel"
     out = stored_jit(_kernel, (x, A), lambda: "k2")(x, A)
     np.testing.assert_array_equal(out[1], jax.jit(_kernel)(x, A)[1])
 
@@ -99,7 +99,7 @@ def test_filter_kernel_key_follows_the_model_structure():
 
 
 def _plain_kernel(x, y, *, power):
-    """No custom call: lowered from the store without LAPACK's initialisation."""
+    """No custom call: stored compiled."""
     return jax.lax.scan(lambda c, a: (c * a + y, c.sum()), x, jnp.linspace(0.5, 1.5, 5))[0] ** power
 
 
@@ -123,7 +123,7 @@ def test_stored_jit_per_signature_and_static_value(store):
     kern(jnp.arange(4.0), jnp.ones(4), power=2)              # a new shape: a new kernel
     assert [s for s, _ in keys] == [(((3,), "float64"),) * 2] * 2 + [(((4,), "float64"),) * 2]
     assert [st for _, st in keys] == [(("power", 1),), (("power", 2),), (("power", 2),)]
-    assert sorted(store.data) == ["k1", "k2", "k3"]
+    assert sorted(store.data) == sorted(_stored_name(k, {}) for k in ("k1", "k2", "k3"))
     # inside a transformation (tracers) it is plain jit: the gradient goes through it
     g = jax.grad(lambda v: kern(v, y, power=2).sum())(x)
     np.testing.assert_allclose(g, jax.grad(lambda v: _plain_kernel(v, y, power=2).sum())(x))
@@ -141,7 +141,7 @@ def test_a_kernel_that_cannot_be_exported_is_not_tried_again(store, monkeypatch)
     for _ in range(2):
         out = stored_jit(_kernel, (x, A), lambda: "k4")(x, A)
         np.testing.assert_array_equal(out[1], jax.jit(_kernel)(x, A)[1])
-    assert tries == [1] and store.data["k4"] == b""
+    assert tries == [1] and store.data[_stored_name("k4", {})] == b""
 
 
 def test_stored_simulator_gives_the_numbers_of_jit(store):
@@ -178,3 +178,20 @@ def test_stored_simulator_gives_the_numbers_of_jit(store):
     assert len(store.data) == 2                # other equations: another key
     moments(model, n=41)
     assert len(store.data) == 3                # another data length: another kernel
+
+
+def test_a_compiled_kernel_takes_other_argument_types(store):
+    """A kernel stored compiled, called with a Python scalar or a weakly typed array (types
+    other than the compiled ones), gives the numbers of jit; the key follows the options."""
+    def kern(x, a):
+        return x * a + 1.0
+
+    x = jnp.arange(3.0)
+    spec = (jax.ShapeDtypeStruct((3,), jnp.float64), jax.ShapeDtypeStruct((), jnp.float64))
+    stored_jit(kern, spec, lambda: "k5")(x, np.float64(2.0))
+    loaded = stored_jit(kern, spec, lambda: "k5")
+    assert store.data[_stored_name("k5", {})][:1] == b"X"
+    for a in (np.float64(2.0), 2.0, jnp.asarray(2.0)):
+        np.testing.assert_array_equal(loaded(x, a), jax.jit(kern)(x, a))
+    assert _stored_name("k5", {"compiler_options": {"xla_backend_optimization_level": 1}}) \
+        != _stored_name("k5", {})

@@ -263,10 +263,9 @@ class FilterKernels:
         key = (name, static, tuple(a.shape for a in args))
         kern = self._compiled.get(key)
         if kern is None:
-            kern = stored_jit(fn, args, lambda: _structure_key(self, name, args, static))
-            options = cpu_compiler_options()
-            if options:  # compile the (stored) kernel with the quicker CPU options
-                kern = jax.jit(kern, compiler_options=options)
+            options = cpu_compiler_options()  # the quicker CPU options, where known
+            kern = stored_jit(fn, args, lambda: _structure_key(self, name, args, static),
+                              **({"compiler_options": options} if options else {}))
             self._compiled[key] = kern
         return kern(*args)
 

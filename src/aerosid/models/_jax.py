@@ -4,17 +4,19 @@ Importing this module switches JAX to float64 (``jax_enable_x64``) before any
 array is made, so that the rest of aerosid (and ``import aerosid.models``) can
 stay free of the JAX import until a model is actually simulated.
 
-:func:`stored_jit` compiles a kernel through a serialised :mod:`jax.export`
-module kept in the store of :mod:`aerosid.models._store` (when one is set), so
-that a later process neither traces nor, with JAX's persistent compilation
-cache, compiles it again. :class:`StoredJit` does so for every argument shape a
-kernel meets, and :func:`structure_digest` keys a stored kernel on what it traces.
+:func:`stored_jit` keeps a compiled kernel in the store of
+:mod:`aerosid.models._store` (when one is set), so that a later process neither
+traces, lowers nor compiles it again (a kernel with custom calls as a serialised
+:mod:`jax.export` module, compiled through JAX's persistent compilation cache).
+:class:`StoredJit` does so for every argument shape a kernel meets, and
+:func:`structure_digest` keys a stored kernel on what it traces.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
-import threading
+import math
 
 import jax
 import jax.numpy as jnp
@@ -28,6 +30,11 @@ __all__ = ["StoredJit", "cpu_options", "jax", "jnp", "stored_jit", "structure_di
 
 #: what a kernel that could not be exported is stored as (so that it is not tried again)
 _NOT_EXPORTABLE = b""
+#: the tags of a stored kernel: a compiled executable (a kernel without custom calls), a
+#: serialised jax.export module (one with custom calls: LAPACK's kernels need the lowering)
+_EXECUTABLE, _EXPORTED = b"X", b"E"
+#: the version of the stored form, part of every key (entries of another form are not read)
+_FORM = "executable-or-export-2"
 
 
 def stored_jit(fn, args, key, **jit_options):
@@ -38,7 +45,7 @@ def stored_jit(fn, args, key, **jit_options):
     fn : callable
         The kernel (positional array arguments only).
     args : sequence of arrays
-        Example arguments (their shapes and dtypes are the exported signature).
+        Example arguments (their shapes and dtypes are the compiled signature).
     key : callable
         ``key() -> str``: a digest of everything the traced kernel depends on
         (called only when a store is set).
@@ -51,69 +58,116 @@ def stored_jit(fn, args, key, **jit_options):
         The jitted kernel; ``jax.jit(fn)`` itself when no store is set or the
         kernel cannot be exported (flatbuffers missing, a custom call JAX does not
         export: remembered in the store, so a later process does not try again).
-        The exported module is the one ``jax.jit(fn)`` compiles, so the numbers
-        are the same.
+        A kernel without custom calls is stored compiled
+        (:mod:`jax.experimental.serialize_executable`): a later process neither
+        traces, lowers nor compiles it. One with custom calls (LAPACK) is stored
+        as a :mod:`jax.export` module, compiled through JAX's persistent cache.
+        Either is what ``jax.jit(fn)`` compiles, so the numbers are the same.
     """
     store = get_store()
     if store is None:
         return jax.jit(fn, **jit_options)
-    name = key()
-    data = store.load(name)
+    name = _stored_name(key(), jit_options)
+    kernel = _load(store.load(name), fn, jit_options)
+    if kernel is None:
+        kernel, data = _compile(fn, args, jit_options)
+        store.save(name, data)
+    return kernel
+
+
+def _stored_name(key: str, jit_options) -> str:
+    """The store's name of a kernel: ``key`` with what else its compiled code depends on
+    (the options, XLA's flags, the host's processor)."""
+    import hashlib
+    import os
+    import platform
+
+    parts = (key, _FORM, repr(sorted(jit_options.get("compiler_options", {}).items())),
+             os.environ.get("XLA_FLAGS", ""), platform.machine(), _cpu_flags())
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()
+
+
+@functools.cache
+def _cpu_flags() -> str:
+    """The processor's feature flags (Linux), else its name: a compiled kernel may use them."""
+    import platform
+
+    try:
+        with open("/proc/cpuinfo") as f:
+            return next((line for line in f if line.startswith("flags")), platform.processor())
+    except OSError:
+        return platform.processor()
+
+
+def _load(data, fn, jit_options):
+    """The kernel of a store entry, or None when there is none or it cannot be read."""
+    if data is None:
+        return None
     if data == _NOT_EXPORTABLE:
         return jax.jit(fn, **jit_options)
-    exported = None
-    if data is not None:
-        try:
-            exported = jax.export.deserialize(bytearray(data))
-        except Exception:  # written by another JAX version or damaged: trace again
-            exported = None
-    if exported is None:
-        try:
-            exported = jax.export.export(jax.jit(fn))(*args)
-            data = bytes(exported.serialize())
-        except Exception:  # flatbuffers missing, or a kernel JAX cannot export
-            store.save(name, _NOT_EXPORTABLE)
-            return jax.jit(fn, **jit_options)
-        store.save(name, data)
-    kernel = jax.jit(exported.call, **jit_options)
-    if b"custom_call" in data:
-        return kernel
-    return functools.partial(_without_lapack, kernel)
-
-
-# Lowering an exported module on CPU first initialises JAX's LAPACK kernels, which imports
-# scipy.linalg (about 0.3 s CPU) whether the module calls LAPACK or not. A kernel whose
-# serialised module has no custom call at all (no LAPACK either) is called with that
-# initialisation skipped; any other lowering initialises as before.
-_LOWERING = threading.local()
-
-
-def _without_lapack(kernel, *args):
-    """``kernel(*args)``, its lowering (if it happens now) not initialising LAPACK."""
-    _LOWERING.lapack_free = True
+    tag, body = data[:1], data[1:]
     try:
-        return kernel(*args)
+        if tag == _EXECUTABLE:
+            import pickle
+
+            from jax.experimental.serialize_executable import deserialize_and_load
+
+            return _Executable(deserialize_and_load(*pickle.loads(body)), fn, jit_options)
+        if tag == _EXPORTED:
+            return jax.jit(jax.export.deserialize(bytearray(body)).call, **jit_options)
+    except Exception:  # written by another JAX version or damaged: compile again
+        return None
+    return None
+
+
+def _compile(fn, args, jit_options):
+    """(kernel, store entry) of ``fn`` traced and compiled for ``args``."""
+    try:
+        lowered = jax.jit(fn, **jit_options).trace(*args).lower()
+        if "custom_call" not in lowered.as_text():
+            import pickle
+
+            from jax.experimental.serialize_executable import serialize
+
+            with _outside_jax_cache():
+                compiled = lowered.compile()
+            return (_Executable(compiled, fn, jit_options),
+                    _EXECUTABLE + pickle.dumps(serialize(compiled)))
+        exported = jax.export.export(jax.jit(fn))(*args)
+        return (jax.jit(exported.call, **jit_options),
+                _EXPORTED + bytes(exported.serialize()))
+    except Exception:  # flatbuffers missing, or a kernel JAX cannot export or serialise
+        return jax.jit(fn, **jit_options), _NOT_EXPORTABLE
+
+
+@contextlib.contextmanager
+def _outside_jax_cache():
+    """JAX's persistent compilation cache does not keep what is compiled inside (the store
+    keeps it: a second copy would cost its writing, about 0.1 s for a moments pass)."""
+    name = "jax_persistent_cache_min_compile_time_secs"
+    before = getattr(jax.config, name)
+    jax.config.update(name, math.inf)
+    try:
+        yield
     finally:
-        _LOWERING.lapack_free = False
+        jax.config.update(name, before)
 
 
-def _skip_lapack_when_free() -> None:
-    """Wrap jax.export's backend initialisation so that :func:`_without_lapack` can skip it."""
-    try:
-        from jax._src.export import _export
+class _Executable:
+    """A compiled kernel; called with arguments of other types (a Python scalar, a weakly
+    typed array) it is ``jax.jit(fn)``, which takes them as they are."""
 
-        initialise = _export._ensure_backends_initialized
-    except (ImportError, AttributeError):  # another JAX: the initialisation stays as it is
-        return
+    def __init__(self, compiled, fn, jit_options):
+        self._compiled, self._fn, self._options = compiled, fn, jit_options
+        self._jit = None
 
-    def ensure(platforms):
-        if not getattr(_LOWERING, "lapack_free", False):
-            initialise(platforms)
-
-    _export._ensure_backends_initialized = ensure
-
-
-_skip_lapack_when_free()
+    def __call__(self, *args):
+        try:
+            return self._compiled(*args)
+        except TypeError:  # the arguments' types differ from the compiled ones
+            if self._jit is None:
+                self._jit = jax.jit(self._fn, **self._options)
+            return self._jit(*args)
 
 
 def cpu_options(options: dict) -> dict | None:

@@ -105,7 +105,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.fft
 
 from aerosid.data import FlightData
 from aerosid.errors import OptionError
@@ -215,11 +214,15 @@ def sine_coefficients(values: np.ndarray) -> np.ndarray:
     """
     n = values.shape[0]
     g = values - _trend(values[:1], values[-1:], n)
+    import scipy.fft  # here: importing it costs about 0.1 s, which smooth_endpoints does not need
+
     return scipy.fft.dst(g[1:-1], type=1, axis=0) / (n - 1)
 
 
 def _sine_synthesis(c: np.ndarray) -> np.ndarray:
     """Inverse of :func:`sine_coefficients` without the trend: (n−2, m) -> (n, m)."""
+    import scipy.fft
+
     inner = scipy.fft.dst(c, type=1, axis=0) / 2.0
     zero = np.zeros((1, c.shape[1]))
     return np.concatenate([zero, inner, zero])
