@@ -38,7 +38,6 @@ def store():
 
 
 def test_stored_kernel_gives_the_numbers_of_jit(store):
-    pytest.importorskip("flatbuffers")
     x, A = jnp.arange(3.0), jnp.diag(jnp.array([2.0, 3.0, 4.0])) + 0.1
     plain = jax.jit(_kernel)(x, A)
     first = stored_jit(_kernel, (x, A), lambda: "k1")(x, A)
@@ -104,7 +103,6 @@ def _plain_kernel(x, y, *, power):
 
 
 def test_stored_jit_per_signature_and_static_value(store):
-    pytest.importorskip("flatbuffers")
     from aerosid.models._jax import StoredJit
 
     keys = []
@@ -129,15 +127,17 @@ def test_stored_jit_per_signature_and_static_value(store):
     np.testing.assert_allclose(g, jax.grad(lambda v: _plain_kernel(v, y, power=2).sum())(x))
 
 
-def test_a_kernel_that_cannot_be_exported_is_not_tried_again(store, monkeypatch):
+def test_a_kernel_that_cannot_be_serialised_is_not_tried_again(store, monkeypatch):
+    from jax.experimental import serialize_executable
+
     x, A = jnp.arange(3.0), jnp.eye(3) * 2.0
     tries = []
 
     def fail(*a, **k):
         tries.append(1)
-        raise ValueError("cannot export")
+        raise ValueError("cannot serialise")
 
-    monkeypatch.setattr(jax.export, "export", fail)
+    monkeypatch.setattr(serialize_executable, "serialize", fail)
     for _ in range(2):
         out = stored_jit(_kernel, (x, A), lambda: "k4")(x, A)
         np.testing.assert_array_equal(out[1], jax.jit(_kernel)(x, A)[1])
@@ -147,7 +147,6 @@ def test_a_kernel_that_cannot_be_exported_is_not_tried_again(store, monkeypatch)
 def test_stored_simulator_gives_the_numbers_of_jit(store):
     """The simulator's moments through the store equal plain jit's; a new simulator of the same
     structure loads them (no tracing); the key follows the model's equations and the shapes."""
-    pytest.importorskip("flatbuffers")
     from aerosid.models.library import short_period
     from aerosid.models.simulate import Layout, Simulator
 
@@ -195,3 +194,37 @@ def test_a_compiled_kernel_takes_other_argument_types(store):
         np.testing.assert_array_equal(loaded(x, a), jax.jit(kern)(x, a))
     assert _stored_name("k5", {"compiler_options": {"xla_backend_optimization_level": 1}}) \
         != _stored_name("k5", {})
+
+
+_FRESH = """
+import sys
+import numpy as np
+from aerosid.cli._cache import FolderStore
+from aerosid.models import _store
+from aerosid.models._jax import jax, jnp, stored_jit
+sys.path.insert(0, sys.argv[2])
+from test_kernel_store import _kernel
+_store.set_store(FolderStore(sys.argv[1]))
+x, A = jnp.arange(3.0), jnp.diag(jnp.array([2.0, 3.0, 4.0])) + 0.1
+out = stored_jit(lambda *a: sys.exit("traced again"), (x, A), lambda: "k6")(x, A)
+np.save(sys.argv[1] + "/out.npy", np.asarray(out[0]))
+"""
+
+
+def test_a_stored_kernel_with_lapack_runs_in_a_new_process(tmp_path):
+    """A compiled kernel with a LAPACK custom call, loaded by a fresh process (whose LAPACK
+    kernels nothing else initialises), gives the numbers of jit without being traced."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    x, A = jnp.arange(3.0), jnp.diag(jnp.array([2.0, 3.0, 4.0])) + 0.1
+    _store.set_store(FolderStore(tmp_path))
+    try:
+        stored_jit(_kernel, (x, A), lambda: "k6")(x, A)
+    finally:
+        _store.set_store(None)
+    assert (tmp_path / _stored_name("k6", {})).read_bytes()[:1] == b"L"
+    subprocess.run([sys.executable, "-c", _FRESH, str(tmp_path), str(Path(__file__).parent)],
+                   check=True)
+    np.testing.assert_array_equal(np.load(tmp_path / "out.npy"), jax.jit(_kernel)(x, A)[0])

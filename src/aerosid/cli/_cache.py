@@ -4,9 +4,9 @@ With it a second ``aerosid run`` of the same case skips compilation. The folder
 is ``$AEROSID_CACHE_DIR`` or ``$XDG_CACHE_HOME/aerosid/jax`` (default
 ``~/.cache/aerosid/jax``). Caching compiled code never changes results.
 
-Next to it, in ``aerosid-export/``, :class:`FolderStore` keeps traced kernels as
-serialised :mod:`jax.export` modules (:func:`aerosid.models._jax.stored_jit`), so
-that a cached run does not trace them again either.
+Next to it, in ``aerosid-export/``, :class:`FolderStore` keeps aerosid's kernels
+compiled (:func:`aerosid.models._jax.stored_jit`), so that a cached run does not
+trace or lower them either.
 
 JAX itself is not imported here: when it is not loaded yet, the settings go into
 the environment variables JAX reads when it is first imported, so that commands

@@ -254,10 +254,9 @@ class FilterKernels:
         """The compiled ``fn`` for these argument shapes (and static values).
 
         With a kernel store set (``aerosid run``: next to JAX's persistent compilation
-        cache) the traced kernel is kept as a serialised :mod:`jax.export` module,
-        keyed on the model's structure (:func:`_structure_key`): a later process
-        loads it instead of tracing the differentiated filter again, and its
-        compilation comes from the persistent cache (:func:`~aerosid.models._jax.stored_jit`).
+        cache) the compiled kernel is kept, keyed on the model's structure
+        (:func:`_structure_key`): a later process loads it instead of tracing and
+        compiling the differentiated filter again (:func:`~aerosid.models._jax.stored_jit`).
         """
         args = tuple(np.asarray(a, dtype=np.float64) for a in args)  # no copy of data
         key = (name, static, tuple(a.shape for a in args))

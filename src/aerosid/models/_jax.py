@@ -6,10 +6,9 @@ stay free of the JAX import until a model is actually simulated.
 
 :func:`stored_jit` keeps a compiled kernel in the store of
 :mod:`aerosid.models._store` (when one is set), so that a later process neither
-traces, lowers nor compiles it again (a kernel with custom calls as a serialised
-:mod:`jax.export` module, compiled through JAX's persistent compilation cache).
-:class:`StoredJit` does so for every argument shape a kernel meets, and
-:func:`structure_digest` keys a stored kernel on what it traces.
+traces, lowers nor compiles it again. :class:`StoredJit` does so for every
+argument shape a kernel meets, and :func:`structure_digest` keys a stored kernel
+on what it traces.
 """
 
 from __future__ import annotations
@@ -28,13 +27,13 @@ jax.config.update("jax_enable_x64", True)
 
 __all__ = ["StoredJit", "cpu_options", "jax", "jnp", "stored_jit", "structure_digest"]
 
-#: what a kernel that could not be exported is stored as (so that it is not tried again)
+#: what a kernel that could not be serialised is stored as (so that it is not tried again)
 _NOT_EXPORTABLE = b""
-#: the tags of a stored kernel: a compiled executable (a kernel without custom calls), a
-#: serialised jax.export module (one with custom calls: LAPACK's kernels need the lowering)
-_EXECUTABLE, _EXPORTED = b"X", b"E"
+#: the tags of a stored kernel, a compiled executable: without custom calls, or with
+#: custom calls (LAPACK's, whose kernels are initialised before it is loaded)
+_EXECUTABLE, _WITH_CUSTOM_CALLS = b"X", b"L"
 #: the version of the stored form, part of every key (entries of another form are not read)
-_FORM = "executable-or-export-2"
+_FORM = "executable-3"
 
 
 def stored_jit(fn, args, key, **jit_options):
@@ -56,13 +55,12 @@ def stored_jit(fn, args, key, **jit_options):
     -------
     callable
         The jitted kernel; ``jax.jit(fn)`` itself when no store is set or the
-        kernel cannot be exported (flatbuffers missing, a custom call JAX does not
-        export: remembered in the store, so a later process does not try again).
-        A kernel without custom calls is stored compiled
-        (:mod:`jax.experimental.serialize_executable`): a later process neither
-        traces, lowers nor compiles it. One with custom calls (LAPACK) is stored
-        as a :mod:`jax.export` module, compiled through JAX's persistent cache.
-        Either is what ``jax.jit(fn)`` compiles, so the numbers are the same.
+        compiled kernel cannot be serialised (remembered in the store, so a later
+        process does not try again). The kernel is stored compiled
+        (:mod:`jax.experimental.serialize_executable`), so that a later process
+        neither traces, lowers nor compiles it; before one with custom calls is
+        loaded, JAX's LAPACK kernels are initialised (as lowering it would). It is
+        what ``jax.jit(fn)`` compiles, so the numbers are the same.
     """
     store = get_store()
     if store is None:
@@ -106,38 +104,37 @@ def _load(data, fn, jit_options):
     if data == _NOT_EXPORTABLE:
         return jax.jit(fn, **jit_options)
     tag, body = data[:1], data[1:]
-    try:
-        if tag == _EXECUTABLE:
-            import pickle
-
-            from jax.experimental.serialize_executable import deserialize_and_load
-
-            return _Executable(deserialize_and_load(*pickle.loads(body)), fn, jit_options)
-        if tag == _EXPORTED:
-            return jax.jit(jax.export.deserialize(bytearray(body)).call, **jit_options)
-    except Exception:  # written by another JAX version or damaged: compile again
+    if tag not in (_EXECUTABLE, _WITH_CUSTOM_CALLS):
         return None
-    return None
+    try:
+        import pickle
+
+        from jax.experimental.serialize_executable import deserialize_and_load
+
+        if tag == _WITH_CUSTOM_CALLS:
+            from jax._src.lax.linalg import initialize_lapack
+
+            initialize_lapack()
+        return _Executable(deserialize_and_load(*pickle.loads(body)), fn, jit_options)
+    except Exception:  # written by another JAX version, damaged, or LAPACK's set-up moved
+        return None
 
 
 def _compile(fn, args, jit_options):
     """(kernel, store entry) of ``fn`` traced and compiled for ``args``."""
+    lowered = jax.jit(fn, **jit_options).trace(*args).lower()
+    with _outside_jax_cache():
+        compiled = lowered.compile()
+    kernel = _Executable(compiled, fn, jit_options)
     try:
-        lowered = jax.jit(fn, **jit_options).trace(*args).lower()
-        if "custom_call" not in lowered.as_text():
-            import pickle
+        import pickle
 
-            from jax.experimental.serialize_executable import serialize
+        from jax.experimental.serialize_executable import serialize
 
-            with _outside_jax_cache():
-                compiled = lowered.compile()
-            return (_Executable(compiled, fn, jit_options),
-                    _EXECUTABLE + pickle.dumps(serialize(compiled)))
-        exported = jax.export.export(jax.jit(fn))(*args)
-        return (jax.jit(exported.call, **jit_options),
-                _EXPORTED + bytes(exported.serialize()))
-    except Exception:  # flatbuffers missing, or a kernel JAX cannot export or serialise
-        return jax.jit(fn, **jit_options), _NOT_EXPORTABLE
+        tag = _WITH_CUSTOM_CALLS if "custom_call" in lowered.as_text() else _EXECUTABLE
+        return kernel, tag + pickle.dumps(serialize(compiled))
+    except Exception:  # an executable that cannot be serialised
+        return kernel, _NOT_EXPORTABLE
 
 
 @contextlib.contextmanager

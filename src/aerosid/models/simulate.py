@@ -72,10 +72,9 @@ structure); its ``jax.jit`` functions compile once per data shape and set of
 free entries (the joint moments pass once per data shape for all free sets of at
 most ``FREE_BUCKET`` entries, which it takes as data) and are then reused across
 iterations, relaxation rounds, maneuvers of equal length and repeated calls.
-With a kernel store set (``aerosid run``) the traced functions are kept between
-processes as :mod:`jax.export` modules keyed on the model's structure
-(:class:`~aerosid.models._jax.StoredJit`), so that a later run neither
-traces nor (with JAX's compilation cache) compiles them.
+With a kernel store set (``aerosid run``) the compiled functions are kept between
+processes, keyed on the model's structure (:class:`~aerosid.models._jax.StoredJit`),
+so that a later run neither traces nor compiles them.
 """
 
 from __future__ import annotations
