@@ -515,43 +515,47 @@ class Simulator:
             return y, contract(J, z - y, weight, jnp.ones(t.shape[0], dtype=bool))
         idx = jnp.array(positions, dtype=jnp.int32)
 
-        def first(s, _):
-            p, x0, by, _, _ = self._setup(_placed(full, idx, s), t, u)
-            return self._observe(p, by, t[:1], x0[None, :], u[:1]), \
-                self._start_state(p, x0, t, u, z)
+        def start(s, _):  # the state observed at sample 0, and the one integrated on from it
+            p, x0, _, _, _ = self._setup(_placed(full, idx, s), t, u)
+            return x0, self._start_state(p, x0, t, u, z)
 
-        (y0, x_start), (J0, S0) = _tangents(first, sub, jnp.zeros(0),
-                                            jnp.zeros((0, sub.shape[0])))
-        n_steps = t.shape[0] - 1
-        C = min(self.chunk, n_steps)
-        n_chunks = -(-n_steps // C)
-        pad = n_chunks * C - n_steps  # steps past the record's end, held input, masked out
+        (x0, x_start), (S_x0, S0) = _tangents(start, sub, jnp.zeros(0),
+                                              jnp.zeros((0, sub.shape[0])))
+        # each stretch observes the first C of its C + 1 samples (all samples through one
+        # traced observation); the stretches cover the record and at most C samples more
+        n = t.shape[0]
+        C = min(self.chunk, n)
+        n_chunks = -(-n // C)
+        pad = n_chunks * C + 1 - n  # samples past the record's end, held input, masked out
         dt_end = t[-1] - t[-2]
         tp = jnp.concatenate([t, t[-1] + dt_end * jnp.arange(1, pad + 1)])
         up = jnp.concatenate([u, jnp.repeat(u[-1:], pad, axis=0)])
         zp = jnp.concatenate([z, jnp.repeat(z[-1:], pad, axis=0)])
-        keep = jnp.arange(1, n_chunks * C + 1) <= n_steps
+        keep = jnp.arange(n_chunks * C) < n
         window = C * jnp.arange(n_chunks)[:, None] + jnp.arange(C + 1)[None, :]
 
         def stretch(carry, piece):
-            x, S, acc = carry
+            *start_states, acc = carry
             tc, uc, zc, kc = piece
-            (yc, x_end), (Jc, S_end) = self._stretch_tangents(sub, full, idx, x, S, tc, uc, zc,
-                                                              t[1] - t[0])
-            more = contract(Jc, zc[1:] - yc, weight, kc)
-            return (x_end, S_end, jax.tree.map(jnp.add, acc, more)), yc
+            (yc, ends), Jc = self._stretch_tangents(sub, full, idx, *start_states, tc, uc, zc,
+                                                    t[1] - t[0])
+            more = contract(Jc, zc[:-1] - yc, weight, kc)
+            return (*ends, jax.tree.map(jnp.add, acc, more)), yc
 
-        acc0 = contract(J0, z[:1] - y0, weight, jnp.ones(1, dtype=bool))
-        (_, _, acc), ys = jax.lax.scan(
-            stretch, (x_start, S0, acc0),
+        ny = len(self.model.outputs)
+        acc0 = contract(jnp.zeros((1, ny, sub.shape[0])), jnp.zeros((1, ny)), weight,
+                        jnp.zeros(1, dtype=bool))  # zeros shaped as the moments
+        (*_, acc), ys = jax.lax.scan(
+            stretch, (x_start, S0, x0, S_x0, acc0),
             (tp[window], up[window], zp[window], keep.reshape(n_chunks, C)))
-        y = jnp.concatenate([y0, ys.reshape(n_chunks * C, -1)[:n_steps]], axis=0)
-        return y, acc
+        return ys.reshape(n_chunks * C, -1)[:n], acc
 
-    def _stretch_tangents(self, sub, full, idx, x, S, t, u, z, dt):
-        """Outputs of samples 1..n-1 of a stretch and the state carried on at its end, with
-        their sensitivities to ``sub``, from the state ``x`` at ``t[0]`` and its sensitivity
-        ``S`` (n_states, n_sub).
+    def _stretch_tangents(self, sub, full, idx, x, S, x_seen, S_seen, t, u, z, dt):
+        """Outputs of samples 0..n-2 of a stretch of n samples with their sensitivities to
+        ``sub``, and the states at its end: integrated from the state ``x`` at ``t[0]``
+        with its sensitivity ``S`` (n_states, n_sub); ``x_seen`` (and ``S_seen``) is the
+        state observed at ``t[0]`` (the stored one, which FVSysID's stabilisation
+        convention does not carry on). Returns ``(y, (x, S, x_seen, S_seen) at t[-1]), J``.
 
         The states come from the plain integration; the sensitivities then from the
         linearised steps, :math:`S_{k+1} = \\Phi_k S_k + \\Gamma_k` with the step's
@@ -603,10 +607,12 @@ class Simulator:
 
         def observe(s, xs):
             p, by = params(s)
-            return self._observe(p, by, t[1:], xs, u[1:])
+            return self._observe(p, by, t[:-1], xs, u[:-1])
 
-        y, J = _tangents(observe, sub, stored, S_stored)
-        return (y, carried[-1]), (J, S_end)
+        seen = jnp.concatenate([x_seen[None, :], stored[:-1]], axis=0)
+        S_seen_all = jnp.concatenate([S_seen[None], S_stored[:-1]], axis=0)
+        y, J = _tangents(observe, sub, seen, S_seen_all)
+        return (y, (carried[-1], S_end, stored[-1], S_stored[-1])), J
 
     def _moments_joint(self, theta, index, full, t, u, z, positions):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
