@@ -179,21 +179,28 @@ def cpu_options(options: dict) -> dict | None:
     -------
     dict or None
         ``options`` itself, or None on another backend or where compiling a trivial
-        kernel with them fails (an XLA that lacks one of them).
+        kernel with them fails (an XLA that lacks one of them). The flags of
+        :data:`PROBED_FLAGS` are tried once for all (one compilation per process).
     """
-    return _known_cpu_options(tuple(sorted(options.items())))
+    names = frozenset(options)
+    probe = PROBED_FLAGS if names <= PROBED_FLAGS.keys() else options
+    return dict(options) if _known(tuple(sorted(probe.items()))) else None
+
+
+#: every XLA flag aerosid's kernels set, with a value each, tried together by :func:`cpu_options`
+PROBED_FLAGS = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False}
 
 
 @functools.cache
-def _known_cpu_options(items: tuple) -> dict | None:
+def _known(items: tuple) -> bool:
+    """True on the CPU backend when a trivial kernel compiles with these XLA options."""
     if jax.default_backend() != "cpu":
-        return None
-    options = dict(items)
+        return False
     try:
-        jax.jit(lambda v: v + 1, compiler_options=options).lower(0.0).compile()
+        jax.jit(lambda v: v + 1, compiler_options=dict(items)).lower(0.0).compile()
     except (TypeError, jax.errors.JaxRuntimeError):
-        return None
-    return options
+        return False
+    return True
 
 
 class StoredJit:
