@@ -254,19 +254,17 @@ class FilterKernels:
         """The compiled ``fn`` for these argument shapes (and static values).
 
         With a kernel store set (``aerosid run``: next to JAX's persistent compilation
-        cache) the traced kernel is kept as a serialised :mod:`jax.export` module,
-        keyed on the model's structure (:func:`_structure_key`): a later process
-        loads it instead of tracing the differentiated filter again, and its
-        compilation comes from the persistent cache (:func:`~aerosid.models._jax.stored_jit`).
+        cache) the compiled kernel is kept, keyed on the model's structure
+        (:func:`_structure_key`): a later process loads it instead of tracing and
+        compiling the differentiated filter again (:func:`~aerosid.models._jax.stored_jit`).
         """
         args = tuple(np.asarray(a, dtype=np.float64) for a in args)  # no copy of data
         key = (name, static, tuple(a.shape for a in args))
         kern = self._compiled.get(key)
         if kern is None:
-            kern = stored_jit(fn, args, lambda: _structure_key(self, name, args, static))
-            options = cpu_compiler_options()
-            if options:  # compile the (stored) kernel with the quicker CPU options
-                kern = jax.jit(kern, compiler_options=options)
+            options = cpu_compiler_options()  # the quicker CPU options, where known
+            kern = stored_jit(fn, args, lambda: _structure_key(self, name, args, static),
+                              **({"compiler_options": options} if options else {}))
             self._compiled[key] = kern
         return kern(*args)
 

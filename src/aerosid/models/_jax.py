@@ -4,17 +4,18 @@ Importing this module switches JAX to float64 (``jax_enable_x64``) before any
 array is made, so that the rest of aerosid (and ``import aerosid.models``) can
 stay free of the JAX import until a model is actually simulated.
 
-:func:`stored_jit` compiles a kernel through a serialised :mod:`jax.export`
-module kept in the store of :mod:`aerosid.models._store` (when one is set), so
-that a later process neither traces nor, with JAX's persistent compilation
-cache, compiles it again. :class:`StoredJit` does so for every argument shape a
-kernel meets, and :func:`structure_digest` keys a stored kernel on what it traces.
+:func:`stored_jit` keeps a compiled kernel in the store of
+:mod:`aerosid.models._store` (when one is set), so that a later process neither
+traces, lowers nor compiles it again. :class:`StoredJit` does so for every
+argument shape a kernel meets, and :func:`structure_digest` keys a stored kernel
+on what it traces.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
-import threading
+import math
 
 import jax
 import jax.numpy as jnp
@@ -26,8 +27,13 @@ jax.config.update("jax_enable_x64", True)
 
 __all__ = ["StoredJit", "cpu_options", "jax", "jnp", "stored_jit", "structure_digest"]
 
-#: what a kernel that could not be exported is stored as (so that it is not tried again)
+#: what a kernel that could not be serialised is stored as (so that it is not tried again)
 _NOT_EXPORTABLE = b""
+#: the tags of a stored kernel, a compiled executable: without custom calls, or with
+#: custom calls (LAPACK's, whose kernels are initialised before it is loaded)
+_EXECUTABLE, _WITH_CUSTOM_CALLS = b"X", b"L"
+#: the version of the stored form, part of every key (entries of another form are not read)
+_FORM = "executable-3"
 
 
 def stored_jit(fn, args, key, **jit_options):
@@ -38,7 +44,7 @@ def stored_jit(fn, args, key, **jit_options):
     fn : callable
         The kernel (positional array arguments only).
     args : sequence of arrays
-        Example arguments (their shapes and dtypes are the exported signature).
+        Example arguments (their shapes and dtypes are the compiled signature).
     key : callable
         ``key() -> str``: a digest of everything the traced kernel depends on
         (called only when a store is set).
@@ -49,71 +55,116 @@ def stored_jit(fn, args, key, **jit_options):
     -------
     callable
         The jitted kernel; ``jax.jit(fn)`` itself when no store is set or the
-        kernel cannot be exported (flatbuffers missing, a custom call JAX does not
-        export: remembered in the store, so a later process does not try again).
-        The exported module is the one ``jax.jit(fn)`` compiles, so the numbers
-        are the same.
+        compiled kernel cannot be serialised (remembered in the store, so a later
+        process does not try again). The kernel is stored compiled
+        (:mod:`jax.experimental.serialize_executable`), so that a later process
+        neither traces, lowers nor compiles it; before one with custom calls is
+        loaded, JAX's LAPACK kernels are initialised (as lowering it would). It is
+        what ``jax.jit(fn)`` compiles, so the numbers are the same.
     """
     store = get_store()
     if store is None:
         return jax.jit(fn, **jit_options)
-    name = key()
-    data = store.load(name)
+    name = _stored_name(key(), jit_options)
+    kernel = _load(store.load(name), fn, jit_options)
+    if kernel is None:
+        kernel, data = _compile(fn, args, jit_options)
+        store.save(name, data)
+    return kernel
+
+
+def _stored_name(key: str, jit_options) -> str:
+    """The store's name of a kernel: ``key`` with what else its compiled code depends on
+    (the options, XLA's flags, the host's processor)."""
+    import hashlib
+    import os
+    import platform
+
+    parts = (key, _FORM, repr(sorted(jit_options.get("compiler_options", {}).items())),
+             os.environ.get("XLA_FLAGS", ""), platform.machine(), _cpu_flags())
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()
+
+
+@functools.cache
+def _cpu_flags() -> str:
+    """The processor's feature flags (Linux), else its name: a compiled kernel may use them."""
+    import platform
+
+    try:
+        with open("/proc/cpuinfo") as f:
+            return next((line for line in f if line.startswith("flags")), platform.processor())
+    except OSError:
+        return platform.processor()
+
+
+def _load(data, fn, jit_options):
+    """The kernel of a store entry, or None when there is none or it cannot be read."""
+    if data is None:
+        return None
     if data == _NOT_EXPORTABLE:
         return jax.jit(fn, **jit_options)
-    exported = None
-    if data is not None:
-        try:
-            exported = jax.export.deserialize(bytearray(data))
-        except Exception:  # written by another JAX version or damaged: trace again
-            exported = None
-    if exported is None:
-        try:
-            exported = jax.export.export(jax.jit(fn))(*args)
-            data = bytes(exported.serialize())
-        except Exception:  # flatbuffers missing, or a kernel JAX cannot export
-            store.save(name, _NOT_EXPORTABLE)
-            return jax.jit(fn, **jit_options)
-        store.save(name, data)
-    kernel = jax.jit(exported.call, **jit_options)
-    if b"custom_call" in data:
-        return kernel
-    return functools.partial(_without_lapack, kernel)
-
-
-# Lowering an exported module on CPU first initialises JAX's LAPACK kernels, which imports
-# scipy.linalg (about 0.3 s CPU) whether the module calls LAPACK or not. A kernel whose
-# serialised module has no custom call at all (no LAPACK either) is called with that
-# initialisation skipped; any other lowering initialises as before.
-_LOWERING = threading.local()
-
-
-def _without_lapack(kernel, *args):
-    """``kernel(*args)``, its lowering (if it happens now) not initialising LAPACK."""
-    _LOWERING.lapack_free = True
+    tag, body = data[:1], data[1:]
+    if tag not in (_EXECUTABLE, _WITH_CUSTOM_CALLS):
+        return None
     try:
-        return kernel(*args)
+        import pickle
+
+        from jax.experimental.serialize_executable import deserialize_and_load
+
+        if tag == _WITH_CUSTOM_CALLS:
+            from jax._src.lax.linalg import initialize_lapack
+
+            initialize_lapack()
+        return _Executable(deserialize_and_load(*pickle.loads(body)), fn, jit_options)
+    except Exception:  # written by another JAX version, damaged, or LAPACK's set-up moved
+        return None
+
+
+def _compile(fn, args, jit_options):
+    """(kernel, store entry) of ``fn`` traced and compiled for ``args``."""
+    lowered = jax.jit(fn, **jit_options).trace(*args).lower()
+    with _outside_jax_cache():
+        compiled = lowered.compile()
+    kernel = _Executable(compiled, fn, jit_options)
+    try:
+        import pickle
+
+        from jax.experimental.serialize_executable import serialize
+
+        tag = _WITH_CUSTOM_CALLS if "custom_call" in lowered.as_text() else _EXECUTABLE
+        return kernel, tag + pickle.dumps(serialize(compiled))
+    except Exception:  # an executable that cannot be serialised
+        return kernel, _NOT_EXPORTABLE
+
+
+@contextlib.contextmanager
+def _outside_jax_cache():
+    """JAX's persistent compilation cache does not keep what is compiled inside (the store
+    keeps it: a second copy would cost its writing, about 0.1 s for a moments pass)."""
+    name = "jax_persistent_cache_min_compile_time_secs"
+    before = getattr(jax.config, name)
+    jax.config.update(name, math.inf)
+    try:
+        yield
     finally:
-        _LOWERING.lapack_free = False
+        jax.config.update(name, before)
 
 
-def _skip_lapack_when_free() -> None:
-    """Wrap jax.export's backend initialisation so that :func:`_without_lapack` can skip it."""
-    try:
-        from jax._src.export import _export
+class _Executable:
+    """A compiled kernel; called with arguments of other types (a Python scalar, a weakly
+    typed array) it is ``jax.jit(fn)``, which takes them as they are."""
 
-        initialise = _export._ensure_backends_initialized
-    except (ImportError, AttributeError):  # another JAX: the initialisation stays as it is
-        return
+    def __init__(self, compiled, fn, jit_options):
+        self._compiled, self._fn, self._options = compiled, fn, jit_options
+        self._jit = None
 
-    def ensure(platforms):
-        if not getattr(_LOWERING, "lapack_free", False):
-            initialise(platforms)
-
-    _export._ensure_backends_initialized = ensure
-
-
-_skip_lapack_when_free()
+    def __call__(self, *args):
+        try:
+            return self._compiled(*args)
+        except TypeError:  # the arguments' types differ from the compiled ones
+            if self._jit is None:
+                self._jit = jax.jit(self._fn, **self._options)
+            return self._jit(*args)
 
 
 def cpu_options(options: dict) -> dict | None:
@@ -128,21 +179,28 @@ def cpu_options(options: dict) -> dict | None:
     -------
     dict or None
         ``options`` itself, or None on another backend or where compiling a trivial
-        kernel with them fails (an XLA that lacks one of them).
+        kernel with them fails (an XLA that lacks one of them). The flags of
+        :data:`PROBED_FLAGS` are tried once for all (one compilation per process).
     """
-    return _known_cpu_options(tuple(sorted(options.items())))
+    names = frozenset(options)
+    probe = PROBED_FLAGS if names <= PROBED_FLAGS.keys() else options
+    return dict(options) if _known(tuple(sorted(probe.items()))) else None
+
+
+#: every XLA flag aerosid's kernels set, with a value each, tried together by :func:`cpu_options`
+PROBED_FLAGS = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False}
 
 
 @functools.cache
-def _known_cpu_options(items: tuple) -> dict | None:
+def _known(items: tuple) -> bool:
+    """True on the CPU backend when a trivial kernel compiles with these XLA options."""
     if jax.default_backend() != "cpu":
-        return None
-    options = dict(items)
+        return False
     try:
-        jax.jit(lambda v: v + 1, compiler_options=options).lower(0.0).compile()
+        jax.jit(lambda v: v + 1, compiler_options=dict(items)).lower(0.0).compile()
     except (TypeError, jax.errors.JaxRuntimeError):
-        return None
-    return options
+        return False
+    return True
 
 
 class StoredJit:
