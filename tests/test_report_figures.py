@@ -8,7 +8,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
 
-from aerosid.report.figures import _decade, _fixed_ticks
+from aerosid.report.figures import _decade, _fixed_ticks, _TickLabels
 
 
 def _panels():
@@ -50,15 +50,21 @@ def _matplotlib_ticks(ax, axis):
                 "labelbottom" if pos == 0 else "labelleft", True)]
 
 
-def _fixed_labels(ax, along):
+def _label_boxes(ax, renderer):
+    """(label, display box) of every tick label the fixed ticks drew on ``ax``."""
+    return [placed for a in ax.get_children() if isinstance(a, _TickLabels)
+            for placed in a.placed(renderer)]
+
+
+def _fixed_labels(ax, along, renderer):
     pos = 0 if along == "x" else 1
     offset = ax.transAxes.transform((0.0, 0.0))[1 - pos]  # labels sit outside the axes
     found = []
-    for t in ax.texts:
-        centre = t.get_window_extent().get_points().mean(axis=0)
+    for text, box in _label_boxes(ax, renderer):
+        centre = box.get_points().mean(axis=0)
         outside = centre[1 - pos] < offset
         if outside:
-            found.append((t.get_text(), centre[pos]))
+            found.append((text, centre[pos]))
     return found
 
 
@@ -67,21 +73,39 @@ def test_fixed_ticks_match_matplotlibs_labels_positions_and_grid():
     _drawn(ref)
     fig, axes = _panels()
     _fixed_ticks(axes)
-    _drawn(fig)
+    renderer = _drawn(fig)
     top, low = axes
     # the upper panel's x ticks have no labels (shared x); its y labels are matplotlib's
     for (ax_ref, ax), along in [((ref_axes[0], top), "y"), ((ref_axes[1], low), "x"),
                                 ((ref_axes[1], low), "y")]:
         want = _matplotlib_ticks(ax_ref, ax_ref.xaxis if along == "x" else ax_ref.yaxis)
-        got = sorted(_fixed_labels(ax, along), key=lambda p: p[1])
+        got = sorted(_fixed_labels(ax, along, renderer), key=lambda p: p[1])
         assert [w[0] for w in sorted(want, key=lambda p: p[1])] == [g[0] for g in got]
         np.testing.assert_allclose([g[1] for g in got],
                                    sorted(w[1] for w in want), atol=2.0)  # pixels (bbox centre)
     assert _matplotlib_ticks(ref_axes[0], ref_axes[0].xaxis) == []
-    assert not [t for t in top.texts if t.get_text() in ("0", "20", "40", "60")]
-    # and the pictures agree but for sub-pixel shifts of the labels
-    a, b = (np.asarray(_drawn(f).buffer_rgba(), dtype=float) for f in (ref, fig))
-    assert np.mean(np.abs(a - b).max(axis=2) > 25) < 0.004
+    assert not [t for t, _ in _label_boxes(top, renderer) if t in ("0", "20", "40", "60")]
+    assert not top.texts                        # the labels are one artist per axis
+    # and the pictures agree: each label within a pixel of where matplotlib draws it (its
+    # glyphs are rendered at whole pixels, matplotlib's at sub-pixel offsets), everything
+    # else but for a few pixels
+    a, b = (np.asarray(_drawn(f).buffer_rgba(), dtype=float)[..., :3] for f in (ref, fig))
+    height = a.shape[0]
+    boxes = [t.get_window_extent() for ax in ref_axes for axis in (ax.xaxis, ax.yaxis)
+             for t in axis.get_ticklabels() if t.get_text() and t.get_visible()]
+    inside = np.zeros(a.shape[:2], dtype=bool)
+    for box in boxes:
+        r0, r1 = int(height - box.y1) - 3, int(height - box.y0) + 3
+        c0, c1 = int(box.x0) - 3, int(box.x1) + 3
+        if r0 < 4 or c0 < 4 or r1 > height - 4 or c1 > a.shape[1] - 4:
+            continue                                   # stale tick outside the figure
+        inside[r0:r1, c0:c1] = True
+        cost = {(dy, dx): np.abs(a[r0:r1, c0:c1] - b[r0 + dy:r1 + dy, c0 + dx:c1 + dx]).sum()
+                for dy in range(-3, 4) for dx in range(-3, 4)}
+        if cost[0, 0]:                                # else the same pixels (none drawn)
+            assert max(map(abs, min(cost, key=cost.get))) <= 1
+    assert inside.any()
+    assert np.mean((np.abs(a - b).max(axis=2) > 25) & ~inside) < 0.002
     # one collection of grid lines per axis, at the tick positions
     grids = [c for c in top.collections if c.get_zorder() == 1.5]
     assert len(grids) == 2
@@ -96,10 +120,11 @@ def test_fixed_ticks_match_matplotlibs_labels_positions_and_grid():
 def test_axis_label_moves_out_past_the_tick_labels():
     fig, (top, _) = _panels()
     _fixed_ticks(fig.axes)
-    _drawn(fig)
+    renderer = _drawn(fig)
     label = top.yaxis.label.get_window_extent()
-    widest = max(t.get_window_extent().x1 - t.get_window_extent().x0 for t in top.texts)
-    ticks_left = min(t.get_window_extent().x0 for t in top.texts)
+    boxes = [box for _, box in _label_boxes(top, renderer)]
+    widest = max(box.width for box in boxes)
+    ticks_left = min(box.x0 for box in boxes)
     assert widest > 10.0                        # "11650" at 7 pt and 100 dpi
     assert label.x1 < ticks_left                # the y label is clear of the tick labels
     assert ticks_left - label.x1 < 12.0         # and not far from them

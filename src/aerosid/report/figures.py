@@ -16,14 +16,17 @@ a temporary file in the target folder, then moved into place with
 
 from __future__ import annotations
 
+import functools
 import io
 import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
+from matplotlib.transforms import Bbox
 
 from aerosid.data import FlightData
 from aerosid.io.results import write_bytes
@@ -120,7 +123,8 @@ def _fixed_ticks(axes) -> None:
     Matplotlib builds five artists per tick (tick mark, grid line, label and their
     twins on the other side) anew for every drawing: in a figure of small panels that
     is two thirds of the drawing time. Here each axis gets one line of tick-mark
-    markers, one collection of grid lines and a text per label, at the ticks and with
+    markers, one collection of grid lines and one artist for its labels
+    (:class:`_TickLabels`), at the ticks and with
     the labels that matplotlib would draw for the final limits (its locator and
     formatter, its label visibility and grid settings, its sizes and pads); the axis
     itself then has no ticks, and its label is moved out by the tick labels' width.
@@ -189,10 +193,13 @@ def _draw_ticks(ax, axis, locs, labels, offset) -> None:
     shift = ScaledTranslation(0.0, -gap, ax.figure.dpi_scale_trans) if x else \
         ScaledTranslation(-gap, 0.0, ax.figure.dpi_scale_trans)
     rotation = kw.get("rotation", 0.0)
-    for v, text in zip(locs, labels, strict=True):
-        ax.text(v if x else 0.0, 0.0 if x else v, text, transform=blend + shift,
-                fontsize=fontsize, ha="center" if x else "right",
-                va="top" if x else "center_baseline", rotation=rotation, clip_on=False)
+    if rotation % 360 == 0:
+        ax.add_artist(_TickLabels(locs, labels, x=x, transform=blend + shift, fontsize=fontsize))
+    else:
+        for v, text in zip(locs, labels, strict=True):
+            ax.text(v if x else 0.0, 0.0 if x else v, text, transform=blend + shift,
+                    fontsize=fontsize, ha="center" if x else "right",
+                    va="top" if x else "center_baseline", rotation=rotation, clip_on=False)
     if offset:
         ax.annotate(offset, (1.0, 0.0) if x else (0.0, 1.0), xycoords="axes fraction",
                     fontsize=fontsize, ha="right" if x else "left", va="top" if x else "bottom",
@@ -201,6 +208,109 @@ def _draw_ticks(ax, axis, locs, labels, offset) -> None:
     across = x == (rotation % 180 == 0)               # the labels' extent away from the axis
     extent = 0.9 * fontsize if across else _text_width(labels, fontsize)
     axis.labelpad = rcParams["axes.labelpad"] + size + pad + extent
+
+
+class _TickLabels(Artist):
+    """The tick labels of one axis as one artist: upright texts centred below their tick (x)
+    or right-aligned and centred on it (y), placed as matplotlib's ``Text`` places them.
+
+    A ``Text`` per label lays out and renders its glyphs one by one at every drawing; on
+    the Agg canvas this artist renders each distinct label once per process (size,
+    resolution and colour alike, :func:`_label_bitmap`) and copies the bitmap, the pixels
+    ``Text`` draws at a whole-pixel position. Other canvases (SVG, PDF) get
+    ``renderer.draw_text`` for each label.
+
+    Parameters
+    ----------
+    locs : sequence of float
+        Tick positions along the axis (data units).
+    labels : sequence of str
+    x : bool
+        Labels of the x axis (else the y axis).
+    transform : Transform
+        From (position along the axis, 0) to the labels' anchor points in display units.
+    fontsize : float or str
+    """
+
+    def __init__(self, locs, labels, *, x: bool, transform, fontsize):
+        from matplotlib import rcParams
+        from matplotlib.font_manager import FontProperties
+
+        super().__init__()
+        self._x, self.labels = x, [str(t) for t in labels]
+        along = np.asarray(locs, dtype=float)
+        self._anchors = np.column_stack([along, np.zeros_like(along)] if x else
+                                        [np.zeros_like(along), along])
+        self._prop = FontProperties(size=fontsize)
+        self._color = rcParams["text.color"]
+        self.set_transform(transform)
+        self.set_clip_on(False)
+        self.set_zorder(3)
+
+    def placed(self, renderer) -> list[tuple[str, Bbox]]:
+        """``(label, box)`` of each label drawn: its line box in display units, as
+        ``Text.get_window_extent`` gives it (the baseline lies ``-box.y0`` above the bottom
+        of the font's descent, at ``box.y0 + descent``)."""
+        return [(label, Bbox([[left, base - descent], [left + width, base + ascent]]))
+                for label, left, base, width, ascent, descent in self._layout(renderer)]
+
+    def _layout(self, renderer):
+        from matplotlib.text import Text
+
+        probe = Text(0.0, 0.0, "0", fontproperties=self._prop, va="baseline")
+        probe.set_figure(self.get_figure(root=True))
+        box = probe.get_window_extent(renderer)   # the line box about the baseline at 0
+        ascent, descent = box.y1, -box.y0
+        for label, (x, y) in zip(self.labels, self.get_transform().transform(self._anchors),
+                                 strict=True):
+            if label:
+                width = renderer.get_text_width_height_descent(label, self._prop,
+                                                               ismath=False)[0]
+                yield ((label, x - width / 2.0, y - ascent, width, ascent, descent) if self._x
+                       else (label, x - width, y - ascent / 2.0, width, ascent, descent))
+
+    def draw(self, renderer) -> None:
+        if not self.get_visible() or not self.labels:
+            return
+        from matplotlib.backends.backend_agg import RendererAgg
+        from matplotlib.colors import to_rgb
+
+        gc = renderer.new_gc()
+        gc.set_foreground(self._color)
+        agg = isinstance(renderer, RendererAgg)
+        rgb = tuple(round(255 * c) for c in to_rgb(self._color))
+        height = renderer.get_canvas_width_height()[1]
+        for label, left, base, *_ in self._layout(renderer):
+            if agg:
+                image, dx, dy = _label_bitmap(label, self._prop.get_size_in_points(),
+                                              renderer.dpi, rgb)
+                renderer.draw_image(gc, round(left + dx), round(base - dy) - 1, image)
+            else:
+                renderer.draw_text(gc, left, height - base if renderer.flipy() else base,
+                                   label, self._prop, 0.0)
+        gc.restore()
+        self.stale = False
+
+
+@functools.lru_cache(maxsize=2048)
+def _label_bitmap(label: str, size: float, dpi: float, rgb: tuple[int, int, int]):
+    """``(RGBA image, dx, dy)``: ``label`` rendered by FreeType as the Agg canvas renders
+    text, to be drawn with its lower left corner at (left + dx, baseline − dy) [pixels, y up]."""
+    from matplotlib.backends.backend_agg import get_hinting_flag
+    from matplotlib.font_manager import FontProperties, findfont, get_font
+
+    font = get_font(findfont(FontProperties(size=size)))
+    font.clear()
+    font.set_size(size, dpi)
+    font.set_text(label, 0.0, flags=get_hinting_flag())
+    font.draw_glyphs_to_bitmap(antialiased=True)
+    alpha = np.asarray(font.get_image())
+    image = np.empty(alpha.shape + (4,), dtype=np.uint8)
+    image[..., :3] = rgb
+    image[..., 3] = alpha
+    image = image[::-1]                       # draw_image takes the bottom row first
+    image.setflags(write=False)
+    return image, font.get_bitmap_offset()[0] / 64.0, font.get_descent() / 64.0
 
 
 def _text_width(texts, fontsize: float) -> float:
