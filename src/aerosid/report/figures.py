@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.artist import Artist
-from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
 from matplotlib.transforms import Bbox
@@ -234,7 +234,8 @@ class _TickLabels(Artist):
 
     def __init__(self, locs, labels, *, x: bool, transform, fontsize):
         from matplotlib import rcParams
-        from matplotlib.font_manager import FontProperties
+        from matplotlib.colors import to_rgb
+        from matplotlib.font_manager import FontProperties, findfont
 
         super().__init__()
         self._x, self.labels = x, [str(t) for t in labels]
@@ -242,7 +243,9 @@ class _TickLabels(Artist):
         self._anchors = np.column_stack([along, np.zeros_like(along)] if x else
                                         [np.zeros_like(along), along])
         self._prop = FontProperties(size=fontsize)
+        self._font, self._size = findfont(self._prop), self._prop.get_size_in_points()
         self._color = rcParams["text.color"]
+        self._rgb = tuple(round(255 * c) for c in to_rgb(self._color))
         self.set_transform(transform)
         self.set_clip_on(False)
         self.set_zorder(3)
@@ -261,29 +264,29 @@ class _TickLabels(Artist):
         probe.set_figure(self.get_figure(root=True))
         box = probe.get_window_extent(renderer)   # the line box about the baseline at 0
         ascent, descent = box.y1, -box.y0
+        agg = isinstance(renderer, RendererAgg)
         for label, (x, y) in zip(self.labels, self.get_transform().transform(self._anchors),
                                  strict=True):
             if label:
-                width = renderer.get_text_width_height_descent(label, self._prop,
-                                                               ismath=False)[0]
+                width = (self._bitmap(label, renderer)[3] if agg else
+                         renderer.get_text_width_height_descent(label, self._prop,
+                                                                ismath=False)[0])
                 yield ((label, x - width / 2.0, y - ascent, width, ascent, descent) if self._x
                        else (label, x - width, y - ascent / 2.0, width, ascent, descent))
+
+    def _bitmap(self, label, renderer):
+        return _label_bitmap(label, self._font, self._size, renderer.dpi, self._rgb)
 
     def draw(self, renderer) -> None:
         if not self.get_visible() or not self.labels:
             return
-        from matplotlib.backends.backend_agg import RendererAgg
-        from matplotlib.colors import to_rgb
-
         gc = renderer.new_gc()
         gc.set_foreground(self._color)
         agg = isinstance(renderer, RendererAgg)
-        rgb = tuple(round(255 * c) for c in to_rgb(self._color))
         height = renderer.get_canvas_width_height()[1]
         for label, left, base, *_ in self._layout(renderer):
             if agg:
-                image, dx, dy = _label_bitmap(label, self._prop.get_size_in_points(),
-                                              renderer.dpi, rgb)
+                image, dx, dy, _ = self._bitmap(label, renderer)
                 renderer.draw_image(gc, round(left + dx), round(base - dy) - 1, image)
             else:
                 renderer.draw_text(gc, left, height - base if renderer.flipy() else base,
@@ -293,13 +296,15 @@ class _TickLabels(Artist):
 
 
 @functools.lru_cache(maxsize=2048)
-def _label_bitmap(label: str, size: float, dpi: float, rgb: tuple[int, int, int]):
-    """``(RGBA image, dx, dy)``: ``label`` rendered by FreeType as the Agg canvas renders
-    text, to be drawn with its lower left corner at (left + dx, baseline − dy) [pixels, y up]."""
+def _label_bitmap(label: str, font: str, size: float, dpi: float, rgb: tuple[int, int, int]):
+    """``(RGBA image, dx, dy, width)``: ``label`` in the font file ``font`` at ``size`` [pt]
+    and ``dpi`` rendered by FreeType as the Agg canvas renders text, to be drawn with its
+    lower left corner at (left + dx, baseline − dy), and its advance width (that of
+    ``RendererAgg.get_text_width_height_descent``) [pixels, y up]."""
     from matplotlib.backends.backend_agg import get_hinting_flag
-    from matplotlib.font_manager import FontProperties, findfont, get_font
+    from matplotlib.font_manager import get_font
 
-    font = get_font(findfont(FontProperties(size=size)))
+    font = get_font(font)
     font.clear()
     font.set_size(size, dpi)
     font.set_text(label, 0.0, flags=get_hinting_flag())
@@ -310,17 +315,27 @@ def _label_bitmap(label: str, size: float, dpi: float, rgb: tuple[int, int, int]
     image[..., 3] = alpha
     image = image[::-1]                       # draw_image takes the bottom row first
     image.setflags(write=False)
-    return image, font.get_bitmap_offset()[0] / 64.0, font.get_descent() / 64.0
+    return (image, font.get_bitmap_offset()[0] / 64.0, font.get_descent() / 64.0,
+            font.get_width_height()[0] / 64.0)
 
 
 def _text_width(texts, fontsize: float) -> float:
     """Width [pt] of the widest of ``texts`` in the default font (measured: the strings
     within three characters of the longest)."""
+    from matplotlib.font_manager import FontProperties, findfont
+
+    prop = FontProperties(size=fontsize)
+    return _widest(frozenset(t for t in texts if t), prop.get_size_in_points(), findfont(prop))
+
+
+@functools.lru_cache(maxsize=1024)
+def _widest(texts: frozenset, size: float, font: str) -> float:
+    """:func:`_text_width` in ``size`` [pt] of the font file ``font`` (the panels of a report
+    repeat their labels)."""
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import text_to_path
 
-    prop = FontProperties(size=fontsize)
-    texts = {t for t in texts if t}
+    prop = FontProperties(fname=font, size=size)
     most = max(map(len, texts), default=0)
     return max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[0]
                 for t in texts if len(t) >= most - 3), default=0.0)
