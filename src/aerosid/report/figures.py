@@ -258,13 +258,9 @@ class _TickLabels(Artist):
                 for label, left, base, width, ascent, descent in self._layout(renderer)]
 
     def _layout(self, renderer):
-        from matplotlib.text import Text
-
-        probe = Text(0.0, 0.0, "0", fontproperties=self._prop, va="baseline")
-        probe.set_figure(self.get_figure(root=True))
-        box = probe.get_window_extent(renderer)   # the line box about the baseline at 0
-        ascent, descent = box.y1, -box.y0
         agg = isinstance(renderer, RendererAgg)
+        ascent, descent = _line_box(self._font, self._size, renderer,
+                                    self.get_figure(root=True))
         for label, (x, y) in zip(self.labels, self.get_transform().transform(self._anchors),
                                  strict=True):
             if label:
@@ -293,6 +289,29 @@ class _TickLabels(Artist):
                                    label, self._prop, 0.0)
         gc.restore()
         self.stale = False
+
+
+#: (canvas kind, font file, size, dpi) -> (ascent, descent) of a one-line Text
+_LINE_BOXES: dict = {}
+
+
+def _line_box(font: str, size: float, renderer, figure) -> tuple[float, float]:
+    """``(ascent, descent)`` [display units] of the line box of a one-line ``Text`` in the
+    font file ``font`` at ``size`` [pt] about its baseline (at least the font's own ascent
+    and descent), on ``renderer`` drawing ``figure``; measured once per kind of canvas,
+    font, size and resolution."""
+    key = (type(renderer).__name__, font, size, figure.dpi)
+    box = _LINE_BOXES.get(key)
+    if box is None:
+        from matplotlib.font_manager import FontProperties
+        from matplotlib.text import Text
+
+        probe = Text(0.0, 0.0, "0", fontproperties=FontProperties(fname=font, size=size),
+                     va="baseline")
+        probe.set_figure(figure)
+        extent = probe.get_window_extent(renderer)   # about the baseline at 0
+        box = _LINE_BOXES[key] = (extent.y1, -extent.y0)
+    return box
 
 
 @functools.lru_cache(maxsize=2048)
