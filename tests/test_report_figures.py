@@ -128,3 +128,19 @@ def test_axis_label_moves_out_past_the_tick_labels():
     assert widest > 10.0                        # "11650" at 7 pt and 100 dpi
     assert label.x1 < ticks_left                # the y label is clear of the tick labels
     assert ticks_left - label.x1 < 12.0         # and not far from them
+
+
+def test_tick_labels_reach_vector_files(tmp_path):
+    """On a canvas other than Agg (SVG here) each label is drawn as text, the same labels."""
+    import re
+
+    from aerosid.report.figures import save_figure
+
+    fig, (top, low) = _panels()
+    _fixed_ticks(fig.axes)
+    renderer = _drawn(fig)
+    want = sorted(t for ax in (top, low) for t, _ in _label_boxes(ax, renderer))
+    svg = save_figure(fig, tmp_path / "panels.svg").read_text(encoding="utf-8")
+    drawn = re.findall(r"<!-- (.*?) -->", svg)             # one comment per text drawn
+    assert want and sorted(t for t in drawn if t in want) == want
+    assert "11600" in want and "10⁻³" in want

@@ -246,19 +246,23 @@ class _TickLabels(Artist):
         self._font, self._size = findfont(self._prop), self._prop.get_size_in_points()
         self._color = rcParams["text.color"]
         self._rgb = tuple(round(255 * c) for c in to_rgb(self._color))
+        self._antialiased = bool(rcParams["text.antialiased"])
         self.set_transform(transform)
         self.set_clip_on(False)
         self.set_zorder(3)
 
     def placed(self, renderer) -> list[tuple[str, Bbox]]:
-        """``(label, box)`` of each label drawn: its line box in display units, as
-        ``Text.get_window_extent`` gives it (the baseline lies ``-box.y0`` above the bottom
-        of the font's descent, at ``box.y0 + descent``)."""
+        """``(label, box)`` of each label drawn on ``renderer``: its line box in display
+        units, the box ``Text.get_window_extent`` gives for the same label."""
         return [(label, Bbox([[left, base - descent], [left + width, base + ascent]]))
                 for label, left, base, width, ascent, descent in self._layout(renderer)]
 
+    def _stamped(self, renderer) -> bool:
+        """Whether the labels are copied bitmaps (Agg, antialiased text) on ``renderer``."""
+        return self._antialiased and isinstance(renderer, RendererAgg)
+
     def _layout(self, renderer):
-        agg = isinstance(renderer, RendererAgg)
+        agg = self._stamped(renderer)
         ascent, descent = _line_box(self._font, self._size, renderer,
                                     self.get_figure(root=True))
         for label, (x, y) in zip(self.labels, self.get_transform().transform(self._anchors),
@@ -271,14 +275,18 @@ class _TickLabels(Artist):
                        else (label, x - width, y - ascent / 2.0, width, ascent, descent))
 
     def _bitmap(self, label, renderer):
-        return _label_bitmap(label, self._font, self._size, renderer.dpi, self._rgb)
+        from matplotlib.backends.backend_agg import get_hinting_flag
+
+        return _label_bitmap(label, self._font, self._size, renderer.dpi, self._rgb,
+                             get_hinting_flag())
 
     def draw(self, renderer) -> None:
         if not self.get_visible() or not self.labels:
             return
         gc = renderer.new_gc()
         gc.set_foreground(self._color)
-        agg = isinstance(renderer, RendererAgg)
+        gc.set_antialiased(self._antialiased)
+        agg = self._stamped(renderer)
         height = renderer.get_canvas_width_height()[1]
         for label, left, base, *_ in self._layout(renderer):
             if agg:
@@ -315,18 +323,18 @@ def _line_box(font: str, size: float, renderer, figure) -> tuple[float, float]:
 
 
 @functools.lru_cache(maxsize=2048)
-def _label_bitmap(label: str, font: str, size: float, dpi: float, rgb: tuple[int, int, int]):
+def _label_bitmap(label: str, font: str, size: float, dpi: float, rgb: tuple[int, int, int],
+                  hinting):
     """``(RGBA image, dx, dy, width)``: ``label`` in the font file ``font`` at ``size`` [pt]
-    and ``dpi`` rendered by FreeType as the Agg canvas renders text, to be drawn with its
-    lower left corner at (left + dx, baseline − dy), and its advance width (that of
-    ``RendererAgg.get_text_width_height_descent``) [pixels, y up]."""
-    from matplotlib.backends.backend_agg import get_hinting_flag
+    and ``dpi`` rendered (antialiased, FreeType ``hinting`` flags) as the Agg canvas renders
+    text, to be drawn with its lower left corner at (left + dx, baseline − dy), and its
+    advance width (that of ``RendererAgg.get_text_width_height_descent``) [pixels, y up]."""
     from matplotlib.font_manager import get_font
 
     font = get_font(font)
     font.clear()
     font.set_size(size, dpi)
-    font.set_text(label, 0.0, flags=get_hinting_flag())
+    font.set_text(label, 0.0, flags=hinting)
     font.draw_glyphs_to_bitmap(antialiased=True)
     alpha = np.asarray(font.get_image())
     image = np.empty(alpha.shape + (4,), dtype=np.uint8)
