@@ -16,14 +16,17 @@ a temporary file in the target folder, then moved into place with
 
 from __future__ import annotations
 
+import functools
 import io
 import math
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.artist import Artist
+from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
+from matplotlib.transforms import Bbox
 
 from aerosid.data import FlightData
 from aerosid.io.results import write_bytes
@@ -120,7 +123,8 @@ def _fixed_ticks(axes) -> None:
     Matplotlib builds five artists per tick (tick mark, grid line, label and their
     twins on the other side) anew for every drawing: in a figure of small panels that
     is two thirds of the drawing time. Here each axis gets one line of tick-mark
-    markers, one collection of grid lines and a text per label, at the ticks and with
+    markers, one collection of grid lines and one artist for its labels
+    (:class:`_TickLabels`), at the ticks and with
     the labels that matplotlib would draw for the final limits (its locator and
     formatter, its label visibility and grid settings, its sizes and pads); the axis
     itself then has no ticks, and its label is moved out by the tick labels' width.
@@ -189,10 +193,13 @@ def _draw_ticks(ax, axis, locs, labels, offset) -> None:
     shift = ScaledTranslation(0.0, -gap, ax.figure.dpi_scale_trans) if x else \
         ScaledTranslation(-gap, 0.0, ax.figure.dpi_scale_trans)
     rotation = kw.get("rotation", 0.0)
-    for v, text in zip(locs, labels, strict=True):
-        ax.text(v if x else 0.0, 0.0 if x else v, text, transform=blend + shift,
-                fontsize=fontsize, ha="center" if x else "right",
-                va="top" if x else "center_baseline", rotation=rotation, clip_on=False)
+    if rotation % 360 == 0:
+        ax.add_artist(_TickLabels(locs, labels, x=x, transform=blend + shift, fontsize=fontsize))
+    else:
+        for v, text in zip(locs, labels, strict=True):
+            ax.text(v if x else 0.0, 0.0 if x else v, text, transform=blend + shift,
+                    fontsize=fontsize, ha="center" if x else "right",
+                    va="top" if x else "center_baseline", rotation=rotation, clip_on=False)
     if offset:
         ax.annotate(offset, (1.0, 0.0) if x else (0.0, 1.0), xycoords="axes fraction",
                     fontsize=fontsize, ha="right" if x else "left", va="top" if x else "bottom",
@@ -203,14 +210,159 @@ def _draw_ticks(ax, axis, locs, labels, offset) -> None:
     axis.labelpad = rcParams["axes.labelpad"] + size + pad + extent
 
 
+class _TickLabels(Artist):
+    """The tick labels of one axis as one artist: upright texts centred below their tick (x)
+    or right-aligned and centred on it (y), placed as matplotlib's ``Text`` places them.
+
+    A ``Text`` per label lays out and renders its glyphs one by one at every drawing; on
+    the Agg canvas this artist renders each distinct label once per process (size,
+    resolution and colour alike, :func:`_label_bitmap`) and copies the bitmap, the pixels
+    ``Text`` draws at a whole-pixel position. Other canvases (SVG, PDF) get
+    ``renderer.draw_text`` for each label.
+
+    Parameters
+    ----------
+    locs : sequence of float
+        Tick positions along the axis (data units).
+    labels : sequence of str
+    x : bool
+        Labels of the x axis (else the y axis).
+    transform : Transform
+        From (position along the axis, 0) to the labels' anchor points in display units.
+    fontsize : float or str
+    """
+
+    def __init__(self, locs, labels, *, x: bool, transform, fontsize):
+        from matplotlib import rcParams
+        from matplotlib.colors import to_rgb
+        from matplotlib.font_manager import FontProperties, findfont
+
+        super().__init__()
+        self._x, self.labels = x, [str(t) for t in labels]
+        along = np.asarray(locs, dtype=float)
+        self._anchors = np.column_stack([along, np.zeros_like(along)] if x else
+                                        [np.zeros_like(along), along])
+        self._prop = FontProperties(size=fontsize)
+        self._font, self._size = findfont(self._prop), self._prop.get_size_in_points()
+        self._color = rcParams["text.color"]
+        self._rgb = tuple(round(255 * c) for c in to_rgb(self._color))
+        self._antialiased = bool(rcParams["text.antialiased"])
+        self.set_transform(transform)
+        self.set_clip_on(False)
+        self.set_zorder(3)
+
+    def placed(self, renderer) -> list[tuple[str, Bbox]]:
+        """``(label, box)`` of each label drawn on ``renderer``: its line box in display
+        units, the box ``Text.get_window_extent`` gives for the same label."""
+        return [(label, Bbox([[left, base - descent], [left + width, base + ascent]]))
+                for label, left, base, width, ascent, descent in self._layout(renderer)]
+
+    def _stamped(self, renderer) -> bool:
+        """Whether the labels are copied bitmaps (Agg, antialiased text) on ``renderer``."""
+        return self._antialiased and isinstance(renderer, RendererAgg)
+
+    def _layout(self, renderer):
+        agg = self._stamped(renderer)
+        ascent, descent = _line_box(self._font, self._size, renderer,
+                                    self.get_figure(root=True))
+        for label, (x, y) in zip(self.labels, self.get_transform().transform(self._anchors),
+                                 strict=True):
+            if label:
+                width = (self._bitmap(label, renderer)[3] if agg else
+                         renderer.get_text_width_height_descent(label, self._prop,
+                                                                ismath=False)[0])
+                yield ((label, x - width / 2.0, y - ascent, width, ascent, descent) if self._x
+                       else (label, x - width, y - ascent / 2.0, width, ascent, descent))
+
+    def _bitmap(self, label, renderer):
+        from matplotlib.backends.backend_agg import get_hinting_flag
+
+        return _label_bitmap(label, self._font, self._size, renderer.dpi, self._rgb,
+                             get_hinting_flag())
+
+    def draw(self, renderer) -> None:
+        if not self.get_visible() or not self.labels:
+            return
+        gc = renderer.new_gc()
+        gc.set_foreground(self._color)
+        gc.set_antialiased(self._antialiased)
+        agg = self._stamped(renderer)
+        height = renderer.get_canvas_width_height()[1]
+        for label, left, base, *_ in self._layout(renderer):
+            if agg:
+                image, dx, dy, _ = self._bitmap(label, renderer)
+                renderer.draw_image(gc, round(left + dx), round(base - dy) - 1, image)
+            else:
+                renderer.draw_text(gc, left, height - base if renderer.flipy() else base,
+                                   label, self._prop, 0.0)
+        gc.restore()
+        self.stale = False
+
+
+#: (canvas kind, font file, size, dpi) -> (ascent, descent) of a one-line Text
+_LINE_BOXES: dict = {}
+
+
+def _line_box(font: str, size: float, renderer, figure) -> tuple[float, float]:
+    """``(ascent, descent)`` [display units] of the line box of a one-line ``Text`` in the
+    font file ``font`` at ``size`` [pt] about its baseline (at least the font's own ascent
+    and descent), on ``renderer`` drawing ``figure``; measured once per kind of canvas,
+    font, size and resolution."""
+    key = (type(renderer).__name__, font, size, figure.dpi)
+    box = _LINE_BOXES.get(key)
+    if box is None:
+        from matplotlib.font_manager import FontProperties
+        from matplotlib.text import Text
+
+        probe = Text(0.0, 0.0, "0", fontproperties=FontProperties(fname=font, size=size),
+                     va="baseline")
+        probe.set_figure(figure)
+        extent = probe.get_window_extent(renderer)   # about the baseline at 0
+        box = _LINE_BOXES[key] = (extent.y1, -extent.y0)
+    return box
+
+
+@functools.lru_cache(maxsize=2048)
+def _label_bitmap(label: str, font: str, size: float, dpi: float, rgb: tuple[int, int, int],
+                  hinting):
+    """``(RGBA image, dx, dy, width)``: ``label`` in the font file ``font`` at ``size`` [pt]
+    and ``dpi`` rendered (antialiased, FreeType ``hinting`` flags) as the Agg canvas renders
+    text, to be drawn with its lower left corner at (left + dx, baseline − dy), and its
+    advance width (that of ``RendererAgg.get_text_width_height_descent``) [pixels, y up]."""
+    from matplotlib.font_manager import get_font
+
+    font = get_font(font)
+    font.clear()
+    font.set_size(size, dpi)
+    font.set_text(label, 0.0, flags=hinting)
+    font.draw_glyphs_to_bitmap(antialiased=True)
+    alpha = np.asarray(font.get_image())
+    image = np.empty(alpha.shape + (4,), dtype=np.uint8)
+    image[..., :3] = rgb
+    image[..., 3] = alpha
+    image = image[::-1]                       # draw_image takes the bottom row first
+    image.setflags(write=False)
+    return (image, font.get_bitmap_offset()[0] / 64.0, font.get_descent() / 64.0,
+            font.get_width_height()[0] / 64.0)
+
+
 def _text_width(texts, fontsize: float) -> float:
     """Width [pt] of the widest of ``texts`` in the default font (measured: the strings
     within three characters of the longest)."""
+    from matplotlib.font_manager import FontProperties, findfont
+
+    prop = FontProperties(size=fontsize)
+    return _widest(frozenset(t for t in texts if t), prop.get_size_in_points(), findfont(prop))
+
+
+@functools.lru_cache(maxsize=1024)
+def _widest(texts: frozenset, size: float, font: str) -> float:
+    """:func:`_text_width` in ``size`` [pt] of the font file ``font`` (the panels of a report
+    repeat their labels)."""
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import text_to_path
 
-    prop = FontProperties(size=fontsize)
-    texts = {t for t in texts if t}
+    prop = FontProperties(fname=font, size=size)
     most = max(map(len, texts), default=0)
     return max((text_to_path.get_text_width_height_descent(t, prop, ismath=False)[0]
                 for t in texts if len(t) >= most - 3), default=0.0)
