@@ -26,6 +26,7 @@ Airship study (seed 000), sect. 3.2-3.3.
 
 from __future__ import annotations
 
+import io
 import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -38,7 +39,8 @@ import aerosid.models  # noqa: F401  (enables float64 JAX)
 from aerosid.analysis.modes import ModalAnalysis, RootLocus, modal_analysis, root_locus
 from aerosid.analysis.trim import Linearisation
 from aerosid.errors import ModelError
-from aerosid.models._jax import jax, jnp
+from aerosid.models._jax import cpu_options, jax, jnp, structure_digest
+from aerosid.models._store import get_store
 from aerosid.models.airship import LATERAL_NAMES, LONGITUDINAL_NAMES, lotte
 
 __all__ = ["LATERAL", "LONGITUDINAL", "AirshipSweep", "lotte_a_priori", "study_derivatives",
@@ -54,6 +56,13 @@ LATERAL = {"states": ("v", "p", "r", "phi"), "inputs": ("dr", "da"),
 _BODY = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x", "y", "z")
 _FREE = ("w", "theta", "de", "thrust")
 _KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: XLA's CPU options of the trim kernel: the classic loop emitters compile it in about
+#: half the time (a kernel called once; rounding may differ, not what is computed)
+_TRIM_CPU = {"xla_cpu_use_fusion_emitters": False}
+#: the code the a priori model's numbers depend on (the nominal model, its trim, ISA)
+_A_PRIORI_MODULES = ("aerosid.analysis.airship", "aerosid.models.airship", "aerosid.atmosphere",
+                     "aerosid.models.model", "aerosid.models.factory", "aerosid.models._jax")
+_ARRAYS = ("x", "u", "residual", "success", "A", "B", "C", "D")
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,35 +168,46 @@ def _kernel(model, iterations: int):
     if fn is not None:
         return fn
     nx, nu = model.n_states, model.n_inputs
-    ix = [model.states.index(n) for n in ("w", "theta")]
-    iu = [model.inputs.index(n) for n in ("de", "thrust")]
+    ix = jnp.array([model.states.index(n) for n in ("w", "theta")])
+    iu = jnp.array([model.inputs.index(n) for n in ("de", "thrust")])
     isteady = jnp.array([model.states.index(n) for n in ("u", "w", "q")])
     iu0, iz, ith = model.states.index("u"), model.states.index("z"), model.states.index("theta")
 
     def assemble(zv, u0, altitude):
-        x = jnp.zeros(nx).at[iu0].set(u0).at[iz].set(-altitude).at[jnp.array(ix)].set(zv[:2])
-        u = jnp.zeros(nu).at[jnp.array(iu)].set(zv[2:])
+        x = jnp.zeros(nx).at[iu0].set(u0).at[iz].set(-altitude).at[ix].set(zv[:2])
+        u = jnp.zeros(nu).at[iu].set(zv[2:])
         return x, u
 
-    def residual(zv, u0, altitude, p):
-        x, u = assemble(zv, u0, altitude)
-        xdot = model.f(0.0, x, u, p)
-        climb = -x[iu0] * jnp.sin(x[ith]) + x[ix[0]] * jnp.cos(x[ith])
-        return jnp.concatenate([xdot[isteady], climb[None]])
+    def climb(x):
+        return -x[iu0] * jnp.sin(x[ith]) + x[ix[0]] * jnp.cos(x[ith])
 
     def one(u0, altitude, p):
-        def step(_, zv):
-            J = jax.jacfwd(residual)(zv, u0, altitude, p)
-            return zv - jnp.linalg.solve(J, residual(zv, u0, altitude, p))
+        def fh(x, u):
+            v = jnp.concatenate([model.f(0.0, x, u, p), model.h(0.0, x, u, p)])
+            return v, v
 
-        zv = jax.lax.fori_loop(0, iterations, step, jnp.zeros(4))
-        x, u = assemble(zv, u0, altitude)
-        res = jnp.linalg.norm(residual(zv, u0, altitude, p))
-        A, B = jax.jacfwd(lambda xx, uu: model.f(0.0, xx, uu, p), argnums=(0, 1))(x, u)
-        C, D = jax.jacfwd(lambda xx, uu: model.h(0.0, xx, uu, p), argnums=(0, 1))(x, u)
-        return x, u, res, A, B, C, D
+        def step(_, carry):
+            # one Jacobian of (f, h) serves the Newton step and the linear model: the
+            # trim residual's Jacobian is its (u', w', q') rows at (w, theta, de, thrust)
+            x, u = assemble(carry[0], u0, altitude)
+            (Jx, Ju), v = jax.jacfwd(fh, argnums=(0, 1), has_aux=True)(x, u)
+            r = jnp.concatenate([v[isteady], climb(x)[None]])
+            J = jnp.concatenate([
+                jnp.concatenate([Jx[isteady][:, ix], Ju[isteady][:, iu]], axis=1),
+                jnp.concatenate([jax.grad(climb)(x)[ix], jnp.zeros(2)])[None]])
+            return (carry[0] - jnp.linalg.solve(J, r), x, u, jnp.linalg.norm(r),
+                    Jx[:nx], Ju[:nx], Jx[nx:], Ju[nx:])
 
-    fn = jax.jit(jax.vmap(one))
+        ny = model.n_outputs
+        start = (jnp.zeros(4), jnp.zeros(nx), jnp.zeros(nu), jnp.zeros(()),
+                 jnp.zeros((nx, nx)), jnp.zeros((nx, nu)), jnp.zeros((ny, nx)),
+                 jnp.zeros((ny, nu)))
+        # iterations Newton steps, then one more evaluation at the last iterate: the
+        # trim point, its residual and the Jacobians there (the last step is discarded)
+        return jax.lax.fori_loop(0, iterations + 1, step, start)[1:]
+
+    options = cpu_options(_TRIM_CPU)
+    fn = jax.jit(jax.vmap(one), **({"compiler_options": options} if options else {}))
     _KERNELS.setdefault(model, {})[iterations] = fn
     return fn
 
@@ -281,7 +301,52 @@ def _nominal_lotte():
 @cache
 def lotte_a_priori(u0: float = 9.5, heaviness: float = 0.98) -> AirshipSweep:
     """The a priori model of the study: nominal Lotte trimmed and linearised at ``u0`` [m/s]
-    and heaviness B/G (one condition; cached, so that every caller shares one compiled
-    trim)."""
-    return trim_sweep(_nominal_lotte(), np.array([float(u0)]),
-                      parameters={"heaviness": float(heaviness)})
+    and heaviness B/G (one condition).
+
+    Cached in the process, and between processes in the kernel store when one is set
+    (:mod:`aerosid.models._store`, as the command line does): the sweep's arrays keyed
+    by the condition and the source of the code they depend on
+    (:data:`_A_PRIORI_MODULES`, the JAX and NumPy versions), so that a later run
+    neither builds, traces nor compiles the nonlinear model. A change of that code
+    changes the key; the numbers are the same either way.
+    """
+    u0, heaviness = float(u0), float(heaviness)
+    store = get_store()
+    if store is None:
+        return _trim_a_priori(u0, heaviness)
+    key = "airship-a-priori-" + structure_digest(
+        ("lotte_a_priori", repr(u0), repr(heaviness), np.__version__),
+        modules=_A_PRIORI_MODULES)
+    data = store.load(key)
+    if data:
+        try:
+            return _sweep_from_bytes(data)
+        except (ValueError, KeyError, OSError):  # damaged: computed again below
+            pass
+    sweep = _trim_a_priori(u0, heaviness)
+    store.save(key, _sweep_to_bytes(sweep))
+    return sweep
+
+
+def _trim_a_priori(u0: float, heaviness: float) -> AirshipSweep:
+    return trim_sweep(_nominal_lotte(), np.array([u0]), parameters={"heaviness": heaviness})
+
+
+def _sweep_to_bytes(sweep: AirshipSweep) -> bytes:
+    """The sweep as an ``.npz`` archive (exact float64; names as string arrays)."""
+    buffer = io.BytesIO()
+    np.savez(buffer, **{n: getattr(sweep, n) for n in _ARRAYS},
+             **{f"condition_{n}": v for n, v in sweep.conditions.items()},
+             states=np.array(sweep.states), inputs=np.array(sweep.inputs),
+             outputs=np.array(sweep.outputs))
+    return buffer.getvalue()
+
+
+def _sweep_from_bytes(data: bytes) -> AirshipSweep:
+    """The :class:`AirshipSweep` :func:`_sweep_to_bytes` wrote."""
+    with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+        arrays = {n: archive[n] for n in archive.files}
+    conditions = {n.removeprefix("condition_"): v for n, v in arrays.items()
+                  if n.startswith("condition_")}
+    names = {n: tuple(str(v) for v in arrays[n]) for n in ("states", "inputs", "outputs")}
+    return AirshipSweep(MappingProxyType(conditions), *(arrays[n] for n in _ARRAYS), **names)
