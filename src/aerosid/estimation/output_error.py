@@ -230,6 +230,25 @@ def _divergence_message(problem: Problem, phase) -> str:
             "stabilisation (option 'stabilization')")
 
 
+#: Trial steps from the ``_SCREEN_FROM``-th retry of an iteration on are first simulated
+#: alone (no sensitivities, ~1/25 of a moments pass) and rejected when their cost exceeds
+#: the current one by more than ``_SCREEN_MARGIN`` relative: far beyond the rounding by
+#: which the plain simulation and the moments pass may differ, so every decision, and
+#: every number, is the one of the full evaluation (the first try and the last are
+#: always evaluated in full, so that a run with few rejections compiles no extra kernel).
+_SCREEN_FROM, _SCREEN_MARGIN = 1, 1e-8
+
+
+def _clearly_higher(problem: Problem, trial, cost: float, full_R: bool, attempt: int,
+                    tries: int) -> bool:
+    """True when the trial step's cost, simulated alone, is clearly above ``cost``."""
+    if not _SCREEN_FROM <= attempt < tries - 1:
+        return False
+    with np.errstate(all="ignore"):
+        trial_cost = _evaluate(problem, trial, full_R)[2]
+    return trial_cost > cost * (1.0 + _SCREEN_MARGIN)
+
+
 def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol_param, tol_step,
                          full_R, progress, options, start: _Point | None = None
                          ) -> EstimationResult:
@@ -252,6 +271,9 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
             for attempt in range(optimizer.max_tries):
                 delta = optimizer.step(pt.M, pt.g, active, state, attempt)
                 trial = np.clip(theta + delta, lo, hi)
+                if _clearly_higher(problem, trial, pt.cost, full_R, attempt,
+                                   optimizer.max_tries):
+                    continue
                 pt_t = evaluate(trial)
                 if pt_t.cost <= pt.cost:
                     accepted = True
