@@ -36,7 +36,6 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from aerosid.errors import ModelError
 from aerosid.units import from_si
@@ -562,6 +561,8 @@ def root_locus(a_of: Callable[[float], np.ndarray], values) -> RootLocus:
         raise ModelError("values must be a finite 1-D sequence of parameter values")
     if not callable(a_of):
         raise ModelError("a_of must be a callable value -> A")
+    from scipy.optimize import linear_sum_assignment  # on use: scipy.optimize takes ~0.3 s
+
     rows = []
     prev = None
     for v in vals:

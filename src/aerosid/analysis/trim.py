@@ -35,7 +35,6 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
-from scipy.optimize import least_squares
 
 import aerosid.models  # noqa: F401  (enables float64 JAX)
 from aerosid.analysis.modes import ModalAnalysis, modal_analysis, state_role
@@ -207,6 +206,8 @@ def trim(
     if n_res < len(free):
         raise ModelError(f"{model.name}: {len(free)} free variables but only {n_res} trim "
                          "equations; fix some variables or add constraints")
+    from scipy.optimize import least_squares  # on use: scipy.optimize takes ~0.3 s
+
     sol = least_squares(lambda z: np.asarray(fun(jnp.asarray(z))),
                         z0, jac=lambda z: np.asarray(jac(jnp.asarray(z))),
                         method="lm" if n_res >= len(free) else "trf",

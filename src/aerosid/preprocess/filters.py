@@ -152,7 +152,10 @@ class SymmetricFIR:
                 f"{self.name}: needs at least {k + 1} samples, the record has {values.shape[0]}"
             )
         padded = _pad_rows(values, k, self.ends)
-        return _signal().convolve(padded, self.taps[:, None], mode="valid", method="direct")
+        n = values.shape[0]
+        # the direct convolution summed tap by tap in order (as scipy.signal.convolve's
+        # direct method sums it: the same numbers) without importing scipy.signal
+        return sum(w * padded[j:j + n] for j, w in enumerate(self.taps))
 
 
 @dataclass(frozen=True)
