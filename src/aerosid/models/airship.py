@@ -218,7 +218,7 @@ def _skew(a):
 
 
 def _point_inertia(r):
-    return jnp.dot(r, r) * jnp.eye(3) - jnp.outer(r, r)
+    return np.dot(r, r) * np.eye(3) - np.outer(r, r)
 
 
 def _t_fg(phi, theta, psi):
@@ -297,7 +297,7 @@ def airship(*, geometry: Mapping[str, float] | None = None,
         a = np.asarray(v, dtype=np.float64)
         if a.shape != (3,) or not np.all(np.isfinite(a)):
             raise ModelError(f"{name}: {key} must be 3 finite numbers [m], got {v!r}")
-        vectors[key] = jnp.asarray(a)
+        vectors[key] = a
 
     k1, k2, kp = lamb_factors(L, D)
     aspect = 2.0 * b_f**2 / (2.0 * S_f)  # a fin pair as one wing, hull gap ignored
@@ -320,7 +320,6 @@ def airship(*, geometry: Mapping[str, float] | None = None,
     r_q = 0.5 * D * np.sqrt(ell)
     A_q = np.pi * r_q**2
     dA_q = -2.0 * np.pi * D**2 * xq / L**2       # dA/dx of the ellipsoid
-    xq, wq, r_q, A_q, dA_q = map(jnp.asarray, (xq, wq, r_q, A_q, dA_q))
     # fins: position, normal, flap mixing (de, da, dr), roll lever sign
     xf, rf = geo["x_fin"], geo["r_fin"]
     fins = (  # r_f, normal n, (elevator, aileron, rudder) mixing of the flap angle
@@ -329,25 +328,26 @@ def airship(*, geometry: Mapping[str, float] | None = None,
         ((xf, 0.0, -rf), (0.0, 1.0, 0.0), (0.0, -1.0, -1.0)),  # upper vertical fin
         ((xf, 0.0, rf), (0.0, 1.0, 0.0), (0.0, 1.0, -1.0)),    # lower vertical fin
     )
-    fin_r = jnp.array([f[0] for f in fins])
-    fin_n = jnp.array([f[1] for f in fins])
-    fin_mix = jnp.array([f[2] for f in fins])
+    fin_r = np.array([f[0] for f in fins])
+    fin_n = np.array([f[1] for f in fins])
+    fin_mix = np.array([f[2] for f in fins])
     eps = 1e-6  # m/s: keeps the flow angles differentiable at rest
     ref = isa(float(altitude))
     p_gas_ref = float(ref.pressure) + overpressure
     m_he = p_gas_ref * (1.0 - ballonet_fraction) * vol / (R_HELIUM * float(ref.temperature))
     share = geo["ballonet_share_fore"]
-    r_bf = jnp.array([geo["x_ballonet_fore"], 0.0, geo["z_ballonet"]])
-    r_ba = jnp.array([geo["x_ballonet_aft"], 0.0, geo["z_ballonet"]])
+    r_bf = np.array([geo["x_ballonet_fore"], 0.0, geo["z_ballonet"]])
+    r_ba = np.array([geo["x_ballonet_aft"], 0.0, geo["z_ballonet"]])
     r_b = share * r_bf + (1.0 - share) * r_ba
     I_b = share * _point_inertia(r_bf) + (1.0 - share) * _point_inertia(r_ba)
 
-    def ballonet_mass(temperature, pressure):
+    def ballonet_mass(temperature, pressure, xp=jnp):
         p_gas = pressure + overpressure
         v_he = m_he * R_HELIUM * temperature / p_gas
-        return p_gas * jnp.maximum(vol - v_he, 0.0) / (R_AIR * temperature)
+        return p_gas * xp.maximum(vol - v_he, 0.0) / (R_AIR * temperature)
 
-    m_b_ref = ballonet_mass(float(ref.temperature), float(ref.pressure))
+    # the constants in NumPy: building the model compiles no JAX operation
+    m_b_ref = ballonet_mass(float(ref.temperature), float(ref.pressure), np)
     rho_ref = float(ref.density)
 
     def mass_properties(H, p):
