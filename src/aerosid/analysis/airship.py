@@ -39,7 +39,7 @@ import aerosid.models  # noqa: F401  (enables float64 JAX)
 from aerosid.analysis.modes import ModalAnalysis, RootLocus, modal_analysis, root_locus
 from aerosid.analysis.trim import Linearisation
 from aerosid.errors import ModelError
-from aerosid.models._jax import cpu_options, jax, jnp, structure_digest
+from aerosid.models._jax import jax, jnp, structure_digest
 from aerosid.models._store import get_store
 from aerosid.models.airship import LATERAL_NAMES, LONGITUDINAL_NAMES, lotte
 
@@ -56,9 +56,6 @@ LATERAL = {"states": ("v", "p", "r", "phi"), "inputs": ("dr", "da"),
 _BODY = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x", "y", "z")
 _FREE = ("w", "theta", "de", "thrust")
 _KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-#: XLA's CPU options of the trim kernel: the classic loop emitters compile it in about
-#: half the time (a kernel called once; rounding may differ, not what is computed)
-_TRIM_CPU = {"xla_cpu_use_fusion_emitters": False}
 #: the code the a priori model's numbers depend on (the nominal model, its trim, ISA)
 _A_PRIORI_MODULES = ("aerosid.analysis.airship", "aerosid.models.airship", "aerosid.atmosphere",
                      "aerosid.models.model", "aerosid.models.factory", "aerosid.models._jax")
@@ -168,46 +165,35 @@ def _kernel(model, iterations: int):
     if fn is not None:
         return fn
     nx, nu = model.n_states, model.n_inputs
-    ix = jnp.array([model.states.index(n) for n in ("w", "theta")])
-    iu = jnp.array([model.inputs.index(n) for n in ("de", "thrust")])
+    ix = [model.states.index(n) for n in ("w", "theta")]
+    iu = [model.inputs.index(n) for n in ("de", "thrust")]
     isteady = jnp.array([model.states.index(n) for n in ("u", "w", "q")])
     iu0, iz, ith = model.states.index("u"), model.states.index("z"), model.states.index("theta")
 
     def assemble(zv, u0, altitude):
-        x = jnp.zeros(nx).at[iu0].set(u0).at[iz].set(-altitude).at[ix].set(zv[:2])
-        u = jnp.zeros(nu).at[iu].set(zv[2:])
+        x = jnp.zeros(nx).at[iu0].set(u0).at[iz].set(-altitude).at[jnp.array(ix)].set(zv[:2])
+        u = jnp.zeros(nu).at[jnp.array(iu)].set(zv[2:])
         return x, u
 
-    def climb(x):
-        return -x[iu0] * jnp.sin(x[ith]) + x[ix[0]] * jnp.cos(x[ith])
+    def residual(zv, u0, altitude, p):
+        x, u = assemble(zv, u0, altitude)
+        xdot = model.f(0.0, x, u, p)
+        climb = -x[iu0] * jnp.sin(x[ith]) + x[ix[0]] * jnp.cos(x[ith])
+        return jnp.concatenate([xdot[isteady], climb[None]])
 
     def one(u0, altitude, p):
-        def fh(x, u):
-            v = jnp.concatenate([model.f(0.0, x, u, p), model.h(0.0, x, u, p)])
-            return v, v
+        def step(_, zv):
+            J = jax.jacfwd(residual)(zv, u0, altitude, p)
+            return zv - jnp.linalg.solve(J, residual(zv, u0, altitude, p))
 
-        def step(_, carry):
-            # one Jacobian of (f, h) serves the Newton step and the linear model: the
-            # trim residual's Jacobian is its (u', w', q') rows at (w, theta, de, thrust)
-            x, u = assemble(carry[0], u0, altitude)
-            (Jx, Ju), v = jax.jacfwd(fh, argnums=(0, 1), has_aux=True)(x, u)
-            r = jnp.concatenate([v[isteady], climb(x)[None]])
-            J = jnp.concatenate([
-                jnp.concatenate([Jx[isteady][:, ix], Ju[isteady][:, iu]], axis=1),
-                jnp.concatenate([jax.grad(climb)(x)[ix], jnp.zeros(2)])[None]])
-            return (carry[0] - jnp.linalg.solve(J, r), x, u, jnp.linalg.norm(r),
-                    Jx[:nx], Ju[:nx], Jx[nx:], Ju[nx:])
+        zv = jax.lax.fori_loop(0, iterations, step, jnp.zeros(4))
+        x, u = assemble(zv, u0, altitude)
+        res = jnp.linalg.norm(residual(zv, u0, altitude, p))
+        A, B = jax.jacfwd(lambda xx, uu: model.f(0.0, xx, uu, p), argnums=(0, 1))(x, u)
+        C, D = jax.jacfwd(lambda xx, uu: model.h(0.0, xx, uu, p), argnums=(0, 1))(x, u)
+        return x, u, res, A, B, C, D
 
-        ny = model.n_outputs
-        start = (jnp.zeros(4), jnp.zeros(nx), jnp.zeros(nu), jnp.zeros(()),
-                 jnp.zeros((nx, nx)), jnp.zeros((nx, nu)), jnp.zeros((ny, nx)),
-                 jnp.zeros((ny, nu)))
-        # iterations Newton steps, then one more evaluation at the last iterate: the
-        # trim point, its residual and the Jacobians there (the last step is discarded)
-        return jax.lax.fori_loop(0, iterations + 1, step, start)[1:]
-
-    options = cpu_options(_TRIM_CPU)
-    fn = jax.jit(jax.vmap(one), **({"compiler_options": options} if options else {}))
+    fn = jax.jit(jax.vmap(one))
     _KERNELS.setdefault(model, {})[iterations] = fn
     return fn
 
