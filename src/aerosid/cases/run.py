@@ -395,16 +395,18 @@ def _fit_different_outputs(case: Case, stages) -> bool:
     return len({tuple(s.result.outputs) for s in last if hasattr(s.result, "outputs")}) > 1
 
 
-def _stage_validation(job: Job, stages) -> tuple[dict, ...]:
+def _stage_validation(job: Job, stages, final: Mapping) -> tuple[dict, ...]:
     """Validation predictions by every model stage of the last pass, when the stages fit
-    different outputs (else the final stage's prediction has every row)."""
+    different outputs (else the final stage's prediction has every row); the last stage's
+    is ``final``, the final model's prediction (the same model, result and data)."""
     if not _fit_different_outputs(job.case, stages):
         return ()
     out = []
-    for k, st in enumerate(stages[-len(job.case.stages):]):
+    last = stages[-len(job.case.stages):]
+    for k, st in enumerate(last):
         if method_entry(st.method).needs_model and hasattr(st.result, "outputs"):
             sjob = stage_job(job, k, {})
-            out.append(_validate(sjob, st.result, sjob.model))
+            out.append(final if k == len(last) - 1 else _validate(sjob, st.result, sjob.model))
     return tuple(out)
 
 
@@ -466,7 +468,8 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
         else:
             try:
                 validation = _validate(final_job, result, final_job.model)
-                per_stage = _stage_validation(job, stages) if case.stages else ()
+                per_stage = _stage_validation(job, stages, validation) if case.stages \
+                    else ()
             except AerosidError as exc:
                 message = f"{case.path}: [validation] prediction failed: {exc}"
                 raise StageFailed(message, replace(run, failed=message)) from None
