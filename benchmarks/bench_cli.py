@@ -33,12 +33,15 @@ Markdown table of the README's "Speed" section.
 ``--against SRC`` times another aerosid source folder (an older checkout's ``src/``) case by
 case in the same run and compares the two trees' result.json, every number they share
 (:func:`compare_records`). Two differences are printed: the plain relative one,
-``|x - y| / max(|x|, |y|)``, and the one relative to the number's own scale, which decides
-(a larger one than 1e-10 fails the run). The scale is ``max(|x|, |y|)`` except for a
-covariance entry, whose scale is ``sqrt(C_ii C_jj)`` (its bounds' product: an off-diagonal
-near zero is a difference of large terms and carries rounding of that size, as the two
-mirror entries of one result differ by it), and for numbers in standard deviations
-(``extras/step_in_std``, the step of each iteration), whose scale is one standard deviation.
+``|x - y| / max(|x|, |y|)``, and the one relative to the number's scale, which decides (a
+larger one than 1e-10 fails the run). A scalar (an estimate, a standard deviation, a fit
+metric) is its own scale; a number in a list or matrix is measured against the largest
+magnitude of its list or column (a spectrum's bin against the spectrum, a sample against its
+channel's history), a covariance entry against ``sqrt(C_ii C_jj)``, its bounds' product, and
+an estimate's steps in standard deviations (``step_in_std``) against at least one standard
+deviation: such numbers near zero are differences of large terms and carry rounding of that
+size (the two mirror entries of one covariance differ by it; a converged step of 1e-7 std
+is the rounding of the gradient).
 """
 
 from __future__ import annotations
@@ -176,31 +179,52 @@ def bench_case(case: Path, repeat: int, base_env: dict, report: bool = True) -> 
     return {k: _median(v) if v else None for k, v in runs.items()}, record
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _matrix_scales(rows: list[list[float]], covariance: bool) -> list[list[float]]:
+    """Scale of each entry of a matrix: ``sqrt(|C_ii C_jj|)`` for a covariance, else the
+    largest magnitude of its column (a channel, a parameter over iterations)."""
+    if covariance:
+        d = [math.sqrt(abs(rows[i][i])) for i in range(len(rows))]
+        return [[d[i] * d[j] for j in range(len(row))] for i, row in enumerate(rows)]
+    columns = [max(abs(r[j]) for r in rows) for j in range(len(rows[0]))]
+    return [columns[: len(r)] for r in rows]
+
+
 def _numbers(tree, path=""):
-    """``path -> float`` of every number in a JSON tree (volatile keys left out)."""
+    """``(path, value, scale)`` of every number in a JSON tree (volatile keys left out).
+
+    The scale is the number's own magnitude for a scalar, the largest magnitude of its list
+    for a list of numbers (a spectrum, a time history of one channel, the steps in std),
+    of its column for a matrix, and ``sqrt(C_ii C_jj)`` for an entry of a covariance matrix
+    (a key ending in ``covariance``, or ``R``); the steps of an estimate in standard
+    deviations (``step_in_std``) have at least one standard deviation as their scale.
+    """
     if isinstance(tree, dict):
         for k, v in tree.items():
             if k not in _VOLATILE:
                 yield from _numbers(v, f"{path}/{k}")
+    elif isinstance(tree, list) and tree and all(_is_number(v) for v in tree):
+        scale = max(abs(float(v)) for v in tree)
+        if path.endswith("step_in_std"):  # steps in standard deviations: at least one std
+            scale = max(scale, 1.0)
+        for i, v in enumerate(tree):
+            yield f"{path}[{i}]", float(v), scale
+    elif (isinstance(tree, list) and tree and all(isinstance(r, list) and r for r in tree)
+          and all(_is_number(v) for r in tree for v in r)):
+        key = path.rsplit("/", 1)[-1]
+        square = all(len(r) == len(tree) for r in tree)
+        scales = _matrix_scales(tree, square and (key.endswith("covariance") or key == "R"))
+        for i, (row, srow) in enumerate(zip(tree, scales, strict=True)):
+            for j, (v, sc) in enumerate(zip(row, srow, strict=True)):
+                yield f"{path}[{i}][{j}]", float(v), sc
     elif isinstance(tree, list):
         for i, v in enumerate(tree):
             yield from _numbers(v, f"{path}[{i}]")
-    elif isinstance(tree, (int, float)) and not isinstance(tree, bool):
-        yield path, float(tree)
-
-
-def _scale(path: str, x: float, y: float, record: dict) -> float:
-    """The scale a difference of the number at ``path`` is measured against (module doc)."""
-    m = re.fullmatch(r"((?:/\w+)*/covariance)\[(\d+)\]\[(\d+)\]", path)
-    if m:
-        cov = record
-        for key in m.group(1).strip("/").split("/"):
-            cov = cov[key]
-        i, j = int(m.group(2)), int(m.group(3))
-        return math.sqrt(abs(cov[i][i] * cov[j][j]))
-    if "/step_in_std[" in path:
-        return max(abs(x), abs(y), 1.0)
-    return max(abs(x), abs(y))
+    elif _is_number(tree):
+        yield path, float(tree), abs(float(tree))
 
 
 def compare_records(a: dict, b: dict) -> tuple[int, tuple[float, str], tuple[float, str]]:
@@ -208,16 +232,17 @@ def compare_records(a: dict, b: dict) -> tuple[int, tuple[float, str], tuple[flo
     to the number's scale, where)) over the numbers both share.
 
     The relative difference of a pair is ``|x - y| / max(|x|, |y|)``, the scaled one
-    ``|x - y| / scale`` (:func:`_scale`); values below 1e-300 in magnitude on both sides count
-    as equal.
+    ``|x - y| / max(|x|, |y|, scale_a, scale_b)`` (scales of :func:`_numbers`); values below
+    1e-300 in magnitude on both sides count as equal.
     """
-    na, nb = dict(_numbers(a)), dict(_numbers(b))
+    na = {p: (v, sc) for p, v, sc in _numbers(a)}
+    nb = {p: (v, sc) for p, v, sc in _numbers(b)}
     worst = {"rel": (0.0, ""), "scaled": (0.0, "")}
     n = 0
     for key in na.keys() & nb.keys():
-        x, y = na[key], nb[key]
+        (x, sx), (y, sy) = na[key], nb[key]
         n += 1
-        for kind, scale in (("rel", max(abs(x), abs(y))), ("scaled", _scale(key, x, y, a))):
+        for kind, scale in (("rel", max(abs(x), abs(y))), ("scaled", max(abs(x), abs(y), sx, sy))):
             d = 0.0 if scale < 1e-300 else abs(x - y) / scale
             if d > worst[kind][0] or math.isnan(d):
                 worst[kind] = (d, key)
