@@ -411,9 +411,13 @@ def _stage_validation(job: Job, stages, final: Mapping) -> tuple[dict, ...]:
     out = []
     last = stages[-len(job.case.stages):]
     for k, st in enumerate(last):
-        if method_entry(st.method).needs_model and hasattr(st.result, "outputs"):
-            sjob = stage_job(job, k, {})
-            out.append(final if k == len(last) - 1 else _validate(sjob, st.result, sjob.model))
+        if not (method_entry(st.method).needs_model and hasattr(st.result, "outputs")):
+            continue
+        if k == len(last) - 1:
+            out.append(final)
+        else:
+            sjob = stage_job(job, k, {})  # built only for the stages it predicts
+            out.append(_validate(sjob, st.result, sjob.model))
     return tuple(out)
 
 
