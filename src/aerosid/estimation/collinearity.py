@@ -44,7 +44,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage, signal
+from scipy import ndimage
 
 from aerosid.errors import EstimationError, OptionError
 
@@ -192,7 +192,9 @@ def coefficient_psd(time, values, *, segment_s: float | None = None):
         raise EstimationError("coefficient_psd: time must be uniform (clipped data: use the "
                               "segments one by one or ClipResult.power_gain)")
     nper = int(round(segment_s / dt)) if segment_s else max(32, t.size // 8)
-    f, p = signal.welch(v, fs=1.0 / dt, nperseg=min(nper, t.size), axis=0, detrend="constant")
+    from scipy.signal import welch  # on use: scipy.signal takes ~0.5 s to import
+
+    f, p = welch(v, fs=1.0 / dt, nperseg=min(nper, t.size), axis=0, detrend="constant")
     return f, p
 
 

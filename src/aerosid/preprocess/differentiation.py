@@ -44,7 +44,6 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 import scipy.fft
-from scipy import signal
 
 from aerosid.data import FlightData
 from aerosid.errors import OptionError
@@ -92,8 +91,10 @@ class SavitzkyGolay:
         return w
 
     def derivative(self, values: np.ndarray, dt: float) -> np.ndarray:
+        from scipy.signal import savgol_filter  # on use: scipy.signal takes ~0.5 s to import
+
         w = self._window(dt, values.shape[0])
-        return signal.savgol_filter(
+        return savgol_filter(
             values, w, self.polyorder, deriv=1, delta=dt, axis=0, mode="interp"
         )
 

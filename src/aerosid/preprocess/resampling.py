@@ -1,4 +1,4 @@
-"""Resampling and decimation with anti-alias filtering, returning new FlightData.
+r"""Resampling and decimation with anti-alias filtering, returning new FlightData.
 
 Dropping samples without filtering folds everything above the new Nyquist
 frequency ``f_N = rate / 2`` back into the band of interest. Both functions here
@@ -14,9 +14,18 @@ low-pass first, with zero phase, so the resampled channels are not delayed:
   backwards (``sosfiltfilt``, the same odd extension over its settling time).
   The new time vector is ``time[::q]``, exactly on the old grid.
 * :func:`resample` changes the rate by a rational factor ``up/down``
-  (scipy ``resample_poly``: up-sample, Kaiser-window FIR low-pass, down-sample)
-  on the same odd extension. The new grid starts at ``time[0]`` and stops inside
-  the record.
+  (up-sample, Kaiser-window FIR low-pass, down-sample: scipy ``resample_poly``'s
+  filter and arithmetic, :func:`kaiser_lowpass` and :func:`polyphase`, computed with
+  numpy so that a resampling case does not import ``scipy.signal``, ≈ 0.5 s) on the
+  same odd extension. The new grid starts at ``time[0]`` and stops inside the record.
+
+The polyphase filter evaluates only the output samples kept: with the filter
+``h`` of ``2L + 1`` taps centred on tap ``L``, output sample ``m`` (at input
+position ``m·down/up``) is
+
+.. math:: y_m = \sum_n x_n\, h_{m\,\mathrm{down} - n\,\mathrm{up} + L},
+
+each sum taken in increasing ``n`` as scipy's ``upfirdn`` does.
 
 A component that is still oscillating at a record end (a vibration, say) leaves
 a short transient there whatever the extension; signals that start and end in
@@ -38,39 +47,104 @@ from __future__ import annotations
 from fractions import Fraction
 
 import numpy as np
-from scipy import signal
 
 from aerosid.data import FlightData
 from aerosid.errors import OptionError
 from aerosid.preprocess._checks import choice, positive, uniform_dt
 
-__all__ = ["ANTI_ALIAS", "decimate", "resample"]
+__all__ = ["ANTI_ALIAS", "decimate", "kaiser_lowpass", "polyphase", "resample"]
 
 def _odd_extend(v: np.ndarray, p: int) -> np.ndarray:
     """Point-reflect ``p`` samples about each end value (keeps value and slope)."""
     return np.pad(v, ((p, p), (0, 0)), mode="reflect", reflect_type="odd")
 
 
-def _polyphase(v: np.ndarray, up: int, down: int, window=("kaiser", 5.0)) -> np.ndarray:
-    """``resample_poly`` on the odd-extended record; output sample m is at input m·down/up.
+def kaiser_lowpass(up: int, down: int, beta: float = 5.0) -> np.ndarray:
+    """Anti-alias FIR of a rate change ``up/down``: scipy ``resample_poly``'s default design.
+
+    A windowed sinc of ``20 max(up, down) + 1`` taps with cut-off ``1/max(up, down)``
+    of the Nyquist frequency, a Kaiser window of shape ``beta``, unit gain at zero
+    frequency, multiplied by ``up`` (the gain lost to the zero stuffing).
+
+    Parameters
+    ----------
+    up, down : int
+        The rate change, a reduced fraction.
+    beta : float
+        Kaiser window shape (5: side lobes ≈ −37 dB).
+
+    Returns
+    -------
+    ndarray, shape (20 max(up, down) + 1,)
+        Taps, centred on the middle one.
+    """
+    from scipy.special import i0  # the Kaiser window's Bessel function (scipy.signal: ~0.5 s)
+
+    max_rate = max(up, down)
+    half = 10 * max_rate
+    cutoff = 1.0 / max_rate
+    k = np.arange(2 * half + 1, dtype=np.float64)
+    h = cutoff * np.sinc(cutoff * (k - half))
+    h *= i0(beta * np.sqrt(1 - ((k - half) / half) ** 2.0)) / i0(np.float64(beta))
+    return h / np.sum(h) * up
+
+
+def polyphase(values: np.ndarray, taps: np.ndarray, up: int, down: int,
+              first: int, count: int) -> np.ndarray:
+    """Up-sample by ``up``, filter with ``taps``, down-sample by ``down``: outputs ``first..``.
+
+    Parameters
+    ----------
+    values : ndarray, shape (n, m)
+        Input samples (zero outside the record).
+    taps : ndarray, shape (2L + 1,)
+        FIR at the up-sampled rate, centred on tap ``L`` (zero phase).
+    up, down : int
+        The rate change.
+    first, count : int
+        The output samples wanted, ``first .. first + count - 1`` (sample ``j`` at input
+        position ``j·down/up``).
+
+    Returns
+    -------
+    ndarray, shape (count, m)
+        The equation of the module docstring.
+    """
+    half = (taps.size - 1) // 2
+    per_phase = -(-taps.size // up)                      # taps per polyphase branch
+    h = np.concatenate([taps, np.zeros(per_phase * up - taps.size)])
+    top = np.arange(first, first + count) * down + half  # tap index of input sample 0
+    last = top // up                                      # the last input sample reached
+    phase = top - last * up
+    out = np.zeros((count, values.shape[1]))
+    for j in range(per_phase - 1, -1, -1):               # increasing input sample
+        n = last - j
+        inside = (n >= 0) & (n < values.shape[0])
+        out += np.where(inside, h[phase + j * up], 0.0)[:, None] * values[
+            np.clip(n, 0, values.shape[0] - 1)]
+    return out
+
+
+def _polyphase_extended(v: np.ndarray, up: int, down: int, taps: np.ndarray) -> np.ndarray:
+    """:func:`polyphase` on the odd-extended record; output sample m is at input m·down/up.
 
     The extension is a multiple of ``down`` input samples and longer than the filter's
-    half-length, so the filter never reaches scipy's own padding.
+    half-length, so the filter never reaches past it.
     """
-    taps = 10 * max(up, down) // up + 1 if isinstance(window, tuple) else len(window) // up + 1
-    p = down * int(np.ceil(taps / down))
-    y = signal.resample_poly(_odd_extend(v, p), up, down, axis=0, window=window)
-    start = p * up // down
-    n_out = int(np.ceil(v.shape[0] * up / down))
-    return y[start:start + n_out]
+    p = down * int(np.ceil(((taps.size - 1) // 2 // up + 1) / down))
+    return polyphase(_odd_extend(v, p), taps, up, down, p * up // down,
+                     int(np.ceil(v.shape[0] * up / down)))
 
 
 def _fir_decimate(v: np.ndarray, q: int) -> np.ndarray:
-    taps = signal.firwin(20 * q + 1, 1.0 / q, window="hamming")
-    return _polyphase(v, 1, q, window=taps)
+    from scipy.signal import firwin  # on use: scipy.signal takes ~0.5 s to import
+
+    return _polyphase_extended(v, 1, q, firwin(20 * q + 1, 1.0 / q, window="hamming"))
 
 
 def _iir_decimate(v: np.ndarray, q: int) -> np.ndarray:
+    from scipy import signal  # on use: scipy.signal takes ~0.5 s to import
+
     sos = signal.cheby1(8, 0.05, 0.8 / q, output="sos")
     padlen = 3 * (2 * sos.shape[0] + 1)
     if v.shape[0] <= padlen:
@@ -146,7 +220,7 @@ def resample(data: FlightData, rate_hz: float, *, max_denominator: int = 1000) -
     up, down = ratio.numerator, ratio.denominator
     if up == down:
         return data
-    y = _polyphase(np.asarray(data.values), up, down)
+    y = _polyphase_extended(np.asarray(data.values), up, down, kaiser_lowpass(up, down))
     new_dt = dt * down / up
     k = np.arange(y.shape[0])
     keep = k * new_dt <= (t[-1] - t[0]) * (1 + 1e-12) + 1e-12
