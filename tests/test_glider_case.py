@@ -13,6 +13,9 @@ The simulation compiles the closed-loop model (~20 s): slow.
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -81,3 +84,19 @@ def test_report_explains_where_an_estimate_is_off_the_truth(outcome, case_file, 
                  'id="fig-fits"', 'id="fig-smooth3"', "Wiener filter", 'id="fig-clip7"',
                  "condition number", "power gain phat"):
         assert text in html, text
+
+
+@pytest.mark.slow
+def test_the_command_line_run_imports_neither_jax_nor_scipy_signal(outcome, case_file, tmp_path):
+    """The case neither simulates nor filters with scipy.signal: its run does without them."""
+    code = ("import sys\nfrom aerosid.cli import main\n"
+            "rc = main(['run', sys.argv[1], '--no-report', '--quiet', '--output', sys.argv[2]])\n"
+            "print(rc, sorted(m for m in ('jax', 'scipy.signal', 'scipy.stats', 'matplotlib')"
+            " if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code, str(case_file), str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.stdout.strip().split("\n")[-1] == "0 []", proc.stdout + proc.stderr
+    fits = json.loads((tmp_path / "result.json").read_text())["fits"]
+    for coef, fit in outcome.result.fits.items():
+        assert fits[coef]["names"] == list(fit.names), coef
+        np.testing.assert_array_equal(fits[coef]["estimates"], fit.estimates)

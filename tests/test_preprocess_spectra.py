@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -17,6 +20,7 @@ from aerosid.preprocess import (
     resample,
     significant_frequency,
 )
+from aerosid.preprocess.resampling import kaiser_lowpass, polyphase
 
 DT = 0.01  # 100 Hz
 T = DT * np.arange(4000)
@@ -110,6 +114,53 @@ def test_resample_to_rate():
     assert resample(d, 100.0) is d
     with pytest.raises(OptionError, match="rate_hz"):
         resample(d, -1.0)
+
+
+@pytest.mark.parametrize(("up", "down", "n"), [(6, 25, 750), (1, 3, 100), (3, 2, 51),
+                                              (7, 3, 40), (2, 7, 333)])
+def test_polyphase_is_scipys_resample_poly_to_the_bit(up, down, n):
+    from scipy import signal
+
+    x = np.random.default_rng(up).standard_normal((n, 2)).cumsum(axis=0)
+    taps = kaiser_lowpass(up, down)
+    np.testing.assert_array_equal(
+        taps, signal.firwin(taps.size, 1.0 / max(up, down), window=("kaiser", 5.0)) * up)
+    n_out = -(-n * up // down)
+    np.testing.assert_array_equal(polyphase(x, taps, up, down, 0, n_out),
+                                  signal.resample_poly(x, up, down, axis=0))
+    # a window of outputs is the same window of the whole
+    np.testing.assert_array_equal(polyphase(x, taps, up, down, 5, 7),
+                                  signal.resample_poly(x, up, down, axis=0)[5:12])
+
+
+def test_resampling_fourier_differentiation_and_clipping_do_not_import_scipy_signal():
+    """The glider case's chain: scipy.signal (≈ 0.5 s to import) stays unloaded."""
+    code = (
+        "import sys\nimport numpy as np\nfrom aerosid import FlightData\n"
+        "from aerosid.estimation.collinearity import clip\n"
+        "from aerosid.preprocess import resample\n"
+        "from aerosid.preprocess.differentiation import differentiate\n"
+        "t = 0.02 * np.arange(1500)\nx = np.sin(0.7 * t) * np.exp(-0.1 * t)\n"
+        "d = resample(FlightData.from_arrays(t, {'x': x}), 12.0)\n"
+        "dx = differentiate(d.time, d['x'], method='fourier', cutoff_hz=2.0)\n"
+        "kept = clip(d, channels=['x'], threshold=0.5, window=3.0)\n"
+        "print(repr(float(d['x'][100])), repr(float(dx[100])), kept.fraction)\n"
+        "print(sorted(m for m in ('scipy.signal', 'scipy.stats', 'jax', 'matplotlib')\n"
+        "             if m in sys.modules))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)
+    numbers, modules = proc.stdout.strip().split("\n")
+    assert modules == "[]"
+    from aerosid.estimation.collinearity import clip
+    from aerosid.preprocess.differentiation import differentiate
+
+    t = 0.02 * np.arange(1500)
+    d = resample(FlightData.from_arrays(t, {"x": np.sin(0.7 * t) * np.exp(-0.1 * t)}), 12.0)
+    dx = differentiate(d.time, d["x"], method="fourier", cutoff_hz=2.0)
+    kept = clip(d, channels=["x"], threshold=0.5, window=3.0)
+    assert numbers == f"{float(d['x'][100])!r} {float(dx[100])!r} {kept.fraction}"
+    assert 0.1 < kept.fraction < 0.9
 
 
 @settings(max_examples=25, deadline=None)
