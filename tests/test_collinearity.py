@@ -13,6 +13,7 @@ from aerosid.estimation.collinearity import (
     collinearity_diagnostics,
     condition_number,
     regressor_correlation,
+    running_mean,
     variance_inflation_factors,
 )
 from aerosid.estimation.regression import least_squares
@@ -24,6 +25,16 @@ def collinear_set(n=500, seed=0):
     b = 0.95 * a + 0.3 * rng.normal(size=n)
     c = rng.normal(size=n)
     return np.column_stack([a, b, c, np.ones(n)])
+
+
+@pytest.mark.parametrize(("n", "size"), [(1800, 36), (1800, 37), (100, 3), (50, 60), (7, 4)])
+def test_running_mean_is_ndimage_uniform_filter1d_to_the_bit(n, size):
+    from scipy import ndimage
+
+    v = np.random.default_rng(size).normal(size=(n, 3)).cumsum(axis=0) + 3.0
+    for x in (v, v * v):
+        np.testing.assert_array_equal(
+            running_mean(x, size), ndimage.uniform_filter1d(x, size, axis=0, mode="nearest"))
 
 
 def test_vif_equals_one_over_one_minus_r2():

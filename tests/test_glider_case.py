@@ -91,8 +91,8 @@ def test_the_command_line_run_imports_neither_jax_nor_scipy_signal(outcome, case
     """The case neither simulates nor filters with scipy.signal: its run does without them."""
     code = ("import sys\nfrom aerosid.cli import main\n"
             "rc = main(['run', sys.argv[1], '--no-report', '--quiet', '--output', sys.argv[2]])\n"
-            "print(rc, sorted(m for m in ('jax', 'scipy.signal', 'scipy.stats', 'matplotlib')"
-            " if m in sys.modules))")
+            "print(rc, sorted(m for m in ('jax', 'scipy.signal', 'scipy.ndimage', 'scipy.stats',"
+            " 'matplotlib') if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code, str(case_file), str(tmp_path)],
                           capture_output=True, text=True, timeout=300)
     assert proc.stdout.strip().split("\n")[-1] == "0 []", proc.stdout + proc.stderr

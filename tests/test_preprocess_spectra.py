@@ -145,8 +145,8 @@ def test_resampling_fourier_differentiation_and_clipping_do_not_import_scipy_sig
         "dx = differentiate(d.time, d['x'], method='fourier', cutoff_hz=2.0)\n"
         "kept = clip(d, channels=['x'], threshold=0.5, window=3.0)\n"
         "print(repr(float(d['x'][100])), repr(float(dx[100])), kept.fraction)\n"
-        "print(sorted(m for m in ('scipy.signal', 'scipy.stats', 'jax', 'matplotlib')\n"
-        "             if m in sys.modules))\n"
+        "print(sorted(m for m in ('scipy.signal', 'scipy.ndimage', 'scipy.stats', 'jax',\n"
+        "                         'matplotlib') if m in sys.modules))\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120, check=True)

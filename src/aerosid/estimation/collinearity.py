@@ -44,7 +44,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from aerosid.errors import EstimationError, OptionError
 
@@ -57,6 +56,7 @@ __all__ = [
     "condition_number",
     "excitation_energy",
     "regressor_correlation",
+    "running_mean",
     "variance_inflation_factors",
 ]
 
@@ -198,6 +198,32 @@ def coefficient_psd(time, values, *, segment_s: float | None = None):
     return f, p
 
 
+def running_mean(values: np.ndarray, size: int) -> np.ndarray:
+    """Mean over ``size`` samples centred on each sample, the end samples repeated outwards.
+
+    scipy ``ndimage.uniform_filter1d(values, size, axis=0, mode='nearest')`` to the bit
+    (its running sum: the first window summed in order, then the sample entering added
+    and the one leaving subtracted, each sum divided by ``size``), without importing
+    ``scipy.ndimage`` (≈ 0.05 s).
+
+    Parameters
+    ----------
+    values : ndarray, shape (n, m)
+    size : int
+        Window length [samples]; ``size // 2`` samples before the centre.
+
+    Returns
+    -------
+    ndarray, shape (n, m)
+    """
+    before = size // 2
+    line = np.concatenate([np.repeat(values[:1], before, axis=0), values,
+                           np.repeat(values[-1:], size - before - 1, axis=0)])
+    first = np.add.accumulate(line[:size], axis=0)[-1:]
+    return np.add.accumulate(np.concatenate([first, line[size:] - line[:-size]]),
+                             axis=0) / size
+
+
 def excitation_energy(time, values, *, window: float) -> np.ndarray:
     """Normalised local variance e(t) of the module docstring, shape (n,)."""
     t = np.asarray(time, dtype=np.float64)
@@ -206,8 +232,8 @@ def excitation_energy(time, values, *, window: float) -> np.ndarray:
         v = v[:, None]
     dt = float(np.mean(np.diff(t)))
     w = max(3, int(round(window / dt)))
-    mean = ndimage.uniform_filter1d(v, w, axis=0, mode="nearest")
-    mean2 = ndimage.uniform_filter1d(v * v, w, axis=0, mode="nearest")
+    mean = running_mean(v, w)
+    mean2 = running_mean(v * v, w)
     local = np.maximum(mean2 - mean * mean, 0.0)
     total = v.var(axis=0)
     total = np.where(total > 0, total, 1.0)

@@ -13,6 +13,7 @@ import csv
 import io
 import re
 from collections.abc import Mapping
+from itertools import chain
 
 import numpy as np
 
@@ -44,6 +45,33 @@ def _is_numeric_row(cells) -> bool:
     except ValueError:
         return False
     return True
+
+
+def _body_matrix(path, body: list[tuple[int, list[str]]], names: list[str]) -> np.ndarray:
+    """The data rows as a float matrix; a ragged row or a bad cell is named by its line."""
+    width = len(names)
+    if all(len(cells) == width for _, cells in body):
+        try:  # every cell a number: one pass in C (float() strips blanks as _number does)
+            return np.fromiter(map(float, chain.from_iterable(cells for _, cells in body)),
+                               np.float64, len(body) * width).reshape(len(body), width)
+        except ValueError:
+            pass  # an empty or non-numeric cell: read cell by cell below
+    matrix = np.empty((len(body), width))
+    for i, (number, cells) in enumerate(body):
+        if len(cells) != width:
+            hint = ": the file looks truncated" if i == len(body) - 1 and len(cells) < width \
+                else ""
+            raise DataFileError(f"{path}: ragged rows: line {number} has {len(cells)} values, "
+                                f"the header has {width}{hint}")
+        for j, cell in enumerate(cells):
+            try:
+                matrix[i, j] = _number(cell)
+            except ValueError:
+                raise DataFileError(
+                    f"{path}: non-numeric value {cell!r} at line {number}, column {j + 1} "
+                    f"({names[j]})"
+                ) from None
+    return matrix
 
 
 def _rows(path, delimiter: str) -> list[tuple[int, list[str]]]:
@@ -130,21 +158,7 @@ def read_csv(
         body = body[1:]
     if not body:
         raise DataFileError(f"{path}: no data rows after the header")
-    matrix = np.empty((len(body), width))
-    for i, (number, cells) in enumerate(body):
-        if len(cells) != width:
-            hint = ": the file looks truncated" if i == len(body) - 1 and len(cells) < width \
-                else ""
-            raise DataFileError(f"{path}: ragged rows: line {number} has {len(cells)} values, "
-                                f"the header has {width}{hint}")
-        for j, cell in enumerate(cells):
-            try:
-                matrix[i, j] = _number(cell)
-            except ValueError:
-                raise DataFileError(
-                    f"{path}: non-numeric value {cell!r} at line {number}, column {j + 1} "
-                    f"({names[j]})"
-                ) from None
+    matrix = _body_matrix(path, body, names)
     cmap = dict(channel_map or {})
     if preset is None and "time" not in cmap:
         lower = [n.lower() for n in names]
