@@ -49,6 +49,36 @@ def test_noisy_sinusoids(method, options, bound_low, bound_high, seed):
         assert abs(np.mean(err)) / scale < 0.02  # no bias
 
 
+@pytest.mark.parametrize(("window", "polyorder", "dt", "n"),
+                         [(11, 3, 0.02, 500), (25, 3, 0.02, 3000), (5, 2, 0.1, 40),
+                          (7, 4, 0.01, 100), (3, 1, 1.0, 10), (9, 2, 0.02, 9), (5, 4, 0.5, 5)])
+def test_savgol_is_scipys_savgol_filter_to_the_bit(window, polyorder, dt, n):
+    from scipy import signal
+
+    v = np.random.default_rng(window).normal(size=(n, 3)).cumsum(axis=0)
+    t = dt * np.arange(n)
+    np.testing.assert_array_equal(
+        differentiate(t, v, method="savgol", window=window, polyorder=polyorder),
+        signal.savgol_filter(v, window, polyorder, deriv=1, delta=dt, axis=0, mode="interp"))
+
+
+def test_savgol_does_not_import_scipy_signal():
+    import subprocess
+    import sys
+
+    code = ("import sys\nimport numpy as np\n"
+            "from aerosid.preprocess.differentiation import differentiate\n"
+            "t = 0.02 * np.arange(300)\n"
+            "d = differentiate(t, np.sin(t), method='savgol', window_s=0.5)\n"
+            "print(repr(float(d[7])), 'scipy.signal' in sys.modules,"
+            " 'scipy.ndimage' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)
+    d = differentiate(0.02 * np.arange(300), np.sin(0.02 * np.arange(300)), method="savgol",
+                      window_s=0.5)
+    assert proc.stdout.split() == [repr(float(d[7])), "False", "False"]
+
+
 def test_smoothing_pays_off_in_noise():
     """At sigma = 0.05 every smoothed method beats raw differences by > 8x."""
     z = TRUTH + 0.05 * np.random.default_rng(0).standard_normal(T.size)

@@ -9,7 +9,9 @@ The methods are small strategy objects in a table (:data:`METHODS`):
     The derivative of a local least-squares polynomial of degree ``polyorder``
     over ``window`` samples (Savitzky & Golay 1964), a zero-phase FIR
     differentiator; at the ends the polynomial fitted to the first/last window is
-    differentiated (scipy ``mode='interp'``), so the record length is kept.
+    differentiated (scipy ``mode='interp'``), so the record length is kept. scipy's
+    ``savgol_filter`` to the bit, computed with numpy and ``scipy.linalg.lstsq`` so that
+    a case differentiating this way does not import ``scipy.signal`` (≈ 0.5 s).
 ``"fourier"`` — :class:`FourierDerivative`
     The derivative of the global Fourier smoother's series
     (:mod:`aerosid.preprocess.smoothing`):
@@ -91,12 +93,83 @@ class SavitzkyGolay:
         return w
 
     def derivative(self, values: np.ndarray, dt: float) -> np.ndarray:
-        from scipy.signal import savgol_filter  # on use: scipy.signal takes ~0.5 s to import
-
         w = self._window(dt, values.shape[0])
-        return savgol_filter(
-            values, w, self.polyorder, deriv=1, delta=dt, axis=0, mode="interp"
-        )
+        n, half = values.shape[0], w // 2
+        out = _correlate_zero_padded(values, _savgol_weights(w, self.polyorder, dt))
+        out[:half] = _edge_derivative(values[:w], np.arange(half), self.polyorder, dt)
+        out[n - half:] = _edge_derivative(values[n - w:], np.arange(w - half, w),
+                                          self.polyorder, dt)
+        return out
+
+
+def _savgol_weights(window: int, polyorder: int, dt: float) -> np.ndarray:
+    """Correlation weights of the local-polynomial derivative at the window's centre [1/s].
+
+    The minimum-norm solution of ``A c = e_1 / dt`` with ``A[k, j] = x_j^k`` on the
+    window's offsets ``x`` taken backwards (scipy ``savgol_coeffs(..., deriv=1)``),
+    reversed into correlation order.
+    """
+    from scipy import linalg  # ~0.03 s, where scipy.signal would take ~0.5 s
+
+    x = np.arange(-(window // 2), window - window // 2, dtype=np.float64)[::-1]
+    vandermonde = x ** np.arange(polyorder + 1, dtype=np.float64).reshape(-1, 1)
+    rhs = np.zeros(polyorder + 1)
+    rhs[1] = 1.0 / dt
+    eps = np.finfo(np.float64).eps
+    return linalg.lstsq(vandermonde, rhs, cond=eps * max(vandermonde.shape))[0][::-1]
+
+
+def _correlate_zero_padded(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """``sum_j weights[c + j] * values[i + j]`` over the odd window, zero outside the record.
+
+    The sums of scipy ``ndimage.correlate1d(mode='constant')``, term by term in its order:
+    paired about the centre when the weights are (anti)symmetric to ``eps``, else from the
+    last weight on.
+    """
+    n, c = values.shape[0], weights.size // 2
+    pad = np.zeros((c, *values.shape[1:]))
+    line = np.concatenate([pad, values, pad])
+
+    def shifted(j):
+        return line[c + j:c + j + n]
+
+    eps = np.finfo(np.float64).eps
+    mirror = weights[c - 1::-1][:c]
+    for sign in (1.0, -1.0):
+        if np.all(np.abs(weights[c + 1:] - sign * mirror) <= eps):
+            out = shifted(0) * weights[c]
+            for j in range(c, 0, -1):
+                out += (shifted(-j) + sign * shifted(j)) * weights[c - j]
+            return out
+    out = shifted(c) * weights[-1]
+    for j in range(-c, c):
+        out += shifted(j) * weights[c + j]
+    return out
+
+
+def _edge_derivative(window_values: np.ndarray, at: np.ndarray, polyorder: int,
+                     dt: float) -> np.ndarray:
+    """Derivative [1/s] at sample offsets ``at`` of the polynomial fitted to one window.
+
+    The fit of scipy ``savgol_filter(mode='interp')`` at the record ends: least squares on
+    the column-scaled Vandermonde matrix (numpy ``polyfit``'s), differentiated and
+    evaluated by Horner's rule.
+    """
+    from scipy import linalg
+
+    x = np.arange(window_values.shape[0], dtype=np.float64)
+    lhs = x[:, None] ** np.arange(polyorder + 1, dtype=np.float64)[::-1][None, :]
+    scale = np.sqrt(np.sum(lhs * lhs, axis=0))
+    lhs /= scale
+    eps = np.finfo(np.float64).eps
+    coef = linalg.lstsq(lhs, window_values, cond=x.size * eps)[0]
+    coef = (coef.T / scale).T
+    slope = coef[:-1] * np.arange(polyorder, 0, -1, dtype=np.float64)[:, None]
+    t = at.astype(np.float64).reshape(-1, 1)
+    out = np.zeros_like(t)
+    for c in slope:
+        out = out * t + c
+    return out / dt
 
 
 @dataclass(frozen=True)
