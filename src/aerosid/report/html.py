@@ -2,12 +2,13 @@
 
 :func:`render_report` turns an estimation result (and optionally the case,
 the model, validation predictions, reference values and coloured-residual
-bounds) into one HTML page with every figure embedded as a base64 PNG, inline
+bounds) into one HTML page with every figure embedded as inline SVG
+(:mod:`aerosid.report.svgfigures`: drawn by the browser, no matplotlib), inline
 CSS and no scripts or external resources, so it opens offline in any browser
 and can be mailed or archived as it is. Sections: case summary, data
 provenance, settings, warnings, parameter table (value, std, std %, bound hit,
 fixed), multi-start outcome, correlations, fit metrics for identification and validation data,
-figures (:mod:`aerosid.report.figures`), software version.
+figures, software version.
 :func:`write_report` writes it atomically.
 """
 
@@ -47,7 +48,7 @@ tr.fixed td{color:#777}tr.flag td{background:#fff3e0}
 .warn{background:#fff3e0;border-left:4px solid #e08a00;padding:6px 10px;margin:.3em 0}
 .ok{background:#e9f6ec;border-left:4px solid #2e8b57;padding:6px 10px}
 .note{color:#555;font-size:.9em}
-figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #dde3ea}
+figure{margin:1em 0}figure img,figure svg{max-width:100%;height:auto;border:1px solid #dde3ea}
 figcaption{font-size:.85em;color:#444}
 code{background:#f2f4f7;padding:0 3px}
 """
@@ -140,51 +141,54 @@ def figure_data(result, model=None) -> dict:
     ``aerosid run`` stores it so that ``aerosid report`` draws the figures without
     the model, JAX or the spectral and statistical routines: the eigenvalues (or
     why they are missing) and their caption (:func:`eigenvalues`), the residual
-    statistics (:func:`~aerosid.report.figures.residual_statistics`) and the spectra
-    of maneuver 1 (:func:`~aerosid.report.figures.result_spectra`, or why not).
+    statistics (:func:`~aerosid.report.series.residual_statistics`) and the spectra
+    of maneuver 1 (:func:`~aerosid.report.series.result_spectra`, or why not).
     """
-    from aerosid.report import figures as F
+    from aerosid.report.series import residual_statistics, result_spectra
 
     lam, caption = eigenvalues(model, result)
     data = {"eigenvalues": None if lam is None else {"real": np.real(lam).tolist(),
                                                       "imag": np.imag(lam).tolist()},
-            "eigenvalue_caption": caption, "residuals": F.residual_statistics(result)}
+            "eigenvalue_caption": caption, "residuals": residual_statistics(result)}
     try:
-        data["spectra"] = F.result_spectra(result)
+        data["spectra"] = result_spectra(result)
     except Exception as exc:  # non-uniform sampling: say so instead of failing the report
         data["spectra"], data["spectra_note"] = None, f"spectra not shown: {exc}"
     return data
 
 
-def _figures(result, data, reference, validation, dpi, notes):
-    from aerosid.report import figures as F
+def _svg(fig, caption: str, key: str) -> str:
+    return (f'<figure id="fig-{key}">{fig.svg(caption)}<figcaption>{_e(caption)}</figcaption>'
+            "</figure>")
 
-    out = [_img(F.plot_time_histories(result), "Measured (black) and model (red dashed) "
-                "outputs with the inputs, identification data", "time", dpi)]
+
+def _figures(result, data, reference, validation, notes):
+    from aerosid.report import svgfigures as F
+
+    out = [_svg(F.time_histories(result), "Measured (black) and model (red dashed) "
+                "outputs with the inputs, identification data", "time")]
     for k, (label, v) in enumerate((validation or {}).items()):
-        out.append(_img(F.plot_time_histories(v, title=f"validation: {label}"),
-                        f"Validation ({label}): measured and predicted outputs", f"val{k}", dpi))
-    out.append(_img(F.plot_residuals(result, statistics=data["residuals"]),
-                    "Residuals and their autocorrelation", "res", dpi))
+        out.append(_svg(F.time_histories(v, title=f"validation: {label}"),
+                        f"Validation ({label}): measured and predicted outputs", f"val{k}"))
+    out.append(_svg(F.residuals(result, data["residuals"]),
+                    "Residuals and their autocorrelation", "res"))
     if result.free_names:
-        out.append(_img(F.plot_correlation(result), "Correlation matrix of the estimates",
-                        "corr", dpi))
-        out.append(_img(F.plot_estimates(result, reference=reference),
+        out.append(_svg(F.correlation(result), "Correlation matrix of the estimates", "corr"))
+        out.append(_svg(F.estimates(result, reference=reference),
                         "Estimates with ±2σ bars" + (" and reference values" if reference
-                                                     else ""), "est", dpi))
-    out.append(_img(F.plot_convergence(result), "Cost and parameter-change history", "conv",
-                    dpi))
+                                                     else ""), "est"))
+    out.append(_svg(F.convergence(result), "Cost and parameter-change history", "conv"))
     lam, caption = data["eigenvalues"], data["eigenvalue_caption"]
     if lam is None:
         notes.append(caption)
     else:
         lam = np.asarray(lam["real"]) + 1j * np.asarray(lam["imag"])
-        out.append(_img(F.plot_eigenvalues(lam), caption, "eig", dpi))
+        out.append(_svg(F.eigenvalue_plane(lam), caption, "eig"))
     if data.get("spectra") is None:
         notes.append(data.get("spectra_note", "spectra not shown"))
     else:
-        out.append(_img(F.plot_spectra(result, spectra=data["spectra"]),
-                        "Input and output spectra (maneuver 1)", "spec", dpi))
+        out.append(_svg(F.spectra(result, data["spectra"]),
+                        "Input and output spectra (maneuver 1)", "spec"))
     return "\n".join(out)
 
 
@@ -278,7 +282,7 @@ def _multistart_html(ms) -> str:
 
 def render_report(result, *, case: Mapping | None = None, model=None,
                   validation: Mapping | None = None, reference: Mapping | None = None,
-                  corrected=None, title: str | None = None, dpi: int = 80,
+                  corrected=None, title: str | None = None,
                   stages=None, estimates: Mapping | None = None, sections=(),
                   figures: Mapping | None = None) -> str:
     """The self-contained HTML report of ``result``.
@@ -298,8 +302,6 @@ def render_report(result, *, case: Mapping | None = None, model=None,
     corrected : CorrectedBounds, optional
         Coloured-residual bounds (:func:`aerosid.validation.corrected_bounds`).
     title : str, optional
-    dpi : int
-        Resolution of the embedded figures.
     stages : sequence of mapping, optional
         The ``stages`` records of a staged run (result.json): one section each.
     estimates : mapping, optional
@@ -322,7 +324,7 @@ def render_report(result, *, case: Mapping | None = None, model=None,
     name = title or case.get("name") or f"{result.method} — {result.model}"
     notes: list[str] = []
     figure_html = _figures(result, figures or figure_data(result, model), reference,
-                           validation, dpi, notes)
+                           validation, notes)
     warnings = report_warnings(result, validation=validation)
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
              f"<meta name='viewport' content='width=device-width, initial-scale=1'>"

@@ -30,11 +30,14 @@ figs. 6 and 7 of every ``smooth`` step of a case's pipeline and
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from aerosid.report.figures import display_unit
+from aerosid.report.series import display_unit
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "plot_coefficient_fits",
@@ -49,6 +52,14 @@ __all__ = [
     "smoothing_section",
     "write_regression_report",
 ]
+
+
+def _figure(width: float, height: float) -> Figure:
+    """A matplotlib figure of ``width`` × ``height`` [in] (matplotlib imported on first use:
+    a report without these figures does without it)."""
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height))
 
 
 def _column(a, j):
@@ -72,7 +83,7 @@ def plot_sine_coefficients(result, *, names: Sequence[str] | None = None,
     b = np.asarray(result.coefficients)
     m = 1 if b.ndim == 1 else b.shape[1]
     names = list(names or [f"channel {j + 1}" for j in range(m)])
-    fig = figure if figure is not None else Figure(figsize=(7.0, 2.4 * m + 0.4))
+    fig = figure if figure is not None else _figure(7.0, 2.4 * m + 0.4)
     axes = fig.subplots(m, 1, squeeze=False)[:, 0]
     f = result.frequencies
     for j, ax in enumerate(axes):
@@ -112,7 +123,7 @@ def plot_smoothed(time, raw, smoothed, *, names: Sequence[str] | None = None,
     smoothed = np.atleast_2d(np.asarray(smoothed).T).T
     m = raw.shape[1]
     names = list(names or [f"channel {j + 1}" for j in range(m)])
-    fig = figure if figure is not None else Figure(figsize=(7.0, 1.9 * m + 0.5))
+    fig = figure if figure is not None else _figure(7.0, 1.9 * m + 0.5)
     axes = fig.subplots(m, 1, sharex=True, squeeze=False)[:, 0]
     for j, ax in enumerate(axes):
         s, u = display_unit(names[j], None)
@@ -133,7 +144,7 @@ def plot_smoothing(result, time, raw, *, names: Sequence[str] | None = None) -> 
     ``result`` is the :class:`~aerosid.preprocess.smoothing.FourierSmoothResult` of ``raw``.
     """
     m = np.atleast_2d(np.asarray(raw).T).shape[0]
-    fig = Figure(figsize=(14.0, 2.4 * m + 0.5))
+    fig = _figure(14.0, 2.4 * m + 0.5)
     left, right = fig.subfigures(1, 2)
     plot_sine_coefficients(result, names=names, figure=left)
     plot_smoothed(time, raw, result.smoothed, names=names, figure=right)
@@ -154,7 +165,7 @@ def plot_coefficient_psd(spectra: Mapping[str, Mapping[str, tuple[np.ndarray, np
     coefs = list(dict.fromkeys(c for v in spectra.values() for c in v))
     ncols = 2
     nrows = max(1, int(np.ceil(len(coefs) / ncols)))
-    fig = Figure(figsize=(8.0, 2.0 * nrows + 0.6))
+    fig = _figure(8.0, 2.0 * nrows + 0.6)
     axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True)
     colors = ("0.35", "tab:red", "tab:blue", "tab:green")
     for k, ax in enumerate(axes.flat):
@@ -188,7 +199,7 @@ def plot_coefficient_fits(result) -> Figure:
     coefs = [c for c, f in result.fits.items() if f is not None]
     ncols = 2
     nrows = max(1, int(np.ceil(len(coefs) / ncols)))
-    fig = Figure(figsize=(9.0, 2.0 * nrows + 0.6))
+    fig = _figure(9.0, 2.0 * nrows + 0.6)
     axes = fig.subplots(nrows, ncols, squeeze=False)
     for k, ax in enumerate(axes.flat):
         if k >= len(coefs):
@@ -229,7 +240,7 @@ def plot_orthogonal_fit(result, x=None, z=None, *, grid: int = 30) -> Figure:
     z = np.asarray(z, dtype=np.float64)
     names = result.variables
     if x.shape[1] == 1:
-        fig = Figure(figsize=(6.0, 4.0))
+        fig = _figure(6.0, 4.0)
         ax = fig.add_subplot(1, 1, 1)
         order = np.argsort(x[:, 0])
         ax.plot(x[:, 0], z, ".", ms=3, color="0.4", label="data")
@@ -243,7 +254,7 @@ def plot_orthogonal_fit(result, x=None, z=None, *, grid: int = 30) -> Figure:
         from aerosid.errors import OptionError
 
         raise OptionError("plot_orthogonal_fit: one or two independent variables only")
-    fig = Figure(figsize=(7.5, 5.5))
+    fig = _figure(7.5, 5.5)
     ax = fig.add_subplot(1, 1, 1, projection="3d")
     g0 = np.linspace(x[:, 0].min(), x[:, 0].max(), grid)
     g1 = np.linspace(x[:, 1].min(), x[:, 1].max(), grid)
