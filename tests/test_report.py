@@ -42,7 +42,8 @@ def test_hfb320_report_is_complete_and_self_contained(hfb320_cli_run):
         assert f"<h2>{section}</h2>" in page
     for fid in FIGURE_IDS:
         assert f'id="{fid}"' in page
-    assert page.count("data:image/png;base64,") == len(FIGURE_IDS)
+    # every figure an inline SVG element (vector, drawn by the browser), no images
+    assert page.count("<svg ") == len(FIGURE_IDS) and "data:image" not in page
     assert "<script" not in page and not re.search(r"(src|href)=\"https?:", page)
     assert f"aerosid {__version__}" in page
     assert "hfb320_1_10.asc" in page
@@ -53,7 +54,7 @@ def test_hfb320_report_is_complete_and_self_contained(hfb320_cli_run):
 def test_report_cli_rebuilds_and_reports_bad_input(hfb320_cli_run, tmp_path, capsys):
     out = tmp_path / "again.html"
     assert main(["report", str(hfb320_cli_run / "result.json"), "-o", str(out)]) == 0
-    assert out.read_text().count("data:image/png;base64,") == len(FIGURE_IDS)
+    assert out.read_text().count("<svg ") == len(FIGURE_IDS)
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     assert main(["report", str(bad)]) == 2

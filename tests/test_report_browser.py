@@ -1,10 +1,12 @@
 """The HFB-320 report opened in headless Chromium: no console errors, every figure drawn.
 
-The page itself has no scripts. For the check a copy gets a small probe script:
-at the top of <head> it records ``window.onerror`` and ``console.error`` calls, and
-after ``load`` it writes the rendered size of every figure image into the DOM,
-which ``chromium --headless --dump-dom`` prints. The original page is also loaded
-with Chromium's console logging on, and a screenshot is taken of it.
+The page itself has no scripts; its figures are inline SVG. For the check a copy gets a
+small probe script: at the top of <head> it records ``window.onerror`` and
+``console.error`` calls, and after ``load`` it writes into the DOM, for every figure, its
+rendered size, the size its SVG asks for, how many of its texts the browser laid out with
+a width and how many of its paths and rectangles have an extent, which
+``chromium --headless --dump-dom`` prints. The original page is also loaded with
+Chromium's console logging on, and a screenshot is taken of it.
 """
 
 from __future__ import annotations
@@ -27,9 +29,14 @@ window.addEventListener('error',function(e){window.__errors.push(String(e.messag
 window.__errors.push(Array.prototype.join.call(arguments,' '));c.apply(console,arguments)}})();
 </script>"""
 PROBE_BODY = """<script>window.addEventListener('load',function(){
-var f=[].slice.call(document.querySelectorAll('figure img')).map(function(i){
-var r=i.getBoundingClientRect();return {id:i.parentNode.id,nw:i.naturalWidth,
-nh:i.naturalHeight,w:r.width,h:r.height,done:i.complete}});
+var f=[].slice.call(document.querySelectorAll('figure > svg')).map(function(s){
+var r=s.getBoundingClientRect(),t=[].slice.call(s.querySelectorAll('text'));
+var marks=[].slice.call(s.querySelectorAll('path,rect')).map(function(p){
+var b=p.getBBox();return b.width+b.height});
+return {id:s.parentNode.id,vw:s.viewBox.baseVal.width,vh:s.viewBox.baseVal.height,
+w:r.width,h:r.height,texts:t.length,
+laid:t.filter(function(e){return e.getComputedTextLength()>0}).length,
+drawn:marks.filter(function(a){return a>0}).length}});
 var p=document.createElement('pre');p.id='aerosid-probe';
 p.textContent=JSON.stringify({figures:f,errors:window.__errors});
 document.body.appendChild(p)});</script>"""
@@ -72,8 +79,11 @@ def test_report_renders_every_figure_without_console_errors(report, tmp_path):
     figs = found["figures"]
     assert len(figs) == html.count("<figure ") >= 7
     for f in figs:
-        assert f["done"] and f["nw"] > 0 and f["nh"] > 0, f
-        assert f["w"] > 0 and f["h"] > 0, f
+        assert f["vw"] > 0 and f["vh"] > 0, f
+        # shown at its own aspect ratio (scaled down only to fit the page)
+        assert f["w"] > 0 and f["h"] / f["w"] == pytest.approx(f["vh"] / f["vw"], rel=0.02), f
+        assert f["texts"] > 5 and f["laid"] == f["texts"], f     # every label set in a font
+        assert f["drawn"] >= 3, f     # background, a panel and what is drawn in it
     # the untouched page: Chromium's own console log has no errors
     log = _run(exe, "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000",
                "--dump-dom", page.as_uri())

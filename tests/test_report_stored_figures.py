@@ -1,5 +1,5 @@
-"""aerosid report draws from what result.json stores: the same figures, without JAX or SciPy's
-statistics, and the same page as the report written by aerosid run."""
+"""aerosid report draws from what result.json stores: the same figures, without JAX, SciPy's
+statistics or matplotlib, and the same page as the report written by aerosid run."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ _PROBE = """
 import sys
 from aerosid.cli import main
 status = main(["report", sys.argv[1], "-o", sys.argv[2]])
-print(status, *(m in sys.modules for m in ("jax", "scipy.stats", "scipy.signal")))
+print(status, *(m in sys.modules for m in ("jax", "scipy.stats", "scipy.signal", "matplotlib")))
 """
 
 
@@ -32,11 +32,11 @@ def test_result_json_stores_the_figure_data(hfb320_cli_run):
         assert len(figures["spectra"][o]["measured"]) == len(figures["spectra"][o]["frequency"])
 
 
-def test_report_rebuilt_without_jax_scipy_stats_or_signal(hfb320_cli_run, tmp_path):
+def test_report_rebuilt_without_jax_scipy_stats_signal_or_matplotlib(hfb320_cli_run, tmp_path):
     again = tmp_path / "again.html"
     proc = subprocess.run([sys.executable, "-c", _PROBE, str(hfb320_cli_run / "result.json"),
                            str(again)], capture_output=True, text=True, check=True)
-    assert proc.stdout.split() == ["0", "False", "False", "False"], proc.stderr[-2000:]
+    assert proc.stdout.split() == ["0", "False", "False", "False", "False"], proc.stderr[-2000:]
 
     def body(page):  # the page without its time stamp
         return re.sub(r"report generated [^<]*", "", page.read_text())

@@ -23,7 +23,8 @@ import numpy as np
 
 from aerosid.report.series import decade_label
 
-__all__ = ["CYCLE", "Figure", "Panel", "diverging_colour", "nice_ticks", "text_width"]
+__all__ = ["CYCLE", "Figure", "Panel", "diverging_colour", "legend_width", "nice_ticks",
+           "text_width"]
 
 #: matplotlib's default colour cycle ("tab10"), and its named colours used by the figures
 CYCLE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
@@ -64,21 +65,19 @@ def diverging_colour(value: float) -> str:
 
 
 def nice_ticks(lo: float, hi: float, nbins: int = 5, *, integer: bool = False) -> list[float]:
-    """Ticks at multiples of the smallest step (1, 2, 2.5, 5 × 10ⁿ; integers only:
-    ``integer``) that puts at most ``nbins`` intervals across [lo, hi]."""
+    """Ticks in [lo, hi] at the multiples of the smallest step (1, 2, 2.5, 5 × 10ⁿ; integers
+    only: ``integer``) that leaves at most ``nbins`` intervals between them."""
     span = hi - lo
     if not (math.isfinite(span) and span > 0):
         return [lo] if math.isfinite(lo) else []
-    raw = span / nbins
-    exponent = math.floor(math.log10(raw))
-    for m in (1.0, 2.0, 2.5, 5.0, 10.0):
-        step = m * 10.0 ** exponent
-        if (not integer or step >= 1 and step == round(step)) and step >= raw * (1 - 1e-9):
+    exponent = math.floor(math.log10(span / (nbins + 1)))
+    steps = [m * 10.0 ** e for e in (exponent, exponent + 1) for m in (1.0, 2.0, 2.5, 5.0)]
+    for step in steps + [10.0 ** (exponent + 2)]:
+        if integer and (step < 1 or step != round(step)):
+            continue
+        first, last = math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9)
+        if last - first <= nbins:
             break
-    if integer:
-        step = max(1.0, round(step))
-    first = math.ceil(lo / step - 1e-9)
-    last = math.floor(hi / step + 1e-9)
     return [k * step + 0.0 for k in range(first, last + 1)]
 
 
@@ -276,7 +275,7 @@ class Panel:
         """Limits and ticks of both axes from the panel's data (unless fixed)."""
         xs, ys = self._extents()
         self.x.settle(xs, self.box[2], 50.0)
-        self.y.settle(ys, self.box[3], 20.0)
+        self.y.settle(ys, self.box[3], 24.0)
 
     def _to_canvas(self, x, y):
         left, top, w, h = self.box
@@ -496,6 +495,16 @@ def _marker_path(px, py, marker: str, size: float, colour: str, width: float) ->
     return f'<path d="{d}" fill="none" stroke="{colour}" stroke-width="{width}"/>'
 
 
+def _legend_widths(entries) -> list[float]:
+    """Width [pt] of each legend entry: line, gap, label and spacing (7-pt labels)."""
+    return [14.0 + 4.0 + text_width([e[0]], 7.0) + 8.0 for e in entries]
+
+
+def legend_width(entries) -> float:
+    """Width [pt] of a one-row legend of ``entries`` (see :meth:`Figure.legend`)."""
+    return sum(_legend_widths(entries)) + 6.0
+
+
 class Figure:
     """A canvas of ``width`` × ``height`` [in] holding panels, texts and legends."""
 
@@ -532,7 +541,7 @@ class Figure:
         """A legend: ``entries`` of (label, colour, dashed, marker) with its upper right
         corner at (right, top) [pt]; one column or all in one row (``columns`` > 1)."""
         size, line = 7.0, 14.0
-        widths = [line + 4 + text_width([e[0]], size) + 8 for e in entries]
+        widths = _legend_widths(entries)
         if columns > 1:
             total, height = sum(widths), size + 6
         else:

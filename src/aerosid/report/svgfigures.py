@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from aerosid.report.series import display_unit, signal_label
-from aerosid.report.svg import CYCLE, Figure, diverging_colour, text_width
+from aerosid.report.svg import CYCLE, Figure, diverging_colour, legend_width, text_width
 
 __all__ = ["convergence", "correlation", "eigenvalue_plane", "estimates", "residuals",
            "spectra", "time_histories"]
@@ -54,8 +54,16 @@ def time_histories(result, *, units=None, max_maneuvers: int = 3, title: str | N
     left_out = len(result.maneuvers) - len(fits)
     names = list(result.outputs) + list(result.inputs)
     nrows, ncols = max(len(names), 1), max(len(fits), 1)
-    fig = Figure(5.2 * ncols + 1.0, 1.35 * nrows + 1.0)
-    panels = fig.grid(nrows, ncols)
+    extra = f" ({left_out} more maneuvers not shown)" if left_out else ""
+    heading = (title or "measured and model outputs, inputs") + extra
+    entries = [("measured", "0.25", False, ""), ("model", "tab:red", True, "")] \
+        if result.outputs else []
+    width = 5.2 * ncols + 1.0
+    # the legend right of the heading, or in a line of its own where that is too narrow
+    beside = 72.0 * width / 2 - text_width([heading], 10.0) / 2 > legend_width(entries) + 24.0
+    below = 0.0 if beside or not entries else 0.2
+    fig = Figure(width, 1.35 * nrows + 1.0 + below)
+    panels = fig.grid(nrows, ncols, top=0.6 + below)
     for c, m in enumerate(fits):
         col = [row[c] for row in panels]
         _share_x(col, _span([m.time]))
@@ -71,11 +79,9 @@ def time_histories(result, *, units=None, max_maneuvers: int = 3, title: str | N
     for r, n in enumerate(names):
         panels[r][0].ylabel = signal_label(n, units)
     _columns_label(panels, "time [s]")
-    extra = f" ({left_out} more maneuvers not shown)" if left_out else ""
-    fig.text(0.5, 14.0 / fig.height, (title or "measured and model outputs, inputs") + extra)
-    if result.outputs:
-        fig.legend([("measured", "0.25", False, ""), ("model", "tab:red", True, "")],
-                   right=fig.width - 14.0, top=4.0, columns=2)
+    fig.text(0.5, 14.0 / fig.height, heading)
+    if entries:
+        fig.legend(entries, right=fig.width - 14.0, top=4.0 + 72.0 * below, columns=2)
     return fig
 
 
