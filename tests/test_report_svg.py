@@ -41,8 +41,7 @@ def test_tick_labels_as_matplotlib_writes_them():
     assert tick_labels([11550.0, 11600.0]) == (["11550", "11600"], 0)
     # large and small values: the labels in units of 10ⁿ, the axis says ×10ⁿ
     assert tick_labels([0.0, 2e5, 4e5]) == (["0", "2", "4"], 5)
-    assert tick_labels([0.0, 2e-4, 4e-4]) == (["0", "1", "2"], -4) or \
-        tick_labels([0.0, 2e-4, 4e-4]) == (["0", "2", "4"], -4)
+    assert tick_labels([0.0, 2e-4, 4e-4]) == (["0", "2", "4"], -4)
 
 
 def test_diverging_colours_of_rdbu():

@@ -5,7 +5,9 @@ their autocorrelation and Ljung–Box p-value, the correlation heat map with
 |ρ| > 0.9 boxed, estimates with ±2σ bars (and reference values), the cost and
 parameter-change history, eigenvalues in the complex plane, input/output
 spectra. Angles, rates and control deflections are shown in degrees
-(:func:`display_unit`); the library itself works in radians.
+(:func:`display_unit`); the library itself works in radians. These are for image
+files (PNG, SVG, PDF through :func:`save_figure`); the HTML report of ``aerosid run``
+draws the same figures as inline SVG without matplotlib (:mod:`aerosid.report.svgfigures`).
 
 Figures are drawn on the non-interactive Agg canvas (attached per figure, so the
 process-wide matplotlib backend of a user's session is left alone; pyplot is never
@@ -413,7 +415,7 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: in
 # ============================================================================ result figures
 # Each function below draws one figure of an estimation result and returns the
 # matplotlib Figure (nothing is written); :func:`figure_png` turns it into PNG bytes
-# for the HTML report, :func:`save_figure` writes it to a file.
+# (the regression and fleet reports embed them), :func:`save_figure` writes it to a file.
 
 def figure_png(fig: Figure, *, dpi: int = 80) -> bytes:
     """The figure as PNG bytes, drawn on the Agg canvas at ``dpi``.

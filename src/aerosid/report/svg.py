@@ -99,8 +99,7 @@ def tick_labels(ticks) -> tuple[list[str], int]:
     power = math.floor(math.log10(big)) if big >= 1e5 or 0 < big < 1e-3 else 0
     scaled = [t / 10.0 ** power for t in ticks]
     d = _decimals(scaled)
-    return [_minus(f"{t:.{d}f}") if abs(t) > 1e-12 * max(big, 1e-300) / 10.0 ** power
-            else f"{0:.{d}f}" for t in scaled], power
+    return [_minus(f"{t:.{d}f}") for t in scaled], power
 
 
 def _minus(text: str) -> str:
@@ -118,7 +117,7 @@ class _Axis:
 
     lim: tuple[float, float] | None = None
     log: bool = False
-    ticks: tuple[list[float], list[str]] | None = None      # fixed ticks and labels
+    ticks: tuple[list[float], list[str]] | None = None      # fixed (scaled) ticks, labels
     nbins: int | None = None           # most tick intervals (None: from the axis length)
     integer: bool = False
     margin: float = 0.05
@@ -197,19 +196,19 @@ class Panel:
     items: list = field(default_factory=list)
 
     def line(self, x, y, *, colour: str = CYCLE[0], width: float = 1.0, dash: bool = False,
-             marker: str = "", size: float = 3.0, extent: bool = True) -> None:
-        """A polyline (broken at non-finite points) with optional markers (``"o"``, ``"x"``,
-        ``"D"`` (open diamond)); ``extent=False``: not part of the autoscaled limits."""
+             marker: str = "", size: float = 3.0) -> None:
+        """A polyline (broken at non-finite points) of stroke ``width`` [pt], dashed or not,
+        with optional markers of ``size`` [pt] (``"o"``, ``"x"``, ``"D"``: open diamond)."""
         self.items.append(("line", np.asarray(x, dtype=float), np.asarray(y, dtype=float),
                            dict(colour=_c(colour), width=width, dash=dash, marker=marker,
-                                size=size, extent=extent)))
+                                size=size)))
 
     def markers(self, x, y, marker: str, *, colour: str = CYCLE[0], size: float = 4.0,
                 width: float = 1.0) -> None:
         """Markers only (``"o"``, ``"x"``, ``"D"``) of ``size`` [pt] and stroke ``width``."""
         self.items.append(("line", np.asarray(x, dtype=float), np.asarray(y, dtype=float),
                            dict(colour=_c(colour), width=width, dash=False, marker=marker,
-                                size=size, extent=True, nolines=True)))
+                                size=size, nolines=True)))
 
     def stems(self, x, y, *, colour: str = CYCLE[0], width: float = 1.0) -> None:
         """Vertical lines from 0 to ``y`` at ``x``."""
@@ -260,7 +259,7 @@ class Panel:
     def _extents(self):
         xs, ys = [], []
         for kind, x, y, style in self.items:
-            if kind == "text" and style["axes"] or not style.get("extent", True):
+            if kind == "text" and style["axes"]:
                 continue
             if kind == "stems":
                 y = np.concatenate([y, [0.0]])
@@ -358,12 +357,8 @@ class Panel:
         return out
 
     # ------------------------------------------------------------ the items
-    def _points(self, x, y):
-        px, py = self._to_canvas(x, y)
-        return px, py
-
     def _draw_line(self, x, y, s):
-        px, py = self._points(x, y)
+        px, py = self._to_canvas(x, y)
         out = []
         dash = f' stroke-dasharray="{3.7 * s["width"]:.2f} {1.6 * s["width"]:.2f}"' \
             if s["dash"] else ""
@@ -378,15 +373,15 @@ class Panel:
         return "".join(out)
 
     def _draw_stems(self, x, y, s):
-        px, py = self._points(x, y)
-        _, p0 = self._points(x[:1], np.zeros(1))
+        px, py = self._to_canvas(x, y)
+        _, p0 = self._to_canvas(x[:1], np.zeros(1))
         d = "".join(f"M{a:.2f} {p0[0]:.2f}V{b:.2f}" for a, b in zip(px, py, strict=True)
                     if math.isfinite(b))
         return f'<path d="{d}" stroke="{s["colour"]}" stroke-width="{s["width"]}"/>'
 
     def _draw_hband(self, x, y, s):
         left, _, w, _ = self.box
-        _, (p_lo, p_hi) = self._points(np.zeros(2), y)
+        _, (p_lo, p_hi) = self._to_canvas(np.zeros(2), y)
         return (f'<rect x="{left:.2f}" y="{min(p_lo, p_hi):.2f}" width="{w:.2f}" '
                 f'height="{abs(p_lo - p_hi):.2f}" fill="{s["colour"]}" '
                 f'fill-opacity="{s["opacity"]}"/>')
@@ -394,15 +389,15 @@ class Panel:
     def _draw_rule(self, x, y, s):
         left, top, w, h = self.box
         if s["vertical"]:
-            px, _ = self._points(x, np.ones(1))
+            px, _ = self._to_canvas(x, np.ones(1))
             d = f"M{px[0]:.2f} {top:.2f}v{h:.2f}"
         else:
-            _, py = self._points(np.ones(1), y)
+            _, py = self._to_canvas(np.ones(1), y)
             d = f"M{left:.2f} {py[0]:.2f}h{w:.2f}"
         return f'<path d="{d}" stroke="{s["colour"]}" stroke-width="{s["width"]}"/>'
 
     def _draw_xerr(self, x, y, s):
-        px, py = self._points(x, y)
+        px, py = self._to_canvas(x, y)
         n, cap = s["n"], s["cap"]
         d = "".join(f"M{a:.2f} {c:.2f}H{b:.2f}M{a:.2f} {c - cap:.2f}v{2 * cap}"
                     f"M{b:.2f} {c - cap:.2f}v{2 * cap}"
@@ -414,7 +409,7 @@ class Panel:
             left, top, w, h = self.box
             px, py = left + w * x[0], top + h * (1 - y[0])
         else:
-            (px,), (py,) = self._points(x, y)
+            (px,), (py,) = self._to_canvas(x, y)
         py += s["size"] * 0.35 if s["middle"] else 0.0
         return (f'<text x="{px + s["dx"]:.2f}" y="{py - s["dy"]:.2f}" '
                 f'text-anchor="{s["anchor"]}" font-size="{s["size"]}" fill="{s["colour"]}">'
