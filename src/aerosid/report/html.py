@@ -15,9 +15,7 @@ figures, software version.
 from __future__ import annotations
 
 import base64
-import contextlib
 import datetime as _dt
-import gc
 import html
 import math
 from collections.abc import Mapping
@@ -389,27 +387,4 @@ def write_report(path, result, **options) -> Path:
     """Render the report (keywords of :func:`render_report`) and write it atomically."""
     from aerosid.io.results import write_text
 
-    with _older_objects_frozen():
-        html_text = render_report(result, **options)
-    return write_text(Path(path), html_text)
-
-
-@contextlib.contextmanager
-def _older_objects_frozen():
-    """Keep the garbage collector's full passes off the objects that exist on entry.
-
-    The figures create tens of thousands of short-lived matplotlib objects; each
-    full collection they trigger would walk the whole heap of the process (JAX,
-    SciPy, the estimate: ≈ 0.25 million objects) for nothing. The objects alive on
-    entry are moved to the permanent generation (``gc.freeze``) and back on exit;
-    the young generations are collected as usual, so cycles among the figures'
-    objects are still freed.
-    """
-    if gc.get_freeze_count():      # nested, or the caller froze the heap itself
-        yield
-        return
-    gc.freeze()
-    try:
-        yield
-    finally:
-        gc.unfreeze()
+    return write_text(Path(path), render_report(result, **options))
