@@ -164,3 +164,13 @@ def test_eigenvalues_annotated_with_frequency_and_damping(hfb320):
     assert texts == [f"ωn={abs(z):.3g}, ζ={-z.real / abs(z):.3g}" for z in upper]
     r = 1.25 * np.max(np.abs(lam))
     assert p.y.lim == pytest.approx((-r, r))
+
+
+def test_lines_break_at_missing_samples_and_skip_them_in_the_limits():
+    fig = Figure(4.0, 3.0)
+    (p,), = fig.grid(1, 1)
+    p.line([0.0, 1.0, 2.0, 3.0, 4.0], [0.0, 1.0, np.nan, 3.0, 4.0])
+    svg = fig.svg("gap")
+    path = re.search(r'<path d="(M[^"]*)" fill="none" stroke="#1f77b4"', svg).group(1)
+    assert path.count("M") == 2 and "nan" not in svg
+    assert p.y.lim == pytest.approx((-0.2, 4.2))

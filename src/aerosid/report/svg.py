@@ -464,14 +464,16 @@ def _polyline(px, py, width: float) -> str:
 
 
 def _thin(px, py):
+    """The first, lowest, highest and last point of each quarter point across (px [pt])."""
     cell = np.floor(px * 4.0)
     starts = np.flatnonzero(np.concatenate([[True], cell[1:] != cell[:-1]]))
-    keep = set(starts.tolist()) | {px.size - 1}
-    keep |= set((starts[1:] - 1).tolist())
-    for a, b in zip(starts, np.append(starts[1:], px.size), strict=True):
-        seg = py[a:b]
-        keep.update((a + int(np.argmin(seg)), a + int(np.argmax(seg))))
-    idx = np.array(sorted(keep))
+    ends = np.append(starts[1:], px.size)
+    segment = np.repeat(np.arange(starts.size), ends - starts)
+    keep = [starts, ends - 1]
+    for extreme in (np.minimum, np.maximum):
+        hit = np.flatnonzero(py == extreme.reduceat(py, starts)[segment])
+        keep.append(hit[np.unique(segment[hit], return_index=True)[1]])   # first per cell
+    idx = np.unique(np.concatenate(keep))
     return px[idx], py[idx]
 
 
