@@ -8,7 +8,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
 
-from aerosid.report.figures import _decade, _fixed_ticks, _TickLabels
+from aerosid.report.figures import _fixed_ticks, _TickLabels
+from aerosid.report.series import decade_label as _decade
 
 
 def _panels():

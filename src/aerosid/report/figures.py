@@ -1,13 +1,11 @@
-"""Figures of flight data and results (the only aerosid module that imports matplotlib).
+"""Matplotlib figures for image files (the only aerosid module that imports matplotlib).
 
-Result figures: measured vs model time histories with the inputs, residuals with
-their autocorrelation and Ljung–Box p-value, the correlation heat map with
-|ρ| > 0.9 boxed, estimates with ±2σ bars (and reference values), the cost and
-parameter-change history, eigenvalues in the complex plane, input/output
-spectra. Angles, rates and control deflections are shown in degrees
-(:func:`display_unit`); the library itself works in radians. These are for image
-files (PNG, SVG, PDF through :func:`save_figure`); the HTML report of ``aerosid run``
-draws the same figures as inline SVG without matplotlib (:mod:`aerosid.report.svgfigures`).
+The channels of a flight-data file (``aerosid inspect --plot``), designed inputs'
+energy spectra (``aerosid design --plot``), and the drawing helpers of the regression,
+frequency-response, flight-log and airship figures: :func:`save_figure` writes any of
+them (PNG, SVG, PDF), :func:`figure_png` gives PNG bytes (the regression and fleet
+reports embed them). The HTML report of ``aerosid run`` draws its result figures as
+inline SVG without matplotlib (:mod:`aerosid.report.svgfigures`).
 
 Figures are drawn on the non-interactive Agg canvas (attached per figure, so the
 process-wide matplotlib backend of a user's session is left alone; pyplot is never
@@ -27,33 +25,16 @@ import numpy as np
 from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
+from matplotlib.ticker import NullLocator
 from matplotlib.transforms import Bbox
 
 from aerosid.data import FlightData
 from aerosid.io.results import write_bytes
-from aerosid.report.series import (  # noqa: F401  (re-exported: the figures' data)
-    ACCEL_NAMES,
-    ANGLE_NAMES,
-    RATE_NAMES,
-    display_unit,
-    residual_statistics,
-    result_spectra,
-)
-from aerosid.report.series import decade_label as _decade
-from aerosid.report.series import signal_label as _label
 
 __all__ = [
-    "display_unit",
     "figure_png",
     "plot_channels",
-    "plot_convergence",
-    "plot_correlation",
-    "plot_eigenvalues",
-    "plot_estimates",
-    "plot_residuals",
-    "plot_spectra",
-    "plot_time_histories",
+    "plot_input_energy_spectra",
     "save_figure",
 ]
 
@@ -98,23 +79,6 @@ def _title(ax, text: str, fontsize: float) -> None:
     """Axes title at the top edge (a fixed ``y`` skips matplotlib's overlap search,
     which measures every tick label of the panel; the title lands where it would anyway)."""
     ax.set_title(text, fontsize=fontsize, y=1.0)
-
-
-def _log_y(ax) -> None:
-    """A logarithmic y axis with decade ticks only (no minor ticks: they cost more to draw
-    than the rest of the panel), labelled 10⁻³ in plain text (no mathtext parsing)."""
-    ax.yaxis.set_minor_locator(NullLocator())
-    ax.yaxis.set_major_formatter(FuncFormatter(_decade))
-
-
-def _small_ticks(ax, *, integer_x: bool = False) -> None:
-    """7-pt tick labels, at most 6 ticks along x (integers only: ``integer_x``) and 4 along a
-    linear y axis: every tick is a set of lines and texts, and building them is most of a
-    panel's drawing time."""
-    ax.tick_params(labelsize=7)
-    ax.xaxis.set_major_locator(MaxNLocator(nbins=6, integer=integer_x))
-    if ax.get_yscale() == "linear":
-        ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
 
 
 def _fixed_ticks(axes) -> None:
@@ -412,11 +376,6 @@ def plot_channels(data: FlightData, path, *, max_rows: int = 10, max_columns: in
     return save_figure(fig, path, dpi=dpi)
 
 
-# ============================================================================ result figures
-# Each function below draws one figure of an estimation result and returns the
-# matplotlib Figure (nothing is written); :func:`figure_png` turns it into PNG bytes
-# (the regression and fleet reports embed them), :func:`save_figure` writes it to a file.
-
 def figure_png(fig: Figure, *, dpi: int = 80) -> bytes:
     """The figure as PNG bytes, drawn on the Agg canvas at ``dpi``.
 
@@ -437,277 +396,6 @@ def figure_png(fig: Figure, *, dpi: int = 80) -> bytes:
     buf = io.BytesIO()
     image.save(buf, format="png", compress_level=3)
     return buf.getvalue()
-
-
-def _maneuver_columns(result, max_maneuvers: int):
-    fits = list(result.maneuvers)[:max_maneuvers]
-    return fits, len(result.maneuvers) - len(fits)
-
-
-def plot_time_histories(result, *, units=None, max_maneuvers: int = 3, title: str | None = None
-                        ) -> Figure:
-    """Measured vs model outputs, then the inputs, one column per maneuver.
-
-    Parameters
-    ----------
-    result : EstimationResult
-    units : mapping name -> SI unit, optional
-        Units of outputs/inputs when the built-in guesses (:func:`display_unit`) are wrong.
-    max_maneuvers : int
-        Columns drawn; further maneuvers are left out (noted in the title).
-    title : str, optional
-    """
-    fits, left = _maneuver_columns(result, max_maneuvers)
-    names = list(result.outputs) + list(result.inputs)
-    nrows, ncols = max(len(names), 1), len(fits)
-    fig = _panel_figure(5.2 * ncols + 1.0, 1.35 * nrows + 1.0)
-    axes = fig.subplots(nrows, ncols, sharex="col", squeeze=False)
-    for c, m in enumerate(fits):
-        for i, o in enumerate(result.outputs):
-            s, _ = display_unit(o, units)
-            ax = axes[i, c]
-            ax.plot(m.time, s * m.measured[:, i], lw=0.9, color="0.25", label="measured")
-            ax.plot(m.time, s * m.simulated[:, i], lw=1.0, color="tab:red", ls="--",
-                    label="model")
-        for j, u in enumerate(result.inputs):
-            s, _ = display_unit(u, units)
-            axes[len(result.outputs) + j, c].plot(m.time, s * m.inputs[:, j], lw=0.9,
-                                                  color="tab:blue")
-        _title(axes[0, c], Path(m.source).name or f"maneuver {c + 1}", fontsize=9)
-        axes[-1, c].set_xlabel("time [s]", fontsize=8)
-    for r, n in enumerate(names):
-        axes[r, 0].set_ylabel(_label(n, units), fontsize=8)
-    for ax in axes.flat:
-        _small_ticks(ax)
-        ax.grid(True, lw=0.3)
-    if result.outputs:
-        axes[0, 0].legend(fontsize=7, loc="best")
-    _fixed_ticks(axes.flat)
-    extra = f" ({left} more maneuvers not shown)" if left else ""
-    fig.suptitle((title or "measured and model outputs, inputs") + extra, fontsize=10)
-    return fig
-
-
-def plot_residuals(result, *, units=None, max_lag: int | None = None,
-                   statistics: dict | None = None) -> Figure:
-    """Residual time histories (left) and their autocorrelation with the 95 % band (right).
-
-    ``statistics`` (from :func:`residual_statistics`, e.g. as stored in result.json)
-    saves recomputing them.
-    """
-    stats = statistics or residual_statistics(result, max_lag=max_lag)
-    ny = max(len(result.outputs), 1)
-    fig = _panel_figure(10.5, 1.4 * ny + 1.0, hspace=0.45)
-    axes = fig.subplots(ny, 2, sharex="col", squeeze=False,
-                        gridspec_kw={"width_ratios": [2.2, 1]})
-    band = stats["band"]
-    for i, o in enumerate(result.outputs):
-        s, _ = display_unit(o, units)
-        for m in result.maneuvers:
-            axes[i, 0].plot(m.time, s * m.residuals[:, i], lw=0.7)
-        axes[i, 0].set_ylabel(_label(o, units), fontsize=8)
-        rho = np.asarray(stats["outputs"][o]["rho"], dtype=float)
-        ax = axes[i, 1]
-        ax.vlines(np.arange(rho.size), 0, rho, lw=1.0)
-        ax.axhspan(-band, band, color="tab:green", alpha=0.15, lw=0)
-        pvalue = stats["outputs"][o]["pvalue"]
-        _title(ax, f"Ljung–Box p = {math.nan if pvalue is None else pvalue:.2g}", fontsize=7)
-        ax.set_ylim(-1.05, 1.05)
-    axes[-1, 0].set_xlabel("time [s]", fontsize=8)
-    axes[-1, 1].set_xlabel("lag [samples] (maneuver 1)", fontsize=8)
-    for ax in axes.flat:
-        _small_ticks(ax)
-        ax.grid(True, lw=0.3)
-    _fixed_ticks(axes.flat)
-    fig.suptitle("residuals z − y and their autocorrelation (band: 95 % white noise)",
-                 fontsize=10)
-    return fig
-
-
-def plot_correlation(result, *, threshold: float = 0.9) -> Figure:
-    """Heat map of the parameter correlation matrix; cells with |ρ| > threshold are boxed."""
-    names = result.free_names
-    c = np.asarray(result.correlation) if names else np.zeros((0, 0))
-    n = len(names)
-    size = min(max(3.5, 0.42 * n + 2.0), 12.0)
-    names_in = (_text_width(names, 7) + 12.0) / 72.0      # tick labels, ticks and pads
-    fig = _panel_figure(size + 1.2 + names_in, size + names_in, left=names_in + 0.1,
-                        bottom=names_in + 0.1, top=0.35, right=0.1)
-    ax = fig.subplots()
-    if n == 0:
-        ax.text(0.5, 0.5, "no free parameters", ha="center", va="center")
-        ax.set_axis_off()
-        return fig
-    im = ax.imshow(c, cmap="RdBu_r", vmin=-1, vmax=1)
-    fig.colorbar(im, ax=ax, shrink=0.8, label="ρ")
-    for axis in (ax.xaxis, ax.yaxis):   # locator and formatter: set_ticks would build ticks
-        _name_ticks(axis, range(n), names)
-    ax.tick_params(labelsize=7)
-    ax.tick_params(axis="x", labelrotation=90)
-    big = [(i, j) for i in range(n) for j in range(n) if i != j and abs(c[i, j]) > threshold]
-    for i, j in big:
-        ax.add_patch(_rect((j - 0.5, i - 0.5)))
-        ax.text(j, i, f"{c[i, j]:.2f}", ha="center", va="center", fontsize=6, color="w")
-    _title(ax, f"parameter correlations (boxed: |ρ| > {threshold:g}, {len(big) // 2} pairs)",
-                 fontsize=9)
-    _fixed_ticks([ax])
-    return fig
-
-
-def _name_ticks(axis, locations, names) -> None:
-    """Ticks at ``locations`` labelled ``names`` (for :func:`_fixed_ticks`)."""
-    from matplotlib.ticker import FixedFormatter, FixedLocator
-
-    axis.set_major_locator(FixedLocator(list(locations)))
-    axis.set_major_formatter(FixedFormatter(list(names)))
-
-
-def _rect(xy):
-    from matplotlib.patches import Rectangle
-
-    return Rectangle(xy, 1, 1, fill=False, ec="k", lw=1.6)
-
-
-def plot_estimates(result, *, reference=None) -> Figure:
-    """Estimates with ±2σ bars, normalised by |estimate|, with reference values when given.
-
-    Parameters
-    ----------
-    result : EstimationResult
-    reference : mapping name -> value, optional
-        Peer or truth values, drawn as diamonds.
-    """
-    names = list(result.free_names)
-    vals, std = result.values, result.std
-    n = max(len(names), 1)
-    labels = [f"{k} = {vals[k]:.4g}" for k in names]
-    fig = _panel_figure(7.5, 0.32 * n + 1.4, left=(_text_width(labels, 7) + 12.0) / 72.0 + 0.1,
-                        top=0.35)
-    ax = fig.subplots()
-    y = np.arange(len(names))[::-1]
-    scale = np.array([abs(vals[k]) if vals[k] != 0 else 1.0 for k in names])
-    est = np.array([vals[k] for k in names]) / scale if names else np.zeros(0)
-    err = 2.0 * np.array([std[k] for k in names]) / scale if names else np.zeros(0)
-    ax.errorbar(est, y, xerr=err, fmt="o", ms=4, capsize=3, label="estimate ± 2σ")
-    ref = {k: v for k, v in (reference or {}).items() if k in vals and k in names}
-    if ref:
-        idx = [names.index(k) for k in ref]
-        ax.plot(np.array(list(ref.values())) / scale[idx], y[idx], "D", mfc="none",
-                color="tab:red", label="reference")
-    ax.axvline(0.0, color="0.5", lw=0.6)
-    _name_ticks(ax.yaxis, y, labels)
-    ax.set_xlabel("value / |estimate|", fontsize=8)
-    ax.tick_params(labelsize=7)
-    ax.grid(True, lw=0.3, axis="x")
-    ax.legend(fontsize=7, loc="best")
-    _title(ax, "parameter estimates with ±2σ Cramér–Rao bounds", fontsize=9)
-    _fixed_ticks([ax])
-    return fig
-
-
-def plot_convergence(result) -> Figure:
-    """Cost and largest relative parameter change per iteration."""
-    fig = _panel_figure(8.0, 3.0, top=0.35, wspace=0.35)
-    a1, a2 = fig.subplots(1, 2)
-    cost = np.asarray(result.cost_history, dtype=float)
-    it = np.arange(cost.size)
-    pos = cost > 0
-    if pos.all() and cost.size:
-        a1.semilogy(it, cost, "o-", ms=3)
-        _log_y(a1)
-    else:
-        a1.plot(it, cost, "o-", ms=3)
-    a1.set_xlabel("iteration", fontsize=8)
-    a1.set_ylabel("cost", fontsize=8)
-    _title(a1, f"cost ({result.status.value})", fontsize=9)
-    H = np.asarray(result.parameter_history, dtype=float)
-    if H.shape[0] > 1 and H.shape[1] > 0:
-        d = np.max(np.abs(np.diff(H, axis=0)) / np.maximum(np.abs(H[1:]), 1e-12), axis=1)
-        a2.semilogy(np.arange(1, H.shape[0]), np.maximum(d, 1e-17), "o-", ms=3)
-        _log_y(a2)
-    else:
-        a2.text(0.5, 0.5, "no iterations", ha="center", va="center", transform=a2.transAxes)
-    a2.set_xlabel("iteration", fontsize=8)
-    a2.set_ylabel("max |Δθ/θ|", fontsize=8)
-    _title(a2, "relative parameter change", fontsize=9)
-    for ax in (a1, a2):
-        _small_ticks(ax, integer_x=True)
-        ax.grid(True, lw=0.3)
-    _fixed_ticks((a1, a2))
-    return fig
-
-
-def plot_eigenvalues(eigenvalues, *, title: str = "eigenvalues of the identified model"
-                     ) -> Figure:
-    """Eigenvalues [1/s] in the complex plane, annotated with ω_n [rad/s] and ζ."""
-    lam = np.asarray(eigenvalues, dtype=complex).ravel()
-    fig = _panel_figure(5.5, 4.2, top=0.35, right=0.6)  # room for the last annotation
-    ax = fig.subplots()
-    ax.axhline(0, color="0.5", lw=0.6)
-    ax.axvline(0, color="0.5", lw=0.6)
-    ax.plot(lam.real, lam.imag, "x", ms=9, mew=2, color="tab:red")
-    for z in lam:
-        wn = abs(z)
-        zeta = -z.real / wn if wn > 0 else float("nan")
-        if z.imag >= 0:
-            ax.annotate(f"ωn={wn:.3g}, ζ={zeta:.3g}", (z.real, z.imag), fontsize=7,
-                        xytext=(4, 4), textcoords="offset points")
-    r = max(1e-3, float(np.max(np.abs(lam)))) * 1.25 if lam.size else 1.0
-    ax.set_xlim(-r, max(0.25 * r, float(np.max(lam.real, initial=0)) * 1.3))
-    ax.set_ylim(-r, r)
-    ax.set_xlabel("real [1/s]", fontsize=8)
-    ax.set_ylabel("imaginary [rad/s]", fontsize=8)
-    ax.tick_params(labelsize=7)
-    ax.grid(True, lw=0.3)
-    _title(ax, title, fontsize=9)
-    _fixed_ticks([ax])
-    return fig
-
-
-#: line style of each kind of spectrum: label -> (colour, line style)
-_SPECTRUM_STYLE = {"input": ("tab:blue", "-"), "measured": ("0.25", "-"),
-                   "model": ("tab:red", "--")}
-
-
-def plot_spectra(result, *, units=None, spectra: dict | None = None) -> Figure:
-    """Welch PSDs of the inputs and of the measured and model outputs (maneuver 1).
-
-    ``spectra`` (from :func:`result_spectra`, e.g. as stored in result.json) saves
-    recomputing them.
-    """
-    spectra = spectra or result_spectra(result, units=units)
-    names = list(result.inputs) + list(result.outputs)
-    n = max(len(names), 1)
-    ncols = 2 if n > 3 else 1
-    nrows = math.ceil(n / ncols)
-    fig = _panel_figure(5.0 * ncols + 0.5, 1.6 * nrows + 0.9, wspace=0.3)
-    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
-    flat = list(axes.T.flat) if ncols > 1 else list(axes.flat)
-    legend = {}                                   # one legend for the figure: label -> line
-    for k, ax in enumerate(flat):
-        if k >= len(names):
-            ax.set_visible(False)
-            continue
-        name = names[k]
-        _, u = display_unit(name, units)
-        curves = spectra[name]
-        ax.set_yscale("log")      # once: semilogy would reset the axis for every curve
-        frequency = np.asarray(curves["frequency"], dtype=float)
-        for label, (color, ls) in _SPECTRUM_STYLE.items():
-            if label in curves:
-                legend[label], = ax.plot(frequency, np.asarray(curves[label], dtype=float),
-                                         lw=0.9, color=color, ls=ls, label=label)
-        ax.set_ylabel(f"{name} [{u}²/Hz]" if u else f"{name} [1/Hz]", fontsize=7)
-        _small_ticks(ax)
-        _log_y(ax)
-        ax.grid(True, lw=0.3)
-    _label_lowest_panels(axes, "frequency [Hz]")
-    _fixed_ticks(axes.flat)
-    fig.suptitle("power spectral densities (Welch), maneuver 1", fontsize=10)
-    order = [k for k in _SPECTRUM_STYLE if k in legend]
-    fig.legend([legend[k] for k in order], order, loc="upper right", ncols=len(order),
-               fontsize=7, frameon=False, bbox_to_anchor=(0.99, 1.0))
-    return fig
 
 
 def plot_input_energy_spectra(spectra, *, bands=None, title: str | None = None) -> Figure:

@@ -1,7 +1,7 @@
 """Figure of an aligned flight log with its proposed segments (``aerosid inspect LOG --plot``).
 
 One panel per channel (angles, rates and controls in degrees where
-:func:`~aerosid.report.figures.display_unit` says so), shaded spans for the
+:func:`~aerosid.report.series.display_unit` says so), shaded spans for the
 segments (excitation proposals and flight-mode runs), written atomically with
 :func:`~aerosid.report.figures.save_figure`.
 """
@@ -13,7 +13,8 @@ from collections.abc import Sequence
 from matplotlib.figure import Figure
 
 from aerosid.data import FlightData
-from aerosid.report.figures import display_unit, save_figure
+from aerosid.report.figures import save_figure
+from aerosid.report.series import display_unit
 
 __all__ = ["DEFAULT_LOG_CHANNELS", "plot_log"]
 

@@ -116,7 +116,7 @@ def plot_smoothed(time, raw, smoothed, *, names: Sequence[str] | None = None,
                   figure=None) -> Figure:
     """Smoothed against raw time histories, one panel per channel (fig. 7).
 
-    Angles and rates are shown in degrees (:func:`~aerosid.report.figures.display_unit`);
+    Angles and rates are shown in degrees (:func:`~aerosid.report.series.display_unit`);
     ``figure`` as in :func:`plot_sine_coefficients`.
     """
     raw = np.atleast_2d(np.asarray(raw).T).T

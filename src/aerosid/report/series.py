@@ -1,8 +1,8 @@
 """What the report's figures show, without matplotlib: display units, residual statistics,
 spectra and decade labels.
 
-Shared by the matplotlib figures (:mod:`aerosid.report.figures`) and the report's vector
-figures (:mod:`aerosid.report.svgfigures`), so that ``aerosid run`` computes the figures'
+Used by the report's vector figures (:mod:`aerosid.report.svgfigures`) and the regression
+and flight-log figures, so that ``aerosid run`` computes the figures'
 data (:func:`aerosid.report.html.figure_data`) and draws its report without importing
 matplotlib.
 """

@@ -1,9 +1,8 @@
 """The figures of the HTML report of an estimation result, as inline SVG (:mod:`.svg`).
 
-The same figures as :mod:`aerosid.report.figures` draws with matplotlib for image files
-(time histories, residuals and their autocorrelation, correlation heat map, estimates with
-±2σ bars, convergence, eigenvalues, spectra), with the same data, layout, colours and
-units (angles, rates and control deflections in degrees, :func:`~.series.display_unit`);
+Time histories, residuals and their autocorrelation, correlation heat map, estimates with
+±2σ bars, convergence, eigenvalues and spectra, in the units of
+:func:`~.series.display_unit` (angles, rates and control deflections in degrees);
 each function returns a :class:`~aerosid.report.svg.Figure` (write it with its ``svg``
 method). The residual statistics, spectra and eigenvalues come from
 :func:`aerosid.report.html.figure_data` (as stored in result.json).
