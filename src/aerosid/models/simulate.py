@@ -478,7 +478,7 @@ class Simulator:
         return self._trajectory(full, t, u, z)[0]
 
     def _jacobian(self, sub, full, t, u, z, positions):
-        idx = jnp.array(positions, dtype=jnp.int32)
+        idx = _placement(positions, full.shape[0])
 
         def y_of(s):
             y = self._outputs(_placed(full, idx, s), t, u, z)
@@ -513,7 +513,7 @@ class Simulator:
         if not self.chunked:
             y, J = self._jacobian(sub, full, t, u, z, positions)
             return y, contract(J, z - y, weight, jnp.ones(t.shape[0], dtype=bool))
-        idx = jnp.array(positions, dtype=jnp.int32)
+        idx = _placement(positions, full.shape[0])
 
         def start(s, _):  # the state observed at sample 0, and the one integrated on from it
             p, x0, _, _, _ = self._setup(_placed(full, idx, s), t, u)
@@ -737,9 +737,20 @@ _NO_WEIGHT = np.zeros(0)
 FREE_BUCKET = 8
 
 
-def _placed(full, idx, s):
-    """``full`` with ``s`` at the positions ``idx``; a position ``len(full)`` places nothing."""
-    return jnp.concatenate([full, jnp.zeros(1, full.dtype)]).at[idx].set(s)[:-1]
+def _placement(positions, size):
+    """(source, taken) of ``positions`` in a vector of ``size`` entries: entry i takes
+    ``s[source[i]]`` where ``taken[i]``; a position ``size`` places nothing. Numpy for static
+    positions (a tuple), traced for an array."""
+    xp = jnp if isinstance(positions, jax.Array) else np
+    onehot = xp.asarray(positions)[:, None] == xp.arange(size)[None, :]
+    return xp.argmax(onehot, axis=0), xp.any(onehot, axis=0)
+
+
+def _placed(full, placement, s):
+    """``full`` with ``s`` placed by ``placement`` (:func:`_placement`): a gather and a select,
+    where a scatter would become loops on the CPU (and its tangent more of them)."""
+    source, taken = placement
+    return jnp.where(taken, s[source], full)
 
 
 def _padded(positions, index, size):
