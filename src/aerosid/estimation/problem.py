@@ -145,6 +145,34 @@ class Problem(FreeParameters):
                 ys[k] = y[j]
         return ys, JtJ, Jte
 
+    def sensitivities(self, theta) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Outputs ``y`` (N, ny) and exact sensitivities ``dy/dθ`` (N, ny, n_free) of every
+        maneuver at ``theta``.
+
+        They come from the moments pass of :meth:`output_moments` (the same groups, the
+        kernel the estimate compiled: :meth:`Simulator.sensitivities_batch`), so that the
+        coloured-residual correction compiles no pass of its own for records of at most
+        ``chunk`` steps.
+        """
+        n, ny = len(self.free), len(self.model.outputs)
+        out: list = [None] * len(self.maneuvers)
+        theta = np.asarray(theta, dtype=np.float64)
+        for group, (index, full, t, u, z) in self._stacked_groups:
+            positions = self.maneuvers[group[0]].positions
+            if positions:
+                y, J = self.simulator.sensitivities_batch(theta, index, full, t, u, z,
+                                                          positions)
+            for j, k in enumerate(group):
+                m = self.maneuvers[k]
+                S = np.zeros((m.time.size, ny, n))
+                if not positions:
+                    out[k] = (np.asarray(self.simulator.outputs(m.full, m.time, m.inputs,
+                                                                m.measured)), S)
+                    continue
+                np.add.at(S, (slice(None), slice(None), m.theta_index), J[j])
+                out[k] = (y[j], S)
+        return out
+
     def information(self, theta, weight, *, sensitivities: str = "exact"):
         """Outputs, information matrix Σ Jᵀ W J and gradient Σ Jᵀ W e over all maneuvers.
 

@@ -478,7 +478,7 @@ class Simulator:
         return self._trajectory(full, t, u, z)[0]
 
     def _jacobian(self, sub, full, t, u, z, positions):
-        idx = _placement(positions, full.shape[0])
+        idx = _positions(positions)
 
         def y_of(s):
             y = self._outputs(_placed(full, idx, s), t, u, z)
@@ -500,7 +500,7 @@ class Simulator:
             and self.integrator != "ab3" and not (lay.input_delays or lay.output_delays)
 
     def _moments(self, sub, full, t, u, z, weight, positions, contract):
-        """Outputs and ``contract``-ed sensitivity moments, summed over the record.
+        """Outputs, sensitivities and ``contract``-ed sensitivity moments summed over the record.
 
         ``contract(J, e, weight, keep)`` maps the sensitivities ``J`` (n, ny, n_sub)
         and residuals ``e`` (n, ny) of a stretch of n samples (``keep``: which of
@@ -509,11 +509,15 @@ class Simulator:
         at most ``chunk`` steps, the state and its sensitivity carried across
         the stretch boundaries, so that memory does not grow with the record
         length beyond the outputs themselves; otherwise in one pass.
+
+        Returns ``(y, J, moments)``: ``J`` (N, ny, n_sub) is the record's sensitivities
+        where the pass holds them at once anyway (one stretch, or not :attr:`chunked`),
+        else None (they are not kept across stretches).
         """
         if not self.chunked:
             y, J = self._jacobian(sub, full, t, u, z, positions)
-            return y, contract(J, z - y, weight, jnp.ones(t.shape[0], dtype=bool))
-        idx = _placement(positions, full.shape[0])
+            return y, J, contract(J, z - y, weight, jnp.ones(t.shape[0], dtype=bool))
+        idx = _positions(positions)
 
         def start(s, _):  # the state observed at sample 0, and the one integrated on from it
             p, x0, _, _, _ = self._setup(_placed(full, idx, s), t, u)
@@ -534,21 +538,23 @@ class Simulator:
         keep = jnp.arange(n_chunks * C) < n
         window = C * jnp.arange(n_chunks)[:, None] + jnp.arange(C + 1)[None, :]
 
+        whole = n_chunks == 1  # the record's sensitivities are held at once: handed out
+
         def stretch(carry, piece):
             *start_states, acc = carry
             tc, uc, zc, kc = piece
             (yc, ends), Jc = self._stretch_tangents(sub, full, idx, *start_states, tc, uc, zc,
                                                     t[1] - t[0])
             more = contract(Jc, zc[:-1] - yc, weight, kc)
-            return (*ends, jax.tree.map(jnp.add, acc, more)), yc
+            return (*ends, jax.tree.map(jnp.add, acc, more)), (yc, Jc if whole else None)
 
         ny = len(self.model.outputs)
         acc0 = contract(jnp.zeros((1, ny, sub.shape[0])), jnp.zeros((1, ny)), weight,
                         jnp.zeros(1, dtype=bool))  # zeros shaped as the moments
-        (*_, acc), ys = jax.lax.scan(
+        (*_, acc), (ys, Js) = jax.lax.scan(
             stretch, (x_start, S0, x0, S_x0, acc0),
             (tp[window], up[window], zp[window], keep.reshape(n_chunks, C)))
-        return ys.reshape(n_chunks * C, -1)[:n], acc
+        return ys.reshape(n_chunks * C, -1)[:n], None if Js is None else Js[0, :n], acc
 
     def _stretch_tangents(self, sub, full, idx, x, S, x_seen, S_seen, t, u, z, dt):
         """Outputs of samples 0..n-2 of a stretch of n samples with their sensitivities to
@@ -624,12 +630,13 @@ class Simulator:
 
         sub = theta[index]
         if index.shape[0] == 1:  # one maneuver: the plain pass is faster than a vmap of one
-            y, (A, b) = jax.tree.map(lambda v: v[None], one(sub[0], full[0], t[0], u[0], z[0]))
+            y, J, (A, b) = jax.tree.map(lambda v: v[None],
+                                        one(sub[0], full[0], t[0], u[0], z[0]))
         else:
-            y, (A, b) = jax.vmap(one)(sub, full, t, u, z)
+            y, J, (A, b) = jax.vmap(one)(sub, full, t, u, z)
         # P[m, s, a] = 1 where entry s of maneuver m is free parameter a
         P = (index[:, :, None] == jnp.arange(theta.shape[0])[None, None, :]).astype(A.dtype)
-        return (y, jnp.einsum("msa,mist,mtb->iab", P, A, P),
+        return (y, J, jnp.einsum("msa,mist,mtb->iab", P, A, P),
                 jnp.einsum("msa,mis->ia", P, b))
 
     # ---------------------------------------------------------------- public API
@@ -668,7 +675,7 @@ class Simulator:
         stretches (see :attr:`chunked`), so memory does not grow with the
         record length beyond the outputs. Host-side numpy arrays.
         """
-        y, (JtJ, Jte) = self._mom(*_device(sub, full, t, u, z), _NO_WEIGHT,
+        y, _, (JtJ, Jte) = self._mom(*_device(sub, full, t, u, z), _NO_WEIGHT,
                                   positions=tuple(int(i) for i in positions),
                                   contract=_per_output)
         return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
@@ -684,16 +691,42 @@ class Simulator:
         all formed inside the compiled pass (numpy arrays). Arrays kept on the
         device (:meth:`on_device`) across calls save their transfer.
         """
+        y, _, JtJ, Jte = self._moments_batch(theta, index, full, t, u, z, positions)
+        return y, JtJ, Jte
+
+    def sensitivities_batch(self, theta, index, full, t, u, z, positions):
+        """Outputs ``y`` (M, N, ny) and sensitivities ``J`` (M, N, ny, n_sub) of M maneuvers of
+        equal length, ``J[m]`` by maneuver m's entries at ``positions`` (arguments as
+        :meth:`output_moments_batch`; numpy arrays).
+
+        They come from the moments pass of :meth:`output_moments_batch` itself, the kernel the
+        estimate compiled, where it holds a record's sensitivities at once (a record of at
+        most ``chunk`` steps); a longer record's come from a pass of their own, maneuver by
+        maneuver (:meth:`jacobian`), as the moments do not keep them across stretches.
+        """
+        y, J, _, _ = self._moments_batch(theta, index, full, t, u, z, positions)
+        if J is not None:  # the small sets' kernel has padded entries past the maneuver's
+            return y, np.asarray(J)[..., :len(positions)]
+        theta = np.asarray(theta, dtype=np.float64)
+        Js = [np.asarray(self.jacobian(theta[ix], full[m], t[m], u[m], z[m], positions)[1])
+              for m, ix in enumerate(np.asarray(index))]
+        return y, np.stack(Js)
+
+    def _moments_batch(self, theta, index, full, t, u, z, positions):
+        """(y, J, (JᵀJ)_i, (Jᵀe)_i) of the joint moments pass: the kernel with static free
+        entries for large free sets, the padded one for small sets. ``J`` as the kernel gives
+        it (None for a record in several stretches; the small sets' with padded entries), the
+        others numpy arrays."""
         theta = np.asarray(theta, dtype=np.float64)
         n = theta.shape[0]
         if len(positions) > FREE_BUCKET:
-            y, JtJ, Jte = self._mom_joint(*_device(theta, index, full, t, u, z),
-                                          positions=tuple(int(i) for i in positions))
-            return np.asarray(y), np.asarray(JtJ), np.asarray(Jte)
+            y, J, JtJ, Jte = self._mom_joint(*_device(theta, index, full, t, u, z),
+                                             positions=tuple(int(i) for i in positions))
+            return np.asarray(y), J, np.asarray(JtJ), np.asarray(Jte)
         positions, index = _padded(positions, index, self.layout.size)
         theta = np.concatenate([theta, np.zeros(max(0, FREE_BUCKET - n))])
-        y, JtJ, Jte = self._mom_small(*_device(theta, index, full, t, u, z, positions))
-        return np.asarray(y), np.asarray(JtJ)[:, :n, :n], np.asarray(Jte)[:, :n]
+        y, J, JtJ, Jte = self._mom_small(*_device(theta, index, full, t, u, z, positions))
+        return np.asarray(y), J, np.asarray(JtJ)[:, :n, :n], np.asarray(Jte)[:, :n]
 
     @staticmethod
     def on_device(*arrays):
@@ -708,7 +741,7 @@ class Simulator:
         Summed inside the compiled pass, long records in stretches as
         :meth:`output_moments`.
         """
-        y, (M, g) = self._mom(*_device(sub, full, t, u, z), np.asarray(weight, np.float64),
+        y, _, (M, g) = self._mom(*_device(sub, full, t, u, z), np.asarray(weight, np.float64),
                               positions=tuple(int(i) for i in positions), contract=_weighted)
         return np.asarray(y), np.asarray(M), np.asarray(g)
 
@@ -737,20 +770,36 @@ _NO_WEIGHT = np.zeros(0)
 FREE_BUCKET = 8
 
 
-def _placement(positions, size):
-    """(source, taken) of ``positions`` in a vector of ``size`` entries: entry i takes
-    ``s[source[i]]`` where ``taken[i]``; a position ``size`` places nothing. Numpy for static
-    positions (a tuple), traced for an array."""
-    xp = jnp if isinstance(positions, jax.Array) else np
-    onehot = xp.asarray(positions)[:, None] == xp.arange(size)[None, :]
-    return xp.argmax(onehot, axis=0), xp.any(onehot, axis=0)
+def _positions(positions):
+    """Free entries as :func:`_placed` takes them: a tuple of ints (static), else an array."""
+    if isinstance(positions, jax.Array):
+        return positions.astype(jnp.int32)
+    return tuple(int(i) for i in positions)
 
 
-def _placed(full, placement, s):
-    """``full`` with ``s`` placed by ``placement`` (:func:`_placement`): a gather and a select,
-    where a scatter would become loops on the CPU (and its tangent more of them)."""
-    source, taken = placement
-    return jnp.where(taken, s[source], full)
+def _placed(full, positions, s):
+    """``full`` with ``s`` at ``positions``; a position ``len(full)`` places nothing.
+
+    Static positions (a tuple) are placed by slices joined end to end, where a scatter
+    would become loops on the CPU (and its tangent more of them); positions passed as
+    data (an array) by a scatter.
+    """
+    if not isinstance(positions, tuple):
+        return jnp.concatenate([full, jnp.zeros(1, full.dtype)]).at[positions].set(s)[:-1]
+    source = {p: k for k, p in enumerate(positions)}
+    pieces, i, n = [], 0, full.shape[0]
+    while i < n:  # runs of consecutive entries from s, or from full
+        j = i + 1
+        if i in source:
+            while j < n and source.get(j) == source[i] + j - i:
+                j += 1
+            pieces.append(s[source[i]:source[i] + j - i])
+        else:
+            while j < n and j not in source:
+                j += 1
+            pieces.append(full[i:j])
+        i = j
+    return jnp.concatenate(pieces)
 
 
 def _padded(positions, index, size):

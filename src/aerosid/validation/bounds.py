@@ -289,17 +289,22 @@ def sensitivities(result, model, data, *, method: str = "exact", **settings):
             f"(result: {list(result.free_names)}, settings: {list(names)}); pass the same "
             "settings the estimation was run with")
     theta = np.array([values[n] for n in names])
-    S, V = [], []
-    for m in problem.maneuvers:
-        sub = theta[m.theta_index]
-        y, J = problem.simulator.jacobian(sub, problem.full_vector(m, theta), m.time, m.inputs,
-                                          m.measured, m.positions, method=method)
-        J = np.asarray(J)
-        full_J = np.zeros((m.time.size, J.shape[1], len(names)))
-        np.add.at(full_J, (slice(None), slice(None), m.theta_index), J)
-        S.append(full_J)
-        V.append(m.measured - np.asarray(y))
-    return names, S, V
+    if method == "exact":  # the estimate's own compiled moments pass hands them out
+        pairs = problem.sensitivities(theta)
+    else:
+        pairs = [_fd_sensitivities(problem, m, theta, method) for m in problem.maneuvers]
+    return (names, [S for _, S in pairs],
+            [m.measured - y for m, (y, _) in zip(problem.maneuvers, pairs, strict=True)])
+
+
+def _fd_sensitivities(problem, m, theta, method: str):
+    """(y, dy/dθ) of maneuver ``m`` by ``Simulator.jacobian(method=...)``, in θ's order."""
+    y, J = problem.simulator.jacobian(theta[m.theta_index], problem.full_vector(m, theta),
+                                      m.time, m.inputs, m.measured, m.positions, method=method)
+    J = np.asarray(J)
+    S = np.zeros((m.time.size, J.shape[1], theta.size))
+    np.add.at(S, (slice(None), slice(None), m.theta_index), J)
+    return np.asarray(y), S
 
 
 def corrected_bounds(result, model, data, *, max_lag: int | None = None,
