@@ -6,6 +6,7 @@ import numpy as np
 
 from aerosid.estimation.output_error import output_error
 from aerosid.estimation.problem import build_problem
+from aerosid.models.simulate import simulate
 from aerosid.testing import short_period_problem
 
 
@@ -61,3 +62,74 @@ def test_small_free_sets_share_one_kernel_and_equal_the_static_pass():
         assert np.allclose(A, A1, rtol=1e-12, atol=0)
         assert np.allclose(b, b1, rtol=1e-12, atol=1e-18)
     assert sim._mom_small._plain._cache_size() - before <= 1
+
+
+def _jacobian_in_theta(problem, theta):
+    """Reference sensitivities: each maneuver's own forward-mode pass (``Simulator.jacobian``),
+    placed in the free-parameter order."""
+    out = []
+    for m in problem.maneuvers:
+        y, J = problem.simulator.jacobian(theta[m.theta_index], problem.full_vector(m, theta),
+                                          m.time, m.inputs, m.measured, m.positions)
+        S = np.zeros((m.time.size, np.shape(J)[1], theta.size))
+        np.add.at(S, (slice(None), slice(None), m.theta_index), np.asarray(J))
+        out.append((np.asarray(y), S))
+    return out
+
+
+def _hfb320_problem():
+    """HFB-320 on a synthetic record: 11 free parameters, more than FREE_BUCKET (the
+    moments pass with static free entries)."""
+    from aerosid.data import FlightData
+    from aerosid.models.library import hfb320_longitudinal
+
+    model = hfb320_longitudinal()
+    t = np.arange(200) * 0.1
+    u = np.column_stack([-0.02 + 0.01 * np.sin(t), 11500.0 + 500.0 * np.sin(0.5 * t)])
+    x0 = np.array([106.0, 0.11, 0.10, 0.0])
+    _, y = simulate(model, t, u, x0=x0)
+    y = y * (1.0 + 0.01 * np.random.default_rng(3).standard_normal(y.shape))
+    data = FlightData(t, np.column_stack([u, y]), [*model.inputs, *model.outputs])
+    return build_problem(model, data, x0=x0)
+
+
+def test_sensitivities_come_from_the_moments_pass_and_equal_the_jacobian():
+    """Problem.sensitivities (three equal maneuvers through the small free sets' padded pass;
+    HFB-320's 11 free parameters through the static one) equals each maneuver's own
+    forward-mode pass to rounding, and compiles nothing beyond the moments pass."""
+    sp = short_period_problem(1, n_maneuvers=3, biases=[(0.0, 0.01), (0.001, 0.0), (0.0, -0.01)])
+    small = build_problem(sp.model, list(sp.data), parameters=sp.start, x0=[[0.0, 0.0]] * 3,
+                          per_maneuver=["M0"])
+    for problem in (small, _hfb320_problem()):
+        theta = problem.theta0 * 1.05
+        problem.output_moments(theta)  # the estimate's pass, compiled
+        sim = problem.simulator
+        jac_before = sim._jac._plain._cache_size()
+        kernels = sim._mom_small._plain._cache_size() + sim._mom_joint._plain._cache_size()
+        got = problem.sensitivities(theta)
+        assert (sim._mom_small._plain._cache_size() + sim._mom_joint._plain._cache_size()
+                == kernels)
+        assert sim._jac._plain._cache_size() == jac_before
+        for (y, S), (y1, S1) in zip(got, _jacobian_in_theta(problem, theta), strict=True):
+            assert S.shape == S1.shape == (y.shape[0], y.shape[1], theta.size)
+            assert np.allclose(y, y1, rtol=1e-13, atol=1e-15)
+            scale = np.max(np.abs(S1), axis=0, keepdims=True)  # per output and parameter
+            assert np.all(np.abs(S - S1) <= 1e-11 * scale)
+
+
+def test_sensitivities_of_a_record_in_several_stretches_come_from_a_pass_of_their_own():
+    """A record longer than a stretch: the moments pass does not keep J across stretches,
+    so the sensitivities come from the forward-mode pass (the same numbers)."""
+    from aerosid.models.simulate import Simulator
+
+    problem = _hfb320_problem()
+    m = problem.maneuvers[0]
+    sim = Simulator(problem.model, problem.layout, chunk=13)  # 199 steps: 16 stretches
+    theta = problem.theta0
+    args = (theta, m.theta_index[None], m.full[None], m.time[None], m.inputs[None],
+            m.measured[None], m.positions)
+    assert sim._moments_batch(*args)[1] is None
+    y, J = sim.sensitivities_batch(*args)
+    y1, J1 = sim.jacobian(theta, m.full, m.time, m.inputs, m.measured, m.positions)
+    assert np.array_equal(J[0], np.asarray(J1))
+    assert np.allclose(y[0], np.asarray(y1), rtol=1e-13, atol=1e-15)
