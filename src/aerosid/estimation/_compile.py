@@ -16,7 +16,8 @@ from aerosid.models._jax import cpu_options
 
 __all__ = ["cpu_compiler_options"]
 
-_CPU_COMPILE = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False}
+_CPU_COMPILE = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False,
+                "xla_cpu_parallel_codegen_split_count": 1}
 
 
 @cache

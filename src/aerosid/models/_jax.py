@@ -188,7 +188,8 @@ def cpu_options(options: dict) -> dict | None:
 
 
 #: every XLA flag aerosid's kernels set, with a value each, tried together by :func:`cpu_options`
-PROBED_FLAGS = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False}
+PROBED_FLAGS = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False,
+                "xla_cpu_parallel_codegen_split_count": 1}
 
 
 @functools.cache

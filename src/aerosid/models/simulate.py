@@ -252,7 +252,7 @@ def _exact_linear_step(matrices, biases, p, dt):
 #: first estimate 2.85 -> 2.0 s CPU, warm 12-14 ms either way; LLVM's level 1 on top
 #: compiles quicker still but runs the pass about 45 % slower). Rounding may differ
 #: (the order of some reductions), not what is computed.
-_MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False}
+_MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False, "xla_cpu_parallel_codegen_split_count": 1}
 
 
 class Simulator:
