@@ -228,3 +228,22 @@ def test_a_stored_kernel_with_lapack_runs_in_a_new_process(tmp_path):
     subprocess.run([sys.executable, "-c", _FRESH, str(tmp_path), str(Path(__file__).parent)],
                    check=True)
     np.testing.assert_array_equal(np.load(tmp_path / "out.npy"), jax.jit(_kernel)(x, A)[0])
+
+
+def test_options_this_xla_lacks_are_dropped_and_known_ones_cost_no_trial(store):
+    """A compiler option XLA does not know: the kernel compiles without it (stored and plain),
+    with the numbers of plain jit; options it knows are used without a trial compilation."""
+    from aerosid.models._jax import Jit, _known
+
+    x, A = jnp.arange(3.0), jnp.diag(jnp.array([2.0, 3.0, 4.0])) + 0.1
+    want = jax.jit(_kernel)(x, A)
+    unknown = {"compiler_options": {"xla_no_such_option_in_any_xla": True}}
+    for got in (stored_jit(_kernel, (x, A), lambda: "k7", **unknown)(x, A),
+                Jit(_kernel, **unknown)(x, A)):
+        for a, b in zip(jax.tree.leaves(want), jax.tree.leaves(got), strict=True):
+            np.testing.assert_array_equal(a, b)
+    trials = _known.cache_info().misses
+    known = {"compiler_options": {"xla_cpu_parallel_codegen_split_count": 1}}
+    stored_jit(_kernel, (x, A), lambda: "k8", **known)(x, A)
+    Jit(_kernel, **known)(x + 1.0, A)
+    assert _known.cache_info().misses == trials

@@ -49,7 +49,7 @@ def test_small_free_sets_share_one_kernel_and_equal_the_static_pass():
     problem = build_problem(sp.model, list(sp.data), parameters=sp.start)
     sim, m = problem.simulator, problem.maneuvers[0]
     assert len(m.positions) <= FREE_BUCKET
-    before = sim._mom_small._plain._cache_size()
+    before = sim._mom_small._plain.jit._cache_size()
     for keep in (slice(None), slice(0, 2)):
         positions = np.asarray(m.positions)[keep]
         theta = np.asarray(problem.theta0)[keep] * 1.1
@@ -61,7 +61,7 @@ def test_small_free_sets_share_one_kernel_and_equal_the_static_pass():
         assert np.allclose(y[0], y1, rtol=1e-13, atol=1e-15)
         assert np.allclose(A, A1, rtol=1e-12, atol=0)
         assert np.allclose(b, b1, rtol=1e-12, atol=1e-18)
-    assert sim._mom_small._plain._cache_size() - before <= 1
+    assert sim._mom_small._plain.jit._cache_size() - before <= 1
 
 
 def _jacobian_in_theta(problem, theta):
@@ -104,12 +104,12 @@ def test_sensitivities_come_from_the_moments_pass_and_equal_the_jacobian():
         theta = problem.theta0 * 1.05
         problem.output_moments(theta)  # the estimate's pass, compiled
         sim = problem.simulator
-        jac_before = sim._jac._plain._cache_size()
-        kernels = sim._mom_small._plain._cache_size() + sim._mom_joint._plain._cache_size()
+        jac_before = sim._jac._plain.jit._cache_size()
+        kernels = sim._mom_small._plain.jit._cache_size() + sim._mom_joint._plain.jit._cache_size()
         got = problem.sensitivities(theta)
-        assert (sim._mom_small._plain._cache_size() + sim._mom_joint._plain._cache_size()
+        assert (sim._mom_small._plain.jit._cache_size() + sim._mom_joint._plain.jit._cache_size()
                 == kernels)
-        assert sim._jac._plain._cache_size() == jac_before
+        assert sim._jac._plain.jit._cache_size() == jac_before
         for (y, S), (y1, S1) in zip(got, _jacobian_in_theta(problem, theta), strict=True):
             assert S.shape == S1.shape == (y.shape[0], y.shape[1], theta.size)
             assert np.allclose(y, y1, rtol=1e-13, atol=1e-15)

@@ -25,7 +25,8 @@ from aerosid.models._store import get_store
 
 jax.config.update("jax_enable_x64", True)
 
-__all__ = ["StoredJit", "cpu_options", "jax", "jnp", "stored_jit", "structure_digest"]
+__all__ = ["Jit", "StoredJit", "cpu_options", "jax", "jnp", "known_options", "stored_jit",
+           "structure_digest"]
 
 #: what a kernel that could not be serialised is stored as (so that it is not tried again)
 _NOT_EXPORTABLE = b""
@@ -49,12 +50,13 @@ def stored_jit(fn, args, key, **jit_options):
         ``key() -> str``: a digest of everything the traced kernel depends on
         (called only when a store is set).
     **jit_options
-        Passed on to :func:`jax.jit` (``compiler_options``).
+        Passed on to :func:`jax.jit` (``compiler_options``: dropped where this XLA
+        does not know one of them, :func:`known_options`).
 
     Returns
     -------
     callable
-        The jitted kernel; ``jax.jit(fn)`` itself when no store is set or the
+        The jitted kernel; ``jax.jit(fn)`` itself (:class:`Jit`) when no store is set or the
         compiled kernel cannot be serialised (remembered in the store, so a later
         process does not try again). The kernel is stored compiled
         (:mod:`jax.experimental.serialize_executable`), so that a later process
@@ -64,7 +66,7 @@ def stored_jit(fn, args, key, **jit_options):
     """
     store = get_store()
     if store is None:
-        return jax.jit(fn, **jit_options)
+        return Jit(fn, **jit_options)
     name = _stored_name(key(), jit_options)
     kernel = _load(store.load(name), fn, jit_options)
     if kernel is None:
@@ -102,7 +104,7 @@ def _load(data, fn, jit_options):
     if data is None:
         return None
     if data == _NOT_EXPORTABLE:
-        return jax.jit(fn, **jit_options)
+        return Jit(fn, **jit_options)
     tag, body = data[:1], data[1:]
     if tag not in (_EXECUTABLE, _WITH_CUSTOM_CALLS):
         return None
@@ -124,7 +126,15 @@ def _compile(fn, args, jit_options):
     """(kernel, store entry) of ``fn`` traced and compiled for ``args``."""
     lowered = jax.jit(fn, **jit_options).trace(*args).lower()
     with _outside_jax_cache():
-        compiled = lowered.compile()
+        try:
+            compiled = lowered.compile()
+        except jax.errors.JaxRuntimeError:
+            known = known_options(jit_options)
+            if known == jit_options:
+                raise
+            jit_options = known
+            lowered = jax.jit(fn, **jit_options).trace(*args).lower()
+            compiled = lowered.compile()
     kernel = _Executable(compiled, fn, jit_options)
     try:
         import pickle
@@ -163,12 +173,41 @@ class _Executable:
             return self._compiled(*args)
         except TypeError:  # the arguments' types differ from the compiled ones
             if self._jit is None:
-                self._jit = jax.jit(self._fn, **self._options)
+                self._jit = Jit(self._fn, **self._options)
             return self._jit(*args)
 
 
+class Jit:
+    """``jax.jit(fn, **jit_options)``, less compiler options this XLA does not know.
+
+    The options are tried on the kernel's own first compilation; only where it fails
+    is a trivial kernel compiled with them (:func:`known_options`), and where that fails
+    too (an XLA that lacks one of them) the kernel is ``jax.jit`` without them. So a
+    process spends no compilation on trying options that work.
+
+    Attributes
+    ----------
+    jit : jax.stages.Wrapped
+        The ``jax.jit`` function in use.
+    """
+
+    def __init__(self, fn, **jit_options):
+        self._fn, self._options = fn, jit_options
+        self.jit = jax.jit(fn, **jit_options)
+
+    def __call__(self, *args, **kwargs):
+        try:
+            return self.jit(*args, **kwargs)
+        except jax.errors.JaxRuntimeError:
+            known = known_options(self._options)
+            if known == self._options:
+                raise
+            self._options, self.jit = known, jax.jit(self._fn, **known)
+            return self.jit(*args, **kwargs)
+
+
 def cpu_options(options: dict) -> dict | None:
-    """XLA's ``options`` where the backend is the CPU and this jax/XLA knows them, else None.
+    """XLA's ``options`` where the backend is the CPU, else None.
 
     Parameters
     ----------
@@ -178,25 +217,24 @@ def cpu_options(options: dict) -> dict | None:
     Returns
     -------
     dict or None
-        ``options`` itself, or None on another backend or where compiling a trivial
-        kernel with them fails (an XLA that lacks one of them). The flags of
-        :data:`PROBED_FLAGS` are tried once for all (one compilation per process).
+        ``options`` itself, or None on another backend. An XLA that lacks one of them
+        compiles without them (:func:`stored_jit`, :class:`Jit`, :func:`known_options`).
     """
-    names = frozenset(options)
-    probe = PROBED_FLAGS if names <= PROBED_FLAGS.keys() else options
-    return dict(options) if _known(tuple(sorted(probe.items()))) else None
+    return dict(options) if jax.default_backend() == "cpu" else None
 
 
-#: every XLA flag aerosid's kernels set, with a value each, tried together by :func:`cpu_options`
-PROBED_FLAGS = {"xla_backend_optimization_level": 1, "xla_cpu_use_fusion_emitters": False,
-                "xla_cpu_parallel_codegen_split_count": 1}
+def known_options(jit_options: dict) -> dict:
+    """``jit_options`` without ``compiler_options`` where a trivial kernel does not compile
+    with them (an XLA that lacks one of them), else as they are."""
+    options = jit_options.get("compiler_options")
+    if not options or _known(tuple(sorted(options.items()))):
+        return jit_options
+    return {k: v for k, v in jit_options.items() if k != "compiler_options"}
 
 
 @functools.cache
 def _known(items: tuple) -> bool:
-    """True on the CPU backend when a trivial kernel compiles with these XLA options."""
-    if jax.default_backend() != "cpu":
-        return False
+    """True when a trivial kernel compiles with these XLA options."""
     try:
         jax.jit(lambda v: v + 1, compiler_options=dict(items)).lower(0.0).compile()
     except (TypeError, jax.errors.JaxRuntimeError):
@@ -229,7 +267,7 @@ class StoredJit:
 
     def __init__(self, fn, key, static_argnames: tuple[str, ...] = (), **jit_options):
         self._fn, self._key, self._options = fn, key, jit_options
-        self._plain = jax.jit(fn, static_argnames=static_argnames, **jit_options)
+        self._plain = Jit(fn, static_argnames=static_argnames, **jit_options)
         self._kernels: dict = {}
 
     def __call__(self, *args, **static):

@@ -251,7 +251,8 @@ def _exact_linear_step(matrices, biases, p, dt):
 #: sensitivity pass in about 2/3 of the time and run it as fast (HFB-320 output error,
 #: first estimate 2.85 -> 2.0 s CPU, warm 12-14 ms either way; LLVM's level 1 on top
 #: compiles quicker still but runs the pass about 45 % slower). Rounding may differ
-#: (the order of some reductions), not what is computed.
+#: (the order of some reductions), not what is computed. One LLVM module instead of
+#: parts compiled in parallel saves each part's set-up (0.95 -> 0.85 s CPU), the same code.
 _MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False, "xla_cpu_parallel_codegen_split_count": 1}
 
 
