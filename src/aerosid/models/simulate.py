@@ -536,8 +536,12 @@ class Simulator:
         tp = jnp.concatenate([t, t[-1] + dt_end * jnp.arange(1, pad + 1)])
         up = jnp.concatenate([u, jnp.repeat(u[-1:], pad, axis=0)])
         zp = jnp.concatenate([z, jnp.repeat(z[-1:], pad, axis=0)])
-        keep = jnp.arange(n_chunks * C) < n
-        window = C * jnp.arange(n_chunks)[:, None] + jnp.arange(C + 1)[None, :]
+        keep = np.arange(n_chunks * C).reshape(n_chunks, C) < n  # the record's samples
+        masked = not keep.all()  # padded samples observed (else no mask is traced)
+
+        def window(a):  # (n_chunks, C + 1, ...): stretch k's samples k C .. (k + 1) C
+            return jnp.concatenate([a[:-1].reshape(n_chunks, C, *a.shape[1:]),
+                                    a[C::C][:, None]], axis=1)
 
         whole = n_chunks == 1  # the record's sensitivities are held at once: handed out
 
@@ -546,7 +550,7 @@ class Simulator:
             tc, uc, zc, kc = piece
             (yc, ends), Jc = self._stretch_tangents(sub, full, idx, *start_states, tc, uc, zc,
                                                     t[1] - t[0])
-            more = contract(Jc, zc[:-1] - yc, weight, kc)
+            more = contract(Jc, zc[:-1] - yc, weight, kc if masked else keep[0])
             return (*ends, jax.tree.map(jnp.add, acc, more)), (yc, Jc if whole else None)
 
         ny = len(self.model.outputs)
@@ -554,7 +558,7 @@ class Simulator:
                         jnp.zeros(1, dtype=bool))  # zeros shaped as the moments
         (*_, acc), (ys, Js) = jax.lax.scan(
             stretch, (x_start, S0, x0, S_x0, acc0),
-            (tp[window], up[window], zp[window], keep.reshape(n_chunks, C)))
+            (window(tp), window(up), window(zp), keep))
         return ys.reshape(n_chunks * C, -1)[:n], None if Js is None else Js[0, :n], acc
 
     def _stretch_tangents(self, sub, full, idx, x, S, x_seen, S_seen, t, u, z, dt):
@@ -823,6 +827,10 @@ def _device(*arrays):
 
 
 def _masked(J, e, keep):
+    """``J`` and ``e`` zero at the samples not kept (``keep``: static numpy all True: as
+    they are)."""
+    if isinstance(keep, np.ndarray) and keep.all():
+        return J, e
     return jnp.where(keep[:, None, None], J, 0.0), jnp.where(keep[:, None], e, 0.0)
 
 
