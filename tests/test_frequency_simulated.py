@@ -142,13 +142,16 @@ def test_two_maneuvers_channel_map_status_and_json():
 
 def test_compile_options_fall_back_where_xla_lacks_them(monkeypatch):
     """The XLA CPU options of filter error and FD output error are dropped (plain jit) where
-    the installed XLA does not know them."""
+    the installed XLA does not know them: the kernel compiles without them."""
     from aerosid.estimation import _compile
+    from aerosid.models._jax import Jit
 
     assert _compile.cpu_compiler_options() in (None, _compile._CPU_COMPILE)
     monkeypatch.setattr(_compile, "_CPU_COMPILE", {"xla_no_such_option_in_any_version": 1})
     _compile.cpu_compiler_options.cache_clear()
     try:
-        assert _compile.cpu_compiler_options() is None
+        options = _compile.cpu_compiler_options()
+        kernel = Jit(lambda v: jnp.cumsum(2.0 * v), compiler_options=options)
+        np.testing.assert_array_equal(kernel(jnp.arange(4.0)), [0.0, 2.0, 6.0, 12.0])
     finally:
         _compile.cpu_compiler_options.cache_clear()
