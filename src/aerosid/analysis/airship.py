@@ -160,8 +160,20 @@ def _spec(which: str) -> dict:
     raise ModelError(f"subsystem must be 'longitudinal' or 'lateral', got {which!r}")
 
 
-def _kernel(model, iterations: int):
-    fn = _KERNELS.get(model, {}).get(iterations)
+def _kernel(model):
+    """One compiled ``(zv, u0, altitude, p) -> (r, J, x, u, A, B, C, D)`` per model,
+    vectorised over the conditions: the trim residuals ``r`` of the unknowns ``zv`` =
+    (w, θ, η, T), their Jacobian ``J`` and the model's Jacobians at that point.
+
+    ``J`` is assembled from the columns of A and B (and the climb rate's own
+    derivatives), so one forward-mode pass gives both the Newton step and the linear
+    model: the Newton iteration of :func:`_newton` calls this one kernel, which
+    compiles in less than half the time of a loop that differentiates the residuals
+    again inside it. The solution is the same to the last bit: the residuals and the
+    linear model are what that loop computed; only the Jacobian of the steps differs,
+    in its last bits, which moves a converged step by far less than an ulp.
+    """
+    fn = _KERNELS.get(model)
     if fn is not None:
         return fn
     nx, nu = model.n_states, model.n_inputs
@@ -175,27 +187,43 @@ def _kernel(model, iterations: int):
         u = jnp.zeros(nu).at[jnp.array(iu)].set(zv[2:])
         return x, u
 
-    def residual(zv, u0, altitude, p):
-        x, u = assemble(zv, u0, altitude)
-        xdot = model.f(0.0, x, u, p)
-        climb = -x[iu0] * jnp.sin(x[ith]) + x[ix[0]] * jnp.cos(x[ith])
-        return jnp.concatenate([xdot[isteady], climb[None]])
+    def climb(x):
+        return -x[iu0] * jnp.sin(x[ith]) + x[ix[0]] * jnp.cos(x[ith])
 
-    def one(u0, altitude, p):
-        def step(_, zv):
-            J = jax.jacfwd(residual)(zv, u0, altitude, p)
-            return zv - jnp.linalg.solve(J, residual(zv, u0, altitude, p))
+    def point(zv, u0, altitude, p):
+        def f(xx, uu):
+            xdot = model.f(0.0, xx, uu, p)
+            return xdot, xdot
 
-        zv = jax.lax.fori_loop(0, iterations, step, jnp.zeros(4))
         x, u = assemble(zv, u0, altitude)
-        res = jnp.linalg.norm(residual(zv, u0, altitude, p))
-        A, B = jax.jacfwd(lambda xx, uu: model.f(0.0, xx, uu, p), argnums=(0, 1))(x, u)
+        (A, B), xdot = jax.jacfwd(f, argnums=(0, 1), has_aux=True)(x, u)
+        r = jnp.concatenate([xdot[isteady], climb(x)[None]])
         C, D = jax.jacfwd(lambda xx, uu: model.h(0.0, xx, uu, p), argnums=(0, 1))(x, u)
-        return x, u, res, A, B, C, D
+        steady = jnp.concatenate([A[isteady][:, jnp.array(ix)], B[isteady][:, jnp.array(iu)]],
+                                 axis=1)
+        dclimb = jax.grad(climb)(x)[jnp.array(ix)]
+        J = jnp.concatenate([steady, jnp.concatenate([dclimb, jnp.zeros(2)])[None]])
+        return r, J, x, u, A, B, C, D
 
-    fn = jax.jit(jax.vmap(one))
-    _KERNELS.setdefault(model, {})[iterations] = fn
+    fn = _KERNELS[model] = jax.jit(jax.vmap(point))
     return fn
+
+
+@cache
+def _solve():
+    """``jnp.linalg.solve`` vectorised over the conditions, compiled once (LAPACK)."""
+    return jax.jit(jax.vmap(jnp.linalg.solve))
+
+
+def _newton(model, u0, altitude, p, iterations: int):
+    """``iterations`` Newton steps from zv = 0 at every condition; the kernel's outputs
+    at the last iterate."""
+    kernel = _kernel(model)
+    zv = jnp.zeros((u0.shape[0], 4))
+    for _ in range(iterations):
+        r, J, *_ = kernel(zv, u0, altitude, p)
+        zv = zv - _solve()(J, r)
+    return kernel(zv, u0, altitude, p)
 
 
 def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
@@ -248,9 +276,9 @@ def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
     if np.any(full["u0"] <= 0):
         raise ModelError("trim_sweep: u0 must be positive [m/s]")
     p = {n: jnp.asarray(full.get(n, np.full(k, v))) for n, v in pp.items()}
-    fn = _kernel(model, int(iterations))
-    x, u, res, A, B, C, D = (np.asarray(a) for a in fn(jnp.asarray(full["u0"]),
-                                                       jnp.asarray(full["altitude"]), p))
+    r, _, x, u, A, B, C, D = (np.asarray(a) for a in _newton(
+        model, jnp.asarray(full["u0"]), jnp.asarray(full["altitude"]), p, int(iterations)))
+    res = np.linalg.norm(r, axis=1)
     shown = {n: full[n] for n in ("u0", "altitude")}
     shown.update({n: full[n] for n in (parameters or {})})
     ok = np.isfinite(res) & (res <= tol)
