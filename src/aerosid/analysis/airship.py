@@ -77,8 +77,10 @@ class AirshipSweep:
     success : ndarray of bool, shape (k,)
         Residual below ``tol``.
     A, B, C, D : ndarray, shapes (k, n_x, n_x), (k, n_x, n_u), (k, n_y, n_x), (k, n_y, n_u)
-        Jacobians at each trim point.
+        Jacobians at each trim point (C, D with no rows, n_y = 0, for a sweep trimmed
+        without its observations).
     states, inputs, outputs : tuple of str
+        ``outputs`` is empty for a sweep trimmed without its observations.
     """
 
     conditions: Mapping[str, np.ndarray]
@@ -106,9 +108,11 @@ class AirshipSweep:
                              self.inputs, self.outputs, self.x[i], self.u[i], y0)
 
     def subsystem(self, i: int, which: str = "longitudinal") -> Linearisation:
-        """The study's longitudinal or lateral-directional model at condition ``i``."""
+        """The study's longitudinal or lateral-directional model at condition ``i`` (with
+        the study's observations that the sweep has)."""
         spec = _spec(which)
-        return self.linearisation(i).subsystem(spec["states"], spec["inputs"], spec["outputs"])
+        outputs = [o for o in spec["outputs"] if o in self.outputs]
+        return self.linearisation(i).subsystem(spec["states"], spec["inputs"], outputs)
 
     def eigenvalues(self, which: str = "longitudinal") -> np.ndarray:
         """Eigenvalues of the subsystem at every condition, shape (k, 4), tracked by branch."""
@@ -160,10 +164,11 @@ def _spec(which: str) -> dict:
     raise ModelError(f"subsystem must be 'longitudinal' or 'lateral', got {which!r}")
 
 
-def _kernel(model):
-    """One compiled ``(zv, u0, altitude, p) -> (r, J, x, u, A, B, C, D)`` per model,
+def _kernel(model, observations: bool):
+    """One compiled ``(zv, u0, altitude, p) -> (r, J, x, u, A, B[, C, D])`` per model,
     vectorised over the conditions: the trim residuals ``r`` of the unknowns ``zv`` =
-    (w, θ, η, T), their Jacobian ``J`` and the model's Jacobians at that point.
+    (w, θ, η, T), their Jacobian ``J`` and the model's Jacobians at that point (C, D
+    with ``observations``; without, the kernel compiles in about 20 % less time).
 
     ``J`` is assembled from the columns of A and B (and the climb rate's own
     derivatives), so one forward-mode pass gives both the Newton step and the linear
@@ -173,7 +178,7 @@ def _kernel(model):
     linear model are what that loop computed; only the Jacobian of the steps differs,
     in its last bits, which moves a converged step by far less than an ulp.
     """
-    fn = _KERNELS.get(model)
+    fn = _KERNELS.get(model, {}).get(observations)
     if fn is not None:
         return fn
     nx, nu = model.n_states, model.n_inputs
@@ -198,14 +203,17 @@ def _kernel(model):
         x, u = assemble(zv, u0, altitude)
         (A, B), xdot = jax.jacfwd(f, argnums=(0, 1), has_aux=True)(x, u)
         r = jnp.concatenate([xdot[isteady], climb(x)[None]])
-        C, D = jax.jacfwd(lambda xx, uu: model.h(0.0, xx, uu, p), argnums=(0, 1))(x, u)
         steady = jnp.concatenate([A[isteady][:, jnp.array(ix)], B[isteady][:, jnp.array(iu)]],
                                  axis=1)
         dclimb = jax.grad(climb)(x)[jnp.array(ix)]
         J = jnp.concatenate([steady, jnp.concatenate([dclimb, jnp.zeros(2)])[None]])
+        if not observations:
+            return r, J, x, u, A, B
+        C, D = jax.jacfwd(lambda xx, uu: model.h(0.0, xx, uu, p), argnums=(0, 1))(x, u)
         return r, J, x, u, A, B, C, D
 
-    fn = _KERNELS[model] = jax.jit(jax.vmap(point))
+    fn = jax.jit(jax.vmap(point))
+    _KERNELS.setdefault(model, {})[observations] = fn
     return fn
 
 
@@ -215,10 +223,10 @@ def _solve():
     return jax.jit(jax.vmap(jnp.linalg.solve))
 
 
-def _newton(model, u0, altitude, p, iterations: int):
+def _newton(model, u0, altitude, p, iterations: int, observations: bool):
     """``iterations`` Newton steps from zv = 0 at every condition; the kernel's outputs
     at the last iterate."""
-    kernel = _kernel(model)
+    kernel = _kernel(model, observations)
     zv = jnp.zeros((u0.shape[0], 4))
     for _ in range(iterations):
         r, J, *_ = kernel(zv, u0, altitude, p)
@@ -227,7 +235,8 @@ def _newton(model, u0, altitude, p, iterations: int):
 
 
 def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
-               altitude=None, iterations: int = 25, tol: float = 1e-8) -> AirshipSweep:
+               altitude=None, iterations: int = 25, tol: float = 1e-8,
+               observations: bool = True) -> AirshipSweep:
     """Trim and linearise an airship at many level-flight conditions at once.
 
     Parameters
@@ -247,6 +256,9 @@ def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
         Newton iterations (fixed, so that the sweep compiles once).
     tol : float
         Residual norm below which a condition counts as trimmed.
+    observations : bool
+        Also the observation matrices C, D of the model's outputs; False: the sweep has
+        A and B only (no outputs), which compiles quicker.
 
     Returns
     -------
@@ -276,14 +288,17 @@ def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
     if np.any(full["u0"] <= 0):
         raise ModelError("trim_sweep: u0 must be positive [m/s]")
     p = {n: jnp.asarray(full.get(n, np.full(k, v))) for n, v in pp.items()}
-    r, _, x, u, A, B, C, D = (np.asarray(a) for a in _newton(
-        model, jnp.asarray(full["u0"]), jnp.asarray(full["altitude"]), p, int(iterations)))
+    r, _, x, u, A, B, *CD = (np.asarray(a) for a in _newton(
+        model, jnp.asarray(full["u0"]), jnp.asarray(full["altitude"]), p, int(iterations),
+        bool(observations)))
+    outputs = tuple(model.outputs) if observations else ()
+    C, D = CD or (np.zeros((k, 0, model.n_states)), np.zeros((k, 0, model.n_inputs)))
     res = np.linalg.norm(r, axis=1)
     shown = {n: full[n] for n in ("u0", "altitude")}
     shown.update({n: full[n] for n in (parameters or {})})
     ok = np.isfinite(res) & (res <= tol)
     return AirshipSweep(MappingProxyType(shown), x, u, res, ok, A, B, C, D,
-                        tuple(model.states), tuple(model.inputs), tuple(model.outputs))
+                        tuple(model.states), tuple(model.inputs), outputs)
 
 
 def study_derivatives(sweep: AirshipSweep, i: int = 0, which: str = "longitudinal") -> dict:
@@ -315,7 +330,8 @@ def _nominal_lotte():
 @cache
 def lotte_a_priori(u0: float = 9.5, heaviness: float = 0.98) -> AirshipSweep:
     """The a priori model of the study: nominal Lotte trimmed and linearised at ``u0`` [m/s]
-    and heaviness B/G (one condition).
+    and heaviness B/G (one condition; A and B, without the observations: the study's
+    linear models have their own).
 
     Cached in the process, and between processes in the kernel store when one is set
     (:mod:`aerosid.models._store`, as the command line does): the sweep's arrays keyed
@@ -343,7 +359,8 @@ def lotte_a_priori(u0: float = 9.5, heaviness: float = 0.98) -> AirshipSweep:
 
 
 def _trim_a_priori(u0: float, heaviness: float) -> AirshipSweep:
-    return trim_sweep(_nominal_lotte(), np.array([u0]), parameters={"heaviness": heaviness})
+    return trim_sweep(_nominal_lotte(), np.array([u0]), parameters={"heaviness": heaviness},
+                      observations=False)
 
 
 def _sweep_to_bytes(sweep: AirshipSweep) -> bytes:
@@ -352,7 +369,7 @@ def _sweep_to_bytes(sweep: AirshipSweep) -> bytes:
     np.savez(buffer, **{n: getattr(sweep, n) for n in _ARRAYS},
              **{f"condition_{n}": v for n, v in sweep.conditions.items()},
              states=np.array(sweep.states), inputs=np.array(sweep.inputs),
-             outputs=np.array(sweep.outputs))
+             outputs=np.array(sweep.outputs, dtype=str))
     return buffer.getvalue()
 
 
