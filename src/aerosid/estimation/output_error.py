@@ -235,14 +235,16 @@ def _divergence_message(problem: Problem, phase) -> str:
 #: the current one by more than ``_SCREEN_MARGIN`` relative: far beyond the rounding by
 #: which the plain simulation and the moments pass may differ, so every decision, and
 #: every number, is the one of the full evaluation (the first try and the last are
-#: always evaluated in full, so that a run with few rejections compiles no extra kernel).
+#: evaluated in full, so that a run with few rejections compiles no extra kernel; the
+#: first is screened too after an iteration that was retried, as in a run that creeps).
 _SCREEN_FROM, _SCREEN_MARGIN = 1, 1e-8
 
 
 def _clearly_higher(problem: Problem, trial, cost: float, full_R: bool, attempt: int,
-                    tries: int) -> bool:
-    """True when the trial step's cost, simulated alone, is clearly above ``cost``."""
-    if not _SCREEN_FROM <= attempt < tries - 1:
+                    tries: int, retried: bool) -> bool:
+    """True when the trial step's cost, simulated alone, is clearly above ``cost``
+    (``retried``: the last iteration took more than one try)."""
+    if not (0 if retried else _SCREEN_FROM) <= attempt < tries - 1:
         return False
     with np.errstate(all="ignore"):
         trial_cost = _evaluate(problem, trial, full_R)[2]
@@ -263,6 +265,7 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
         raise EstimationError(_divergence_message(problem, None))
     state = optimizer.init()
     status, message, it = Status.MAX_ITERATIONS, f"stopped after max_iter = {max_iter}", 0
+    retried = False
     with iteration_progress("output error", progress) as report:
         report(0, pt.cost)
         while it < max_iter:
@@ -272,13 +275,14 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
                 delta = optimizer.step(pt.M, pt.g, active, state, attempt)
                 trial = np.clip(theta + delta, lo, hi)
                 if _clearly_higher(problem, trial, pt.cost, full_R, attempt,
-                                   optimizer.max_tries):
+                                   optimizer.max_tries, retried):
                     continue
                 pt_t = evaluate(trial)
                 if pt_t.cost <= pt.cost:
                     accepted = True
                     state = optimizer.update(state, attempt)
                     break
+            retried = attempt > 0
             if not accepted:
                 status = Status.STALLED if math.isfinite(pt_t.cost) else Status.DIVERGED
                 message = (f"no decrease of the cost after {optimizer.max_tries} trial steps "
