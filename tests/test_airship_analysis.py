@@ -88,6 +88,25 @@ def test_sweep_linear_models_equal_the_generic_linearisation(sweep):
     assert lat.states == ("v", "p", "r", "phi") and lat.inputs == ("dr", "da")
 
 
+def test_sweep_without_observations_has_the_same_trim_and_a_b_to_the_bit(sweep):
+    """observations=False (the a priori model's sweep) trims and linearises the same: the
+    same x, u, A, B to the last bit, no outputs; its store form round-trips."""
+    from aerosid.analysis.airship import _sweep_from_bytes, _sweep_to_bytes, study_derivatives
+
+    _, sw, model = sweep
+    bare = trim_sweep(model, sw.conditions["u0"], observations=False,
+                      parameters={n: sw.conditions[n] for n in ("heaviness", "z_cg")})
+    for name in ("x", "u", "A", "B", "residual"):
+        np.testing.assert_array_equal(getattr(bare, name), getattr(sw, name), err_msg=name)
+    assert bare.outputs == () and bare.C.shape == (len(sw), 0, 12)
+    assert bare.D.shape == (len(sw), 0, len(model.inputs))
+    assert bare.subsystem(3, "lateral").outputs == ()
+    again = _sweep_from_bytes(_sweep_to_bytes(bare))
+    assert again.outputs == () and again.C.shape == bare.C.shape
+    for which in ("longitudinal", "lateral"):
+        assert study_derivatives(again, 3, which) == study_derivatives(sw, 3, which)
+
+
 def test_named_modes_follow_the_studys_trends(sweep):
     _, sw, _ = sweep
     heave = [sw.modes(i).mode("heave/pitch subsidence").eigenvalue.real for i in range(9)]
