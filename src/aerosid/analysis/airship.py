@@ -165,18 +165,19 @@ def _spec(which: str) -> dict:
 
 
 def _kernel(model, observations: bool):
-    """One compiled ``(zv, u0, altitude, p) -> (r, J, x, u, A, B[, C, D])`` per model,
-    vectorised over the conditions: the trim residuals ``r`` of the unknowns ``zv`` =
-    (w, θ, η, T), their Jacobian ``J`` and the model's Jacobians at that point (C, D
-    with ``observations``; without, the kernel compiles in about 20 % less time).
+    """One compiled ``(zv, u0, altitude, p) -> (r, zv_next, x, u, A, B[, C, D])`` per
+    model, vectorised over the conditions: the trim residuals ``r`` of the unknowns
+    ``zv`` = (w, θ, η, T), the Newton step's next iterate ``zv_next`` and the model's
+    Jacobians at ``zv`` (C, D with ``observations``; without, the kernel compiles in
+    about 20 % less time).
 
-    ``J`` is assembled from the columns of A and B (and the climb rate's own
-    derivatives), so one forward-mode pass gives both the Newton step and the linear
-    model: the Newton iteration of :func:`_newton` calls this one kernel, which
-    compiles in less than half the time of a loop that differentiates the residuals
-    again inside it. The solution is the same to the last bit: the residuals and the
-    linear model are what that loop computed; only the Jacobian of the steps differs,
-    in its last bits, which moves a converged step by far less than an ulp.
+    The Newton step's Jacobian J is assembled from the columns of A and B (and the
+    climb rate's own derivatives), so one forward-mode pass gives both the step and
+    the linear model: :func:`_newton` calls this one kernel, which compiles in less than
+    half the time of a compiled loop that differentiates the residuals again inside it.
+    The residuals and the linear model are that loop's to the last bit; J may differ
+    from its Jacobian in a last bit, which leaves the iterates the same almost always
+    (16 conditions at 4-12 m/s and B/G 0.85-1.02: one, B/G 0.99, ends an ulp apart).
     """
     fn = _KERNELS.get(model, {}).get(observations)
     if fn is not None:
@@ -207,20 +208,15 @@ def _kernel(model, observations: bool):
                                  axis=1)
         dclimb = jax.grad(climb)(x)[jnp.array(ix)]
         J = jnp.concatenate([steady, jnp.concatenate([dclimb, jnp.zeros(2)])[None]])
+        step = zv - jnp.linalg.solve(J, r)
         if not observations:
-            return r, J, x, u, A, B
+            return r, step, x, u, A, B
         C, D = jax.jacfwd(lambda xx, uu: model.h(0.0, xx, uu, p), argnums=(0, 1))(x, u)
-        return r, J, x, u, A, B, C, D
+        return r, step, x, u, A, B, C, D
 
     fn = jax.jit(jax.vmap(point))
     _KERNELS.setdefault(model, {})[observations] = fn
     return fn
-
-
-@cache
-def _solve():
-    """``jnp.linalg.solve`` vectorised over the conditions, compiled once (LAPACK)."""
-    return jax.jit(jax.vmap(jnp.linalg.solve))
 
 
 def _newton(model, u0, altitude, p, iterations: int, observations: bool):
@@ -229,8 +225,7 @@ def _newton(model, u0, altitude, p, iterations: int, observations: bool):
     kernel = _kernel(model, observations)
     zv = jnp.zeros((u0.shape[0], 4))
     for _ in range(iterations):
-        r, J, *_ = kernel(zv, u0, altitude, p)
-        zv = zv - _solve()(J, r)
+        zv = kernel(zv, u0, altitude, p)[1]
     return kernel(zv, u0, altitude, p)
 
 
