@@ -79,6 +79,8 @@ so that a later run neither traces nor compiles them.
 
 from __future__ import annotations
 
+import copy
+import functools
 import weakref
 from dataclasses import dataclass
 
@@ -307,7 +309,7 @@ class Simulator:
         self.model = model
         self.layout = layout
         self.integrator = integrator
-        K = None if stabilization is None else jnp.asarray(stabilization, dtype=jnp.float64)
+        K = None if stabilization is None else np.asarray(stabilization, dtype=np.float64)
         if K is not None and K.shape != (model.n_states, model.n_outputs):
             raise ModelError(
                 f"{model.name}: stabilization gain must have shape "
@@ -332,8 +334,13 @@ class Simulator:
         # serves them all (a traced scatter runs the pass about 10 % slower than a static one)
         self._mom_small = self._compiled("moments_joint_small", self._moments_joint, **loops)
 
-    def _compiled(self, name: str, fn, static: tuple[str, ...] = (), **jit_options) -> StoredJit:
-        """``fn`` jitted, its traced kernels keyed on this simulator's structure."""
+    def _compiled(self, name: str, fn, static: tuple[str, ...] = (), **jit_options):
+        """``fn`` jitted, its traced kernels keyed on this simulator's structure.
+
+        With a stabilisation gain the kernel takes K as its last array argument (passed
+        on by the returned callable): simulators of gains of one shape share its kernels
+        (the stabilised start phase's gains, :mod:`aerosid.estimation.output_error`).
+        """
         def key(signature, static_values):
             model, lay = self.model, self.layout
             full = np.zeros(lay.size)  # numpy: traced abstractly, nothing runs eagerly
@@ -346,15 +353,26 @@ class Simulator:
                     out = (*out, model.spec["matrices"](p), model.biases(p))
                 return out
 
-            gain = None if self.stabilization is None else np.asarray(self.stabilization)
             return structure_digest(
                 (name, signature, [(k, getattr(v, "__name__", v)) for k, v in static_values],
                  lay, model.inputs, model.states, model.outputs, self.integrator,
                  self.stabilization_convention, self.delayed.__name__, self.chunk,
-                 None if gain is None else (gain.shape, gain.tobytes().hex())),
+                 self.stabilization is not None),
                 traced=[(one_step, (full, t0, u0))], modules=("aerosid.models.simulate",))
 
-        return StoredJit(fn, key, static, **jit_options)
+        if self.stabilization is None:
+            return StoredJit(fn, key, static, **jit_options)
+        kernel = StoredJit(functools.partial(self._with_gain, fn.__name__), key, static,
+                           **jit_options)
+        gain = self.stabilization
+        return lambda *arrays, **static_values: kernel(*arrays, gain, **static_values)
+
+    def _with_gain(self, method: str, *arrays, **static):
+        """``method`` of a copy of this simulator whose gain K is ``arrays[-1]`` (traced),
+        called with the other arrays."""
+        traced = copy.copy(self)
+        traced.stabilization = arrays[-1]
+        return getattr(traced, method)(*arrays[:-1], **static)
 
     # ---------------------------------------------------------------- pure kernels
     def _setup(self, full, t, u):
