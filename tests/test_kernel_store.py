@@ -179,6 +179,36 @@ def test_stored_simulator_gives_the_numbers_of_jit(store):
     assert len(store.data) == 3                # another data length: another kernel
 
 
+def test_stabilization_gains_of_one_shape_share_a_stored_kernel(store):
+    """The gain K of output error with artificial stabilisation is a kernel argument: simulators
+    of gains of one shape (the stabilised start phase's 1.0 K and 0.2 K) share one stored
+    kernel, each with the numbers of plain jit for its own gain."""
+    from aerosid.models.library import short_period
+    from aerosid.models.simulate import Layout, Simulator
+
+    model = short_period()
+    n = 40
+    t = np.arange(n) * 0.05
+    u = np.where((t > 0.2) & (t < 0.5), 0.02, 0.0)[:, None]
+    z = np.column_stack([np.sin(t), np.cos(t)]) * 0.01
+    lay = Layout(tuple(model.parameter_names), tuple(model.states), tuple(model.outputs))
+    full = np.r_[[model.parameters[p] for p in lay.parameters], 0.01, 0.0, 0.0, 0.0]
+    positions = (0, 1, len(lay.parameters))
+
+    def moments(kappa):
+        sim = Simulator(model, lay, stabilization=kappa * np.eye(2))
+        return sim.output_moments(full[list(positions)], full, t, u, z, positions)
+
+    _store.set_store(None)
+    plain = [moments(kappa) for kappa in (1.0, 0.2)]
+    _store.set_store(store)
+    stored = [moments(kappa) for kappa in (1.0, 0.2)]
+    assert len(store.data) == 1
+    for a, b in zip(jax.tree.leaves(plain), jax.tree.leaves(stored), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert np.abs(plain[0][0] - plain[1][0]).max() > 1e-4   # the gains act
+
+
 def test_a_compiled_kernel_takes_other_argument_types(store):
     """A kernel stored compiled, called with a Python scalar or a weakly typed array (types
     other than the compiled ones), gives the numbers of jit; the key follows the options."""

@@ -342,23 +342,12 @@ class Simulator:
         (the stabilised start phase's gains, :mod:`aerosid.estimation.output_error`).
         """
         def key(signature, static_values):
-            model, lay = self.model, self.layout
-            full = np.zeros(lay.size)  # numpy: traced abstractly, nothing runs eagerly
-            t0, u0 = np.zeros(()), np.zeros(model.n_inputs)
-
-            def one_step(full, t0, u0):  # the model's equations, through their jaxpr
-                p, x0, _, _, _ = lay.split(full)
-                out = (model.f(t0, x0, u0, p) if model.states else (), model.h(t0, x0, u0, p))
-                if self.integrator == "exact":
-                    out = (*out, model.spec["matrices"](p), model.biases(p))
-                return out
-
+            lay = self.layout
             return structure_digest(
                 (name, signature, [(k, getattr(v, "__name__", v)) for k, v in static_values],
-                 lay, model.inputs, model.states, model.outputs, self.integrator,
-                 self.stabilization_convention, self.delayed.__name__, self.chunk,
-                 self.stabilization is not None),
-                traced=[(one_step, (full, t0, u0))], modules=("aerosid.models.simulate",))
+                 lay, self.model.inputs, self.model.states, self.model.outputs,
+                 self.integrator, self.stabilization_convention, self.delayed.__name__,
+                 self.chunk, self.stabilization is not None, self._equations()))
 
         if self.stabilization is None:
             return StoredJit(fn, key, static, **jit_options)
@@ -366,6 +355,29 @@ class Simulator:
                            **jit_options)
         gain = self.stabilization
         return lambda *arrays, **static_values: kernel(*arrays, gain, **static_values)
+
+    def _equations(self) -> str:
+        """A digest of the model's equations as the kernels trace them (their jaxprs, with
+        the constants they close over) and of this module's source: traced once per model,
+        layout and integrator, for all kernels of its simulators (:data:`_EQUATIONS`)."""
+        model, lay = self.model, self.layout
+        per_model = _EQUATIONS.setdefault(model, {})
+        if (lay, self.integrator) in per_model:
+            return per_model[lay, self.integrator]
+        full = np.zeros(lay.size)  # numpy: traced abstractly, nothing runs eagerly
+        t0, u0 = np.zeros(()), np.zeros(model.n_inputs)
+
+        def one_step(full, t0, u0):  # the model's equations, through their jaxpr
+            p, x0, _, _, _ = lay.split(full)
+            out = (model.f(t0, x0, u0, p) if model.states else (), model.h(t0, x0, u0, p))
+            if self.integrator == "exact":
+                out = (*out, model.spec["matrices"](p), model.biases(p))
+            return out
+
+        digest = per_model[lay, self.integrator] = structure_digest(
+            ("equations",), traced=[(one_step, (full, t0, u0))],
+            modules=("aerosid.models.simulate",))
+        return digest
 
     def _with_gain(self, method: str, *arrays, **static):
         """``method`` of a copy of this simulator whose gain K is ``arrays[-1]`` (traced),
@@ -797,6 +809,8 @@ def _weighted(J, e, weight, keep):
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: model -> {(layout, integrator): :meth:`Simulator._equations`}
+_EQUATIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def get_simulator(model, layout: Layout, *, integrator: str = "rk4", stabilization=None,
