@@ -679,15 +679,8 @@ class Simulator:
             return self._jac(sub, full, t, u, z, positions=positions)
         if method != "fd":
             raise ModelError(f"sensitivity method must be 'exact' or 'fd', got {method!r}")
-        idx = jnp.array(positions, dtype=jnp.int32)
-        y = self.outputs(full.at[idx].set(sub), t, u, z)
-        cols = []
-        for a in range(sub.shape[0]):
-            h = step * max(1.0, abs(float(sub[a])))
-            up = self.outputs(full.at[idx].set(sub.at[a].add(h)), t, u, z)
-            dn = self.outputs(full.at[idx].set(sub.at[a].add(-h)), t, u, z)
-            cols.append((up - dn) / (2.0 * h))
-        return y, jnp.stack(cols, axis=-1)
+        return _central_differences(lambda f: np.asarray(self.outputs(f, t, u, z)),
+                                    np.asarray(sub), np.asarray(full), positions, step)
 
     def output_moments(self, sub, full, t, u, z, positions):
         """Outputs and, per output i, ``Σ_k J_kiᵀ J_ki`` (ny, n, n) and ``Σ_k J_kiᵀ e_ki`` (ny, n).
@@ -741,6 +734,25 @@ class Simulator:
         y, (M, g) = self._mom(*_device(sub, full, t, u, z), np.asarray(weight, np.float64),
                               positions=tuple(int(i) for i in positions), contract=_weighted)
         return np.asarray(y), np.asarray(M), np.asarray(g)
+
+
+def _central_differences(outputs, sub, full, positions, step):
+    """``outputs(full)`` with ``sub`` at ``positions`` and its central differences by ``sub``,
+    relative step ``step`` (at least ``step`` absolute): host-side numpy, one compiled
+    simulation per evaluation and no other kernel."""
+    def at(s):
+        f = full.copy()
+        f[list(positions)] = s
+        return outputs(f)
+
+    cols = []
+    for a in range(sub.shape[0]):
+        h = step * max(1.0, abs(float(sub[a])))
+        up, dn = sub.copy(), sub.copy()
+        up[a] += h
+        dn[a] += -h
+        cols.append((at(up) - at(dn)) * (1.0 / (2.0 * h)))  # as XLA divides by a scalar
+    return at(sub), np.stack(cols, axis=-1)
 
 
 def _steps(t, u):
