@@ -74,7 +74,9 @@ most ``FREE_BUCKET`` entries, which it takes as data) and are then reused across
 iterations, relaxation rounds, maneuvers of equal length and repeated calls.
 With a kernel store set (``aerosid run``) the compiled functions are kept between
 processes, keyed on the model's structure (:class:`~aerosid.models._jax.StoredJit`),
-so that a later run neither traces nor compiles them.
+so that a later run neither traces nor compiles them. A stabilisation gain K is an
+argument of the kernels, not part of their structure: the simulators of the stabilised
+start phase's gains (1.0 K, 0.2 K) share them through the store.
 """
 
 from __future__ import annotations
