@@ -74,11 +74,15 @@ most ``FREE_BUCKET`` entries, which it takes as data) and are then reused across
 iterations, relaxation rounds, maneuvers of equal length and repeated calls.
 With a kernel store set (``aerosid run``) the compiled functions are kept between
 processes, keyed on the model's structure (:class:`~aerosid.models._jax.StoredJit`),
-so that a later run neither traces nor compiles them.
+so that a later run neither traces nor compiles them. A stabilisation gain K is an
+argument of the kernels, not part of their structure: the simulators of the stabilised
+start phase's gains (1.0 K, 0.2 K) share them through the store.
 """
 
 from __future__ import annotations
 
+import copy
+import functools
 import weakref
 from dataclasses import dataclass
 
@@ -308,7 +312,7 @@ class Simulator:
         self.model = model
         self.layout = layout
         self.integrator = integrator
-        K = None if stabilization is None else jnp.asarray(stabilization, dtype=jnp.float64)
+        K = None if stabilization is None else np.asarray(stabilization, dtype=np.float64)
         if K is not None and K.shape != (model.n_states, model.n_outputs):
             raise ModelError(
                 f"{model.name}: stabilization gain must have shape "
@@ -333,29 +337,57 @@ class Simulator:
         # serves them all (a traced scatter runs the pass about 10 % slower than a static one)
         self._mom_small = self._compiled("moments_joint_small", self._moments_joint, **loops)
 
-    def _compiled(self, name: str, fn, static: tuple[str, ...] = (), **jit_options) -> StoredJit:
-        """``fn`` jitted, its traced kernels keyed on this simulator's structure."""
+    def _compiled(self, name: str, fn, static: tuple[str, ...] = (), **jit_options):
+        """``fn`` jitted, its traced kernels keyed on this simulator's structure.
+
+        With a stabilisation gain the kernel takes K as its last array argument (passed
+        on by the returned callable): simulators of gains of one shape share its kernels
+        (the stabilised start phase's gains, :mod:`aerosid.estimation.output_error`).
+        """
         def key(signature, static_values):
-            model, lay = self.model, self.layout
-            full = np.zeros(lay.size)  # numpy: traced abstractly, nothing runs eagerly
-            t0, u0 = np.zeros(()), np.zeros(model.n_inputs)
-
-            def one_step(full, t0, u0):  # the model's equations, through their jaxpr
-                p, x0, _, _, _ = lay.split(full)
-                out = (model.f(t0, x0, u0, p) if model.states else (), model.h(t0, x0, u0, p))
-                if self.integrator == "exact":
-                    out = (*out, model.spec["matrices"](p), model.biases(p))
-                return out
-
-            gain = None if self.stabilization is None else np.asarray(self.stabilization)
+            lay = self.layout
             return structure_digest(
                 (name, signature, [(k, getattr(v, "__name__", v)) for k, v in static_values],
-                 lay, model.inputs, model.states, model.outputs, self.integrator,
-                 self.stabilization_convention, self.delayed.__name__, self.chunk,
-                 None if gain is None else (gain.shape, gain.tobytes().hex())),
-                traced=[(one_step, (full, t0, u0))], modules=("aerosid.models.simulate",))
+                 lay, self.model.inputs, self.model.states, self.model.outputs,
+                 self.integrator, self.stabilization_convention, self.delayed.__name__,
+                 self.chunk, self.stabilization is not None, self._equations()))
 
-        return StoredJit(fn, key, static, **jit_options)
+        if self.stabilization is None:
+            return StoredJit(fn, key, static, **jit_options)
+        kernel = StoredJit(functools.partial(self._with_gain, fn.__name__), key, static,
+                           **jit_options)
+        gain = self.stabilization
+        return lambda *arrays, **static_values: kernel(*arrays, gain, **static_values)
+
+    def _equations(self) -> str:
+        """A digest of the model's equations as the kernels trace them (their jaxprs, with
+        the constants they close over) and of this module's source: traced once per model,
+        layout and integrator, for all kernels of its simulators (:data:`_EQUATIONS`)."""
+        model, lay = self.model, self.layout
+        per_model = _EQUATIONS.setdefault(model, {})
+        if (lay, self.integrator) in per_model:
+            return per_model[lay, self.integrator]
+        full = np.zeros(lay.size)  # numpy: traced abstractly, nothing runs eagerly
+        t0, u0 = np.zeros(()), np.zeros(model.n_inputs)
+
+        def one_step(full, t0, u0):  # the model's equations, through their jaxpr
+            p, x0, _, _, _ = lay.split(full)
+            out = (model.f(t0, x0, u0, p) if model.states else (), model.h(t0, x0, u0, p))
+            if self.integrator == "exact":
+                out = (*out, model.spec["matrices"](p), model.biases(p))
+            return out
+
+        digest = per_model[lay, self.integrator] = structure_digest(
+            ("equations",), traced=[(one_step, (full, t0, u0))],
+            modules=("aerosid.models.simulate",))
+        return digest
+
+    def _with_gain(self, method: str, *arrays, **static):
+        """``method`` of a copy of this simulator whose gain K is ``arrays[-1]`` (traced),
+        called with the other arrays."""
+        traced = copy.copy(self)
+        traced.stabilization = arrays[-1]
+        return getattr(traced, method)(*arrays[:-1], **static)
 
     # ---------------------------------------------------------------- pure kernels
     def _setup(self, full, t, u):
@@ -661,15 +693,8 @@ class Simulator:
             return self._jac(sub, full, t, u, z, positions=positions)
         if method != "fd":
             raise ModelError(f"sensitivity method must be 'exact' or 'fd', got {method!r}")
-        idx = jnp.array(positions, dtype=jnp.int32)
-        y = self.outputs(full.at[idx].set(sub), t, u, z)
-        cols = []
-        for a in range(sub.shape[0]):
-            h = step * max(1.0, abs(float(sub[a])))
-            up = self.outputs(full.at[idx].set(sub.at[a].add(h)), t, u, z)
-            dn = self.outputs(full.at[idx].set(sub.at[a].add(-h)), t, u, z)
-            cols.append((up - dn) / (2.0 * h))
-        return y, jnp.stack(cols, axis=-1)
+        return _central_differences(lambda f: np.asarray(self.outputs(f, t, u, z)),
+                                    np.asarray(sub), np.asarray(full), positions, step)
 
     def output_moments(self, sub, full, t, u, z, positions):
         """Outputs and, per output i, ``Σ_k J_kiᵀ J_ki`` (ny, n, n) and ``Σ_k J_kiᵀ e_ki`` (ny, n).
@@ -749,6 +774,25 @@ class Simulator:
         y, _, (M, g) = self._mom(*_device(sub, full, t, u, z), np.asarray(weight, np.float64),
                               positions=tuple(int(i) for i in positions), contract=_weighted)
         return np.asarray(y), np.asarray(M), np.asarray(g)
+
+
+def _central_differences(outputs, sub, full, positions, step):
+    """``outputs(full)`` with ``sub`` at ``positions`` and its central differences by ``sub``,
+    relative step ``step`` (at least ``step`` absolute): host-side numpy, one compiled
+    simulation per evaluation and no other kernel."""
+    def at(s):
+        f = full.copy()
+        f[list(positions)] = s
+        return outputs(f)
+
+    cols = []
+    for a in range(sub.shape[0]):
+        h = step * max(1.0, abs(float(sub[a])))
+        up, dn = sub.copy(), sub.copy()
+        up[a] += h
+        dn[a] += -h
+        cols.append((at(up) - at(dn)) * (1.0 / (2.0 * h)))  # as XLA divides by a scalar
+    return at(sub), np.stack(cols, axis=-1)
 
 
 def _steps(t, u):
@@ -848,6 +892,8 @@ def _weighted(J, e, weight, keep):
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: model -> {(layout, integrator): :meth:`Simulator._equations`}
+_EQUATIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def get_simulator(model, layout: Layout, *, integrator: str = "rk4", stabilization=None,
