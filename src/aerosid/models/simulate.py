@@ -322,11 +322,13 @@ class Simulator:
         # compiled (and, with a kernel store set, kept between processes: StoredJit)
         self.outputs = self._compiled("outputs", self._outputs)
         self.states = self._compiled("states", self._states)
-        # the one compiled sensitivity pass: the estimator's normal equations, the
-        # Cramér–Rao bounds and the coloured-residual correction all contract its J
+        # the record's sensitivities J alone (jacobian(); sensitivities_batch() for a
+        # record longer than one stretch, whose J the moments passes do not keep)
         self._jac = self._compiled("jacobian", self._jacobian, ("positions",))
-        # the same pass with the moments summed inside (long records in stretches), and
-        # over maneuvers of equal length at once (leading axis: maneuver)
+        # the sensitivity pass with the moments summed inside (long records in stretches),
+        # and over maneuvers of equal length at once (leading axis: maneuver): the
+        # estimator's normal equations, the Cramér–Rao bounds and, from the J it hands
+        # out, the coloured-residual correction
         # (with XLA's classic loop emitters on the CPU: _MOMENTS_CPU)
         options = cpu_options(_MOMENTS_CPU)
         loops = {"compiler_options": options} if options else {}
