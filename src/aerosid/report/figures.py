@@ -33,6 +33,7 @@ from aerosid.io.results import write_bytes
 
 __all__ = [
     "figure_png",
+    "fixed_ticks",
     "plot_channels",
     "plot_input_energy_spectra",
     "save_figure",
@@ -79,6 +80,23 @@ def _title(ax, text: str, fontsize: float) -> None:
     """Axes title at the top edge (a fixed ``y`` skips matplotlib's overlap search,
     which measures every tick label of the panel; the title lands where it would anyway)."""
     ax.set_title(text, fontsize=fontsize, y=1.0)
+
+
+def fixed_ticks(axes) -> None:
+    """The left and bottom ticks of ``axes`` as a few plain artists (:func:`_fixed_ticks`),
+    logarithmic axes labelled by decade in plain text (10⁻³: no mathtext) without minor
+    ticks. Call it once the panels' data and limits are final; axes with ticks on the
+    right (``twinx``) are left as they are."""
+    from matplotlib.ticker import FuncFormatter
+
+    from aerosid.report.series import decade_label
+
+    mine = [ax for ax in axes if ax.yaxis.get_ticks_position() != "right"]
+    for ax in mine:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() == "log":
+                axis.set_major_formatter(FuncFormatter(decade_label))
+    _fixed_ticks(mine)
 
 
 def _fixed_ticks(axes) -> None:

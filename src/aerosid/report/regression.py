@@ -103,12 +103,16 @@ def plot_sine_coefficients(result, *, names: Sequence[str] | None = None,
         ax.set_xlim(0, min(f[-1], 6 * fc) if fc > 0 else f[-1])
         ax.set_ylabel("|b_k|", fontsize=8)
         ax.set_title(f"{names[j]}: frequency cut-off at {fc:.4g} Hz "
-                     f"({'automatic' if result.automatic else 'manual'})", fontsize=8)
+                     f"({'automatic' if result.automatic else 'manual'})", fontsize=8,
+                     y=1.0)  # a fixed y skips the overlap search over every tick label
         ax.grid(True, lw=0.3, which="both")
         ax.tick_params(labelsize=7)
         ax.legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("frequency [Hz]", fontsize=8)
     fig.subplots_adjust(hspace=0.45, left=0.12, right=0.88, top=0.93, bottom=0.12)
+    from aerosid.report.figures import fixed_ticks  # (imports matplotlib)
+
+    fixed_ticks(axes)
     return fig
 
 
@@ -135,6 +139,9 @@ def plot_smoothed(time, raw, smoothed, *, names: Sequence[str] | None = None,
     axes[0].legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("time [s]", fontsize=8)
     fig.subplots_adjust(hspace=0.15, left=0.12, right=0.97, top=0.96, bottom=0.1)
+    from aerosid.report.figures import fixed_ticks  # (imports matplotlib)
+
+    fixed_ticks(axes)
     return fig
 
 
@@ -184,6 +191,9 @@ def plot_coefficient_psd(spectra: Mapping[str, Mapping[str, tuple[np.ndarray, np
     for ax in axes[-1]:
         ax.set_xlabel("frequency [Hz]", fontsize=8)
     fig.subplots_adjust(hspace=0.3, wspace=0.3, left=0.1, right=0.97, top=0.95, bottom=0.1)
+    from aerosid.report.figures import fixed_ticks  # (imports matplotlib)
+
+    fixed_ticks(axes.flat)
     return fig
 
 
