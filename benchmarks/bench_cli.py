@@ -22,7 +22,8 @@ time; each entry is the median of ``--repeat`` runs (the cold one gets a new emp
 cache each time). It also times ``aerosid --help``, a case file with a typo and one whose
 data file is missing.
 ``--no-report`` leaves out runs 3 and 4 (the report's columns show "–"). After the
-table it names the cases whose CPU seconds exceed the command-line budgets (``BUDGET_S``).
+table it names the cases whose CPU seconds exceed the command-line budgets (``BUDGET_S``;
+the report's extra over ``--no-report``, ``REPORT_EXTRA_S``; ``aerosid report``, ``REBUILD_S``).
 
 Peers: with ``AEROSID_FVSYSID`` naming the FVSysID folder, FVSysID's ``ml_oem2`` on the
 HFB-320 case is run under single-threaded Octave in the same run (the driver of
@@ -72,6 +73,9 @@ PEER_CPU_S = {
 #: CPU budgets [s] of a fresh ``aerosid run CASE --no-report``: (empty cache, cache filled);
 #: the filter-error cases (a filter-error stage) have their own, the regressions one
 BUDGET_S = {"default": (3.0, 1.5), "filter_error": (6.0, 3.0), "regression": (1.0, 1.0)}
+#: CPU budgets [s] of the report: ``aerosid run CASE`` over ``--no-report`` (cache filled),
+#: and ``aerosid report result.json``
+REPORT_EXTRA_S, REBUILD_S = 1.5, 2.0
 #: methods without JAX-compiled estimation: a case of these alone has the regression budget
 REGRESSION_METHODS = {"least_squares", "stepwise", "orthogonal", "coefficients"}
 #: study folder -> (script that writes its simulated flights, a file it writes)
@@ -299,11 +303,19 @@ def _row(case: Path, r: dict, peers: dict) -> str:
 
 
 def _over_budget(case: Path, r: dict) -> list[str]:
-    """``case (scenario CPU > budget)`` for each budget of :data:`BUDGET_S` the case exceeds."""
+    """``case (scenario CPU > budget)`` for each budget the case exceeds: those of
+    :data:`BUDGET_S`, the report's extra over ``--no-report`` (:data:`REPORT_EXTRA_S`) and
+    ``aerosid report`` (:data:`REBUILD_S`)."""
     kind = budget_kind(case)
-    return [f"{case_name(case)} ({scenario} {r[scenario][0]:.2f} s > {limit:g} s)"
-            for scenario, limit in zip(("cold", "cached"), BUDGET_S[kind], strict=True)
-            if r[scenario][0] > limit]
+    spent = {"cold": r["cold"][0], "cached": r["cached"][0]}
+    limits = dict(zip(("cold", "cached"), BUDGET_S[kind], strict=True))
+    if r["report"] is not None:
+        spent["report extra"] = r["report"][0] - r["cached"][0]
+        limits["report extra"] = REPORT_EXTRA_S
+    if r["rebuild"] is not None:
+        spent["aerosid report"], limits["aerosid report"] = r["rebuild"][0], REBUILD_S
+    return [f"{case_name(case)} ({scenario} {spent[scenario]:.2f} s > {limit:g} s)"
+            for scenario, limit in limits.items() if spent[scenario] > limit]
 
 
 def main() -> int:
