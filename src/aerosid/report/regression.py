@@ -288,8 +288,9 @@ def _pre(text: str) -> str:
     return f"<pre>{_e(text)}</pre>"
 
 
-def _coefficient_sections(result, dpi: int) -> list[str]:
-    from aerosid.report.html import _e, _img, _num, _table
+def _coefficient_sections(result) -> list[str]:
+    from aerosid.report.html import _e, _num, _svg, _table
+    from aerosid.report.svgregression import coefficient_fits
 
     rows = [[r.coefficient, "static term" if r.term == "const" else r.term,
              _num(r.estimate, ".5g"), _num(r.std, ".3g"), _num(r.std_percent, ".1f"),
@@ -318,9 +319,9 @@ def _coefficient_sections(result, dpi: int) -> list[str]:
         parts.append("<h2>Model-structure notes</h2>" + "".join(
             f"<p class='note'><b>{_e(c)}</b>: {_e(n)}</p>" for c, n in notes))
     if any(f is not None and np.isfinite(f.fitted).all() for f in result.fits.values()):
-        parts.append("<h2>Figures</h2>" + _img(plot_coefficient_fits(result),
+        parts.append("<h2>Figures</h2>" + _svg(coefficient_fits(result),
                      "Measured coefficients and the identified models (study figs. 10–15)",
-                     "fits", dpi))
+                     "fits"))
     return parts
 
 
@@ -369,7 +370,7 @@ def render_regression_report(result, *, case: Mapping | None = None, title: str 
 
     case = dict(case or {})
     if isinstance(result, CoefficientsResult):
-        kind, body = "coefficients", _coefficient_sections(result, dpi)
+        kind, body = "coefficients", _coefficient_sections(result)
     elif isinstance(result, OrthogonalFitResult):
         kind, body = "orthogonal", _orthogonal_sections(result, dpi)
     else:
@@ -410,14 +411,14 @@ def _before_steps(case, name: str):
             for k in at]
 
 
-def smoothing_section(case, *, dpi: int = 80) -> str:
+def smoothing_section(case) -> str:
     """Figs. 6 and 7 of every ``smooth`` step in ``case``'s pipeline ("" when it has none).
 
     The first maneuver is read and taken through the pipeline up to each ``smooth``
     step; the step's channels and options then give the same
     :func:`~aerosid.preprocess.fourier_smooth` call as the step itself, drawn by
-    :func:`plot_smoothing` (sine coefficients with the Wiener cut-off, smoothed
-    against raw).
+    :func:`aerosid.report.svgregression.smoothing` (sine coefficients with the Wiener
+    cut-off, smoothed against raw).
 
     Parameters
     ----------
@@ -427,7 +428,8 @@ def smoothing_section(case, *, dpi: int = 80) -> str:
     if not steps:
         return ""
     from aerosid.preprocess import fourier_smooth
-    from aerosid.report.html import _img
+    from aerosid.report.html import _svg
+    from aerosid.report.svgregression import smoothing
 
     parts = []
     for k, label, d in steps:
@@ -436,10 +438,10 @@ def smoothing_section(case, *, dpi: int = 80) -> str:
         names = [names] if isinstance(names, str) else list(names)
         raw = d.matrix(names)
         res = fourier_smooth(d.time, raw, **options)
-        parts.append(_img(plot_smoothing(res, d.time, raw, names=names),
+        parts.append(_svg(smoothing(res, d.time, raw, names=names),
                           f"Pipeline step {k + 1} (smooth) on {label}: Fourier sine coefficients "
                           "with the Wiener filter and its cut-off (left, study fig. 6) and the "
-                          "smoothed against the raw channels (right, fig. 7)", f"smooth{k}", dpi))
+                          "smoothed against the raw channels (right, fig. 7)", f"smooth{k}"))
     return "<h2>Smoothing</h2>" + "".join(parts) if parts else ""
 
 
@@ -448,7 +450,7 @@ _COEFFICIENTS = ("CD", "CY", "CL", "Cl", "Cm", "Cn", "CX", "CZ")
 _REGRESSORS = ("alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr", "mach")
 
 
-def clipping_section(case, *, dpi: int = 80) -> str:
+def clipping_section(case) -> str:
     """Collinearity and spectra before and after every ``clip`` step (study figs. 3, 5).
 
     The first maneuver is taken through the pipeline up to each ``clip`` step and
@@ -466,7 +468,8 @@ def clipping_section(case, *, dpi: int = 80) -> str:
         coefficient_psd,
         collinearity_diagnostics,
     )
-    from aerosid.report.html import _img
+    from aerosid.report.html import _svg
+    from aerosid.report.svgregression import coefficient_psd as psd_figure
 
     def psd(d, names):
         f, p = coefficient_psd(d.time, d.matrix(names))
@@ -491,15 +494,14 @@ def clipping_section(case, *, dpi: int = 80) -> str:
         coefs = [c for c in _COEFFICIENTS if c in d]
         if coefs:
             longest = max(pieces, key=lambda s: s.n_samples)
-            parts.append(_img(plot_coefficient_psd({"whole record": psd(d, coefs),
-                                                    "clipped (longest portion)":
-                                                    psd(longest, coefs)}),
+            parts.append(_svg(psd_figure({"whole record": psd(d, coefs),
+                                          "clipped (longest portion)": psd(longest, coefs)}),
                               f"Power spectral densities of the coefficients before and after "
-                              f"clipping (study figs. 3 and 5), step {k + 1}", f"clip{k}", dpi))
+                              f"clipping (study figs. 3 and 5), step {k + 1}", f"clip{k}"))
     return "<h2>Collinearity and clipping</h2>" + "".join(parts) if parts else ""
 
 
-def pipeline_sections(case, *, dpi: int = 80) -> list[str]:
+def pipeline_sections(case) -> list[str]:
     """The report sections of ``case``'s pipeline: :func:`smoothing_section` and
     :func:`clipping_section`, those that apply."""
-    return [s for s in (smoothing_section(case, dpi=dpi), clipping_section(case, dpi=dpi)) if s]
+    return [s for s in (smoothing_section(case), clipping_section(case)) if s]

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import html
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -193,6 +193,7 @@ class Panel:
     title: str = ""
     grid: str = "both"
     title_size: float = 9.0
+    background: bool = True            # white fill under the data (off: a twin on top)
     items: list = field(default_factory=list)
 
     def line(self, x, y, *, colour: str = CYCLE[0], width: float = 1.0, dash: bool = False,
@@ -204,11 +205,13 @@ class Panel:
                                 size=size)))
 
     def markers(self, x, y, marker: str, *, colour: str = CYCLE[0], size: float = 4.0,
-                width: float = 1.0) -> None:
-        """Markers only (``"o"``, ``"x"``, ``"D"``) of ``size`` [pt] and stroke ``width``."""
+                width: float = 1.0, thin: bool = False) -> None:
+        """Markers only (``"o"``, ``"x"``, ``"D"``; ``"."``: a filled dot, without a line
+        in a legend) of ``size`` [pt] and stroke ``width``; ``thin``: one marker per square
+        of half ``size`` (those that would all but cover each other)."""
         self.items.append(("line", np.asarray(x, dtype=float), np.asarray(y, dtype=float),
                            dict(colour=_c(colour), width=width, dash=False, marker=marker,
-                                size=size, nolines=True)))
+                                size=size, nolines=True, thin=thin)))
 
     def stems(self, x, y, *, colour: str = CYCLE[0], width: float = 1.0) -> None:
         """Vertical lines from 0 to ``y`` at ``x``."""
@@ -285,7 +288,7 @@ class Panel:
         """The panel's SVG elements (call :meth:`settle` first, or let the figure do it)."""
         left, top, w, h = self.box
         out = [f'<rect x="{left:.2f}" y="{top:.2f}" width="{w:.2f}" height="{h:.2f}" '
-               'fill="#fff"/>']
+               'fill="#fff"/>'] if self.background else []
         out += self._grid()
         for kind, x, y, style in self.items:
             out.append(getattr(self, f"_draw_{kind}")(x, y, style))
@@ -368,6 +371,8 @@ class Panel:
                 out.append(f'<path d="{d}" fill="none" stroke="{s["colour"]}" '
                            f'stroke-width="{s["width"]}" stroke-linejoin="round"{dash}/>')
         if s["marker"]:
+            if s.get("thin"):
+                px, py = _distinct(px, py, s["size"] / 2.0)
             out.append(_marker_path(px, py, s["marker"], s["size"], s["colour"],
                                     s["width"] if s.get("nolines") else 1.0))
         return "".join(out)
@@ -477,9 +482,22 @@ def _thin(px, py):
     return px[idx], py[idx]
 
 
+def _distinct(px, py, cell: float):
+    """The first of the points (px, py) [pt] in each square ``cell`` [pt] wide."""
+    ok = np.isfinite(px) & np.isfinite(py)
+    px, py = px[ok], py[ok]
+    keys = np.floor(px / cell) * 1e6 + np.floor(py / cell)
+    idx = np.sort(np.unique(keys, return_index=True)[1])
+    return px[idx], py[idx]
+
+
 def _marker_path(px, py, marker: str, size: float, colour: str, width: float) -> str:
     r = size / 2.0
     pts = [(a, b) for a, b in zip(px, py, strict=True) if math.isfinite(a) and math.isfinite(b)]
+    if marker == ".":             # round caps of zero-length strokes: a short path per dot
+        d = "".join(f"M{a:.1f} {b:.1f}h0" for a, b in pts)
+        return (f'<path d="{d}" stroke="{colour}" stroke-width="{size}" '
+                'stroke-linecap="round"/>')
     if marker == "o":
         d = "".join(f"M{a - r:.2f} {b:.2f}a{r} {r} 0 1 0 {2 * r} 0a{r} {r} 0 1 0 {-2 * r} 0"
                     for a, b in pts)
@@ -562,6 +580,15 @@ class Figure:
             out.append(f'<text x="{x + line + 4:.2f}" y="{y:.2f}" font-size="{size}">'
                        f"{_e(label)}</text>")
         self.extra.append("".join(out))
+
+    def twin(self, panel: Panel) -> Panel:
+        """A second y scale on the right of ``panel`` (matplotlib's ``twinx``): a panel
+        on the same box drawn over it, without background and grid, with the x axis of
+        ``panel`` (set its limits first) and no x tick labels."""
+        twin = Panel(panel.box, x=replace(panel.x, labels=False), y=_Axis(right=True),
+                     grid="", background=False)
+        self.panels.append(twin)
+        return twin
 
     def svg(self, label: str) -> str:
         """The ``<svg>`` element (``label``: its accessible name)."""
