@@ -100,3 +100,19 @@ def test_the_command_line_run_imports_neither_jax_nor_scipy_signal(outcome, case
     for coef, fit in outcome.result.fits.items():
         assert fits[coef]["names"] == list(fit.names), coef
         np.testing.assert_array_equal(fits[coef]["estimates"], fit.estimates)
+
+
+@pytest.mark.slow
+def test_the_report_draws_its_figures_as_svg_without_matplotlib(outcome, case_file, tmp_path):
+    """Fits, smoothing (figs. 6, 7) and spectra (figs. 3, 5) are inline SVG: no matplotlib."""
+    code = ("import sys\nfrom aerosid.cli import main\n"
+            "rc = main(['run', sys.argv[1], '--quiet', '--output', sys.argv[2]])\n"
+            "print(rc, 'matplotlib' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code, str(case_file), str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.stdout.strip().split("\n")[-1] == "0 False", proc.stdout + proc.stderr
+    html = (tmp_path / "report.html").read_text()
+    assert "data:image/png" not in html and html.count("<svg ") == 3
+    smooth = html[html.index('id="fig-smooth3"'):html.index('id="fig-clip7"')]
+    assert smooth.count(">Wiener filter</text>") == 2 * 14      # axis label and legend
+    assert "V: frequency cut-off at 6 Hz (manual)" in smooth

@@ -174,3 +174,34 @@ def test_lines_break_at_missing_samples_and_skip_them_in_the_limits():
     path = re.search(r'<path d="(M[^"]*)" fill="none" stroke="#1f77b4"', svg).group(1)
     assert path.count("M") == 2 and "nan" not in svg
     assert p.y.lim == pytest.approx((-0.2, 4.2))
+
+
+def test_twin_panel_shares_the_box_and_x_and_scales_y_on_the_right():
+    fig = Figure(4.0, 3.0)
+    (p,), = fig.grid(1, 1)
+    p.x.lim = (0.0, 10.0)
+    p.y.log = True
+    p.line([0.0, 10.0], [1e-3, 1e-1])
+    w = fig.twin(p)
+    w.y.lim, w.y.margin = (0.0, 1.0), 0.0
+    w.line([0.0, 10.0], [0.0, 1.0])
+    svg = fig.svg("twin")
+    left, top, width, h = p.box
+    assert w.box == p.box and w.x.lim == p.x.lim and not w.x.labels and w.y.right
+    assert f'M{left:.2f} {top + h:.2f}L{left + width:.2f} {top:.2f}"' in svg   # 0..1 full height
+    assert svg.count('fill="#fff"/>') == 2              # the canvas and the first panel only
+    assert f'x="{left + width + 7.0:.2f}"' in svg       # the twin's tick labels on the right
+
+
+def test_dots_are_round_capped_strokes_and_thinning_keeps_one_per_half_size():
+    fig = Figure(4.0, 3.0)
+    (p,), = fig.grid(1, 1)
+    p.x.lim, p.y.lim = (0.0, 1.0), (0.0, 1.0)
+    x = np.concatenate([np.full(50, 0.5), [0.1]])
+    p.markers(x, np.full(51, 0.5), ".", size=2.0, thin=True)
+    svg = fig.svg("dots")
+    d = re.search(r'<path d="([^"]*)" stroke="#1f77b4" stroke-width="2.0" '
+                  'stroke-linecap="round"/>', svg).group(1)
+    assert d.count("h0") == 2                            # 50 coincident dots drawn once
+    left, top, w, h = p.box
+    assert d.startswith(f"M{left + 0.5 * w:.1f} {top + 0.5 * h:.1f}h0")
