@@ -108,3 +108,17 @@ def test_psd_shows_the_power_gain():
         both = clip(d, channels=["x"])
         t = np.concatenate([s.time for s in both.segments])
         coefficient_psd(t, np.concatenate([s["x"] for s in both.segments]))
+
+
+@pytest.mark.parametrize(("n", "segment_s", "m"), [(7501, 18.74, 3), (441, 1.1, 1), (100, 0.66, 0)])
+def test_psd_is_scipy_welch(n, segment_s, m):
+    """The numpy Welch estimate is scipy.signal.welch's (Hann, half overlap, density)."""
+    from scipy.signal import welch
+
+    t = 0.02 * np.arange(n)
+    v = 3.0 + np.random.default_rng(n).standard_normal((n, m) if m else n)
+    f, p = coefficient_psd(t, v, segment_s=segment_s)
+    f_ref, p_ref = welch(v, fs=50.0, nperseg=int(round(segment_s / 0.02)), axis=0,
+                         detrend="constant")
+    np.testing.assert_array_equal(f, f_ref)
+    np.testing.assert_allclose(p, p_ref, rtol=1e-13, atol=1e-15 * np.max(p_ref))
