@@ -24,7 +24,9 @@ excluded and stand-in terms, and the fits of figs. 10–15; ``orthogonal``: the 
 table and the fitted surface over the data); :func:`smoothing_section` gives the
 figs. 6 and 7 of every ``smooth`` step of a case's pipeline and
 :func:`clipping_section` the collinearity diagnostics and figs. 3 and 5 of every
-``clip`` step, shown in any report (:func:`pipeline_sections`).
+``clip`` step, shown in any report (:func:`pipeline_sections`). Those figures are inline
+SVG (:mod:`aerosid.report.svgregression`: no matplotlib); only the orthogonal-function
+surface is a matplotlib image.
 """
 
 from __future__ import annotations
