@@ -397,23 +397,30 @@ def write_regression_report(path, result, **options):
     return write_text(Path(path), render_regression_report(result, **options))
 
 
-def _before_steps(case, name: str):
-    """``(k, label, maneuver)`` for every step ``name`` of ``case``'s pipeline: the first
-    maneuver taken through the pipeline up to (not including) step ``k``."""
+def _first_maneuver(case) -> list:
+    """``[(label, maneuver)]`` of the first maneuver of ``case``'s data, as read."""
     from aerosid.cases._check import Where
     from aerosid.cases.data import read_maneuvers
+
+    return read_maneuvers(case.data[:1], where=Where(case.path, "data"))[:1]
+
+
+def _before_steps(case, name: str, first=None):
+    """``(k, label, maneuver)`` for every step ``name`` of ``case``'s pipeline: the first
+    maneuver (``first``, read when not given) taken through the pipeline up to (not
+    including) step ``k``."""
     from aerosid.cases.pipeline import apply_pipeline
 
     steps = list(case.pipeline)
     at = [k for k, s in enumerate(steps) if s.name == name]
     if not at:
         return []
-    first = read_maneuvers(case.data[:1], where=Where(case.path, "data"))[:1]
+    first = _first_maneuver(case) if first is None else first
     return [(k, *apply_pipeline(first, steps[:k], path=case.path, constants=case.constants)[0])
             for k in at]
 
 
-def smoothing_section(case) -> str:
+def smoothing_section(case, *, first=None) -> str:
     """Figs. 6 and 7 of every ``smooth`` step in ``case``'s pipeline ("" when it has none).
 
     The first maneuver is read and taken through the pipeline up to each ``smooth``
@@ -425,8 +432,10 @@ def smoothing_section(case) -> str:
     Parameters
     ----------
     case : aerosid.cases.Case
+    first : list, optional
+        ``[(label, maneuver)]``: the case's first maneuver as read (read when not given).
     """
-    steps = _before_steps(case, "smooth")
+    steps = _before_steps(case, "smooth", first)
     if not steps:
         return ""
     from aerosid.preprocess import fourier_smooth
@@ -452,7 +461,7 @@ _COEFFICIENTS = ("CD", "CY", "CL", "Cl", "Cm", "Cn", "CX", "CZ")
 _REGRESSORS = ("alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr", "mach")
 
 
-def clipping_section(case) -> str:
+def clipping_section(case, *, first=None) -> str:
     """Collinearity and spectra before and after every ``clip`` step (study figs. 3, 5).
 
     The first maneuver is taken through the pipeline up to each ``clip`` step and
@@ -460,9 +469,10 @@ def clipping_section(case) -> str:
     (:func:`~aerosid.estimation.collinearity.collinearity_diagnostics`) of the
     regressors present (α, β, p̂, q̂, r̂, δe, δa, δr, Mach) on the whole record and on
     the kept portions, the clipping summary, and the PSDs of the coefficients
-    present on the whole record and on the longest portion. "" without a clip step.
+    present on the whole record and on the longest portion. "" without a clip step;
+    ``first`` as in :func:`smoothing_section`.
     """
-    steps = _before_steps(case, "clip")
+    steps = _before_steps(case, "clip", first)
     if not steps:   # the collinearity module (and its scipy imports) only where needed
         return ""
     from aerosid.estimation.collinearity import (
@@ -505,5 +515,9 @@ def clipping_section(case) -> str:
 
 def pipeline_sections(case) -> list[str]:
     """The report sections of ``case``'s pipeline: :func:`smoothing_section` and
-    :func:`clipping_section`, those that apply."""
-    return [s for s in (smoothing_section(case), clipping_section(case)) if s]
+    :func:`clipping_section`, those that apply (the first maneuver read once for both)."""
+    if not any(s.name in ("smooth", "clip") for s in case.pipeline):
+        return []
+    first = _first_maneuver(case)
+    return [s for s in (smoothing_section(case, first=first), clipping_section(case, first=first))
+            if s]
