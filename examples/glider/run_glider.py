@@ -13,11 +13,11 @@ Run from the project root::
    the sine-coefficient plot written as ``smoothing.png``: study figs. 6 and 7),
    in-flight coefficients, nondimensional rates, resampling to 12 Hz;
 3. collinearity diagnostics of the whole record and clipping to the portions with
-   dynamic content (``psd.png``: study figs. 3 and 5);
+   dynamic content (``psd.svg``: study figs. 3 and 5);
 4. stepwise regression of all six coefficients over the full Table 1 pool with the
    Table 2 default models and the study's settings; one table in the layout of its
    Tables 3–8 with the percent error against the simulation's truth
-   (``report.md``, ``fits.png``: study figs. 10–15).
+   (``report.md``, ``fits.svg``: study figs. 10–15).
 
 Where a true term is left out because a collinear candidate entered first (under
 the AFCS α is nearly constant, so α·δr carries the information of δr), the notes
@@ -34,16 +34,13 @@ import numpy as np
 from aerosid.estimation.coefficients import prepare_equation_error_data, regress_coefficients
 from aerosid.estimation.collinearity import coefficient_psd, collinearity_diagnostics
 from aerosid.estimation.inflight import Inertia
+from aerosid.io.results import write_bytes
 from aerosid.io.writers import write_csv
 from aerosid.models.glider import flight_record, glider, simulate_glider
 from aerosid.preprocess import fourier_smooth
+from aerosid.report import svgregression
 from aerosid.report.figures import save_figure
-from aerosid.report.regression import (
-    plot_coefficient_fits,
-    plot_coefficient_psd,
-    plot_sine_coefficients,
-    plot_smoothed,
-)
+from aerosid.report.regression import plot_sine_coefficients, plot_smoothed
 
 COEFFICIENTS = ("CD", "CY", "CL", "Cl", "Cm", "Cn")
 #: the study's Table 1 pool (rates nondimensional) and its stepwise settings (§V)
@@ -90,13 +87,15 @@ def main(argv=None) -> int:
     longest = max(segments, key=lambda s: s.n_samples)
     psd_clip = dict(zip(COEFFICIENTS, _psd(longest.time, longest.matrix(list(COEFFICIENTS))),
                         strict=True))
-    save_figure(plot_coefficient_psd({"whole record": psd_all,
-                                      "clipped (longest portion)": psd_clip}), out / "psd.png")
+    psd = svgregression.coefficient_psd({"whole record": psd_all,
+                                         "clipped (longest portion)": psd_clip})
+    write_bytes(out / "psd.svg", psd.svg("coefficient spectra, whole record and clipped").encode())
 
     truth = whole.metadata["truth"]
     res = regress_coefficients(segments, {c: {"reference": truth[c]} for c in COEFFICIENTS},
                                defaults=STUDY)
-    save_figure(plot_coefficient_fits(res), out / "fits.png")
+    fits = svgregression.coefficient_fits(res)
+    write_bytes(out / "fits.svg", fits.svg("coefficients against the identified models").encode())
 
     report = [
         "# Gliding vehicle under an AFCS: equation error as in AIAA 2009-5724",
@@ -105,8 +104,8 @@ def main(argv=None) -> int:
         diag_all.summary(), "", diag_clip.summary(), "", prep.clip.summary(), "```", "",
         "## Six coefficients (Tables 3–8 layout; reference = the simulation's truth)", "",
         "```", res.summary(), "```", "",
-        "Figures: smoothing.png, smoothed.png (figs. 6, 7), psd.png (figs. 3, 5), "
-        "fits.png (figs. 10–15).",
+        "Figures: smoothing.png, smoothed.png (figs. 6, 7), psd.svg (figs. 3, 5), "
+        "fits.svg (figs. 10–15).",
     ]
     (out / "report.md").write_text("\n".join(report) + "\n")
     print(res.summary())

@@ -7,15 +7,14 @@ orthogonal-function modelling:
   frequency with the Wiener filter and its cut-off (study fig. 6), to choose the
   smoothing cut-off by eye;
 * :func:`plot_smoothed` — smoothed against raw signal (study fig. 7);
-* :func:`plot_coefficient_psd` — PSDs of the in-flight coefficients before and
-  after clipping (study figs. 3 and 5);
-* :func:`plot_coefficient_fits` — measured coefficient against the identified
-  model, one panel per coefficient (study figs. 10–15);
 * :func:`plot_orthogonal_fit` — a model of :func:`~aerosid.estimation.orthogonal.orthogonal_fit`
   as a surface (two variables) or curves (one variable) over the data.
 
 All return a matplotlib :class:`~matplotlib.figure.Figure` (Agg canvas, pyplot never
-imported); write them with :func:`aerosid.report.figures.save_figure`.
+imported); write them with :func:`aerosid.report.figures.save_figure`. The coefficient
+spectra before and after clipping (study figs. 3 and 5) and the coefficient fits (figs.
+10–15) are vector figures only (:mod:`aerosid.report.svgregression`; an SVG file is their
+``svg`` text).
 
 The HTML side: :func:`render_regression_report` is the self-contained report of a
 case run whose result is not a model estimate (``coefficients``: the study's
@@ -42,8 +41,6 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
-    "plot_coefficient_fits",
-    "plot_coefficient_psd",
     "plot_orthogonal_fit",
     "plot_sine_coefficients",
     "plot_smoothed",
@@ -157,78 +154,6 @@ def plot_smoothing(result, time, raw, *, names: Sequence[str] | None = None) -> 
     left, right = fig.subfigures(1, 2)
     plot_sine_coefficients(result, names=names, figure=left)
     plot_smoothed(time, raw, result.smoothed, names=names, figure=right)
-    return fig
-
-
-def plot_coefficient_psd(spectra: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray]]]
-                         ) -> Figure:
-    """PSDs of the in-flight coefficients for several data sets (figs. 3 and 5).
-
-    Parameters
-    ----------
-    spectra : mapping label -> mapping coefficient -> (frequency [Hz], psd [1/Hz])
-        E.g. ``{"whole record": {...}, "clipped": {...}}`` from
-        :func:`~aerosid.estimation.collinearity.coefficient_psd`.
-    """
-    labels = list(spectra)
-    coefs = list(dict.fromkeys(c for v in spectra.values() for c in v))
-    ncols = 2
-    nrows = max(1, int(np.ceil(len(coefs) / ncols)))
-    fig = _figure(8.0, 2.0 * nrows + 0.6)
-    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True)
-    colors = ("0.35", "tab:red", "tab:blue", "tab:green")
-    for k, ax in enumerate(axes.flat):
-        if k >= len(coefs):
-            ax.set_visible(False)
-            continue
-        c = coefs[k]
-        for i, lab in enumerate(labels):
-            if c in spectra[lab]:
-                f, p = spectra[lab][c]
-                ax.semilogy(f, np.maximum(p, 1e-300), lw=0.9, color=colors[i % 4], label=lab)
-        ax.set_ylabel(f"{c} [1/Hz]", fontsize=8)
-        ax.grid(True, lw=0.3, which="both")
-        ax.tick_params(labelsize=7)
-    axes.flat[0].legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("frequency [Hz]", fontsize=8)
-    fig.subplots_adjust(hspace=0.3, wspace=0.3, left=0.1, right=0.97, top=0.95, bottom=0.1)
-    from aerosid.report.figures import fixed_ticks  # (imports matplotlib)
-
-    fixed_ticks(axes.flat)
-    return fig
-
-
-def plot_coefficient_fits(result) -> Figure:
-    """Measured coefficient and model against sample number, per coefficient (figs. 10–15).
-
-    Parameters
-    ----------
-    result : CoefficientsResult
-        Of :func:`aerosid.estimation.coefficients.regress_coefficients` (its fits must
-        keep their fitted values, as they do unless rebuilt without series).
-    """
-    coefs = [c for c, f in result.fits.items() if f is not None]
-    ncols = 2
-    nrows = max(1, int(np.ceil(len(coefs) / ncols)))
-    fig = _figure(9.0, 2.0 * nrows + 0.6)
-    axes = fig.subplots(nrows, ncols, squeeze=False)
-    for k, ax in enumerate(axes.flat):
-        if k >= len(coefs):
-            ax.set_visible(False)
-            continue
-        fit = result.fits[coefs[k]]
-        n = np.arange(fit.n_samples)
-        ax.plot(n, fit.fitted + fit.residuals, lw=0.6, color="0.4", label="flight data")
-        ax.plot(n, fit.fitted, lw=0.9, color="tab:red", ls="--", label="model")
-        ax.set_ylabel(coefs[k], fontsize=8)
-        ax.set_title(f"{coefs[k]}: R² = {100 * fit.r2:.2f} %", fontsize=8)
-        ax.grid(True, lw=0.3)
-        ax.tick_params(labelsize=7)
-    axes.flat[0].legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("sample", fontsize=8)
-    fig.subplots_adjust(hspace=0.45, wspace=0.25, left=0.08, right=0.98, top=0.94, bottom=0.1)
     return fig
 
 
