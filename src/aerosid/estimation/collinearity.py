@@ -191,23 +191,11 @@ def coefficient_psd(time, values, *, segment_s: float | None = None):
     if np.any(np.abs(np.diff(t) - dt) > 1e-6 * dt):
         raise EstimationError("coefficient_psd: time must be uniform (clipped data: use the "
                               "segments one by one or ClipResult.power_gain)")
-    nper = int(round(segment_s / dt)) if segment_s else max(32, t.size // 8)
-    return _welch(v, dt, min(nper, t.size))
+    nper = min(int(round(segment_s / dt)) if segment_s else max(32, t.size // 8), t.size)
+    from aerosid.preprocess.spectra import welch
 
-
-def _welch(v: np.ndarray, dt: float, nper: int):
-    """scipy ``signal.welch(v, 1/dt, nperseg=nper, axis=0)`` (periodic Hann window, half
-    overlap, mean removed per segment, one-sided density, mean over segments) in numpy,
-    without importing ``scipy.signal`` (≈ 0.45 s); the same to rounding (1e-15)."""
-    step = nper - nper // 2
-    starts = step * np.arange((v.shape[0] - nper // 2) // step)
-    segments = v[starts[:, None] + np.arange(nper)]                  # (segment, sample, ...)
-    segments = segments - segments.mean(axis=1, keepdims=True)
-    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nper) / nper)
-    spectra = np.fft.rfft(segments * window.reshape((1, nper) + (1,) * (v.ndim - 1)), axis=1)
-    p = (spectra.real ** 2 + spectra.imag ** 2) * (dt / float(np.sum(window ** 2)))
-    p[:, 1:-1 if nper % 2 == 0 else None] *= 2.0                     # one-sided
-    return np.fft.rfftfreq(nper, dt), p.mean(axis=0)
+    f, p = welch(v.reshape(t.size, -1), dt, nper, nper // 2, detrend="constant")
+    return f, p.reshape(p.shape[:1] + v.shape[1:])
 
 
 def running_mean(values: np.ndarray, size: int) -> np.ndarray:

@@ -84,28 +84,33 @@ def _periodic_window(window: str, n: int) -> np.ndarray:
         raise OptionError(f"psd: unknown window {window!r} ({exc})") from None
 
 
-def _segments_detrended(v: np.ndarray, nper: int, step: int) -> np.ndarray:
+def _segments_detrended(v: np.ndarray, nper: int, step: int, detrend: str) -> np.ndarray:
     """Segments ``v[s:s + nper]`` for ``s = 0, step, …`` (all that fit), each with its
-    least-squares straight line ``a k / nper + b`` (k = 1 … nper) removed; shape
-    (n_segments, nper, m).
+    least-squares straight line ``a k / nper + b`` (k = 1 … nper) removed (``detrend``
+    ``'linear'``) or its mean (``'constant'``); shape (n_segments, nper, m).
 
     One least-squares solve per segment, all channels at once, as scipy's
     ``detrend('linear')`` does inside ``welch``: solving all segments together rounds
     differently, and bins 1e-13 below a spectrum's peak keep only ≈ 9 digits.
     """
+    starts = range(0, v.shape[0] - nper + 1, step)
+    if detrend == "constant":
+        segments = np.stack([v[s:s + nper] for s in starts])
+        return segments - segments.mean(axis=1, keepdims=True)
+    if detrend != "linear":
+        raise OptionError(f"psd: detrend must be 'linear' or 'constant', got {detrend!r}")
     A = np.ones((nper, 2))
     A[:, 0] = np.arange(1, nper + 1) / nper
-    starts = range(0, v.shape[0] - nper + 1, step)
     return np.stack([v[s:s + nper] - A @ np.linalg.lstsq(A, v[s:s + nper], rcond=None)[0]
                      for s in starts])
 
 
-def welch(v: np.ndarray, dt: float, nper: int, noverlap: int, window: str = "hann"
-          ) -> tuple[np.ndarray, np.ndarray]:
-    """Welch's one-sided PSD of the columns of ``v``, linear detrend per segment.
+def welch(v: np.ndarray, dt: float, nper: int, noverlap: int, window: str = "hann",
+          detrend: str = "linear") -> tuple[np.ndarray, np.ndarray]:
+    """Welch's one-sided PSD of the columns of ``v``, detrended per segment.
 
     The estimate of ``scipy.signal.welch(v, 1 / dt, window, nper, noverlap,
-    detrend='linear', axis=0)`` (mean of the segments' periodograms, density scaling),
+    detrend=detrend, axis=0)`` (mean of the segments' periodograms, density scaling),
     computed with numpy alone in the same order of operations, so that the two agree
     to rounding (≈ 1e-15 relative, also in bins 1e-13 below the peak).
 
@@ -120,6 +125,8 @@ def welch(v: np.ndarray, dt: float, nper: int, noverlap: int, window: str = "han
         (``0 <= noverlap < nper``).
     window : str
         ``'hann'`` (periodic) or any name ``scipy.signal.get_window`` knows.
+    detrend : {'linear', 'constant'}
+        Each segment's least-squares line, or its mean, removed before its periodogram.
 
     Returns
     -------
@@ -131,7 +138,8 @@ def welch(v: np.ndarray, dt: float, nper: int, noverlap: int, window: str = "han
     w = _periodic_window(window, nper)
     fs = 1.0 / dt
     w = w * (1.0 / np.sqrt(sum(w ** 2) / (1.0 / fs)))  # density scaling, rounded as scipy's
-    spec = np.fft.rfft(w[:, None] * _segments_detrended(v, nper, nper - noverlap), axis=1)
+    spec = np.fft.rfft(w[:, None] * _segments_detrended(v, nper, nper - noverlap, detrend),
+                        axis=1)
     p = (spec * spec.conj()).real
     p[:, 1:None if nper % 2 else -1] *= 2.0       # one-sided: all but DC (and Nyquist)
     return np.fft.rfftfreq(nper, 1.0 / fs), p.mean(axis=0)
