@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from aerosid.report.series import display_unit
+from aerosid.report.series import column, display_unit
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -61,11 +61,6 @@ def _figure(width: float, height: float) -> Figure:
     return Figure(figsize=(width, height))
 
 
-def _column(a, j):
-    a = np.asarray(a)
-    return a if a.ndim == 1 else a[:, j]
-
-
 def plot_sine_coefficients(result, *, names: Sequence[str] | None = None,
                            figure=None) -> Figure:
     """|b_k| against f_k with the Wiener filter, its cut-off and the noise floor (fig. 6).
@@ -86,10 +81,10 @@ def plot_sine_coefficients(result, *, names: Sequence[str] | None = None,
     axes = fig.subplots(m, 1, squeeze=False)[:, 0]
     f = result.frequencies
     for j, ax in enumerate(axes):
-        ab = np.abs(_column(b, j))
+        ab = np.abs(column(b, j))
         fc = float(np.atleast_1d(result.cutoff_hz)[j])
         floor = float(np.atleast_1d(result.noise_floor)[j])
-        w = _column(result.weights, j)
+        w = column(result.weights, j)
         ax.semilogy(f, np.maximum(ab, 1e-300), ".", ms=2.0, color="0.3", label="|b_k|")
         ax.axvline(fc, color="tab:red", lw=1.0, label=f"cut-off {fc:.4g} Hz")
         if floor > 0:

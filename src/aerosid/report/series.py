@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["ACCEL_NAMES", "ANGLE_NAMES", "RATE_NAMES", "decade_label", "display_unit",
-           "residual_statistics", "result_spectra", "signal_label"]
+import numpy as np
+
+__all__ = ["ACCEL_NAMES", "ANGLE_NAMES", "RATE_NAMES", "column", "decade_label",
+           "display_unit", "residual_statistics", "result_spectra", "signal_label"]
 
 #: data channels shown in degrees (value × 180/π): angles, control deflections
 ANGLE_NAMES = frozenset({"alpha", "beta", "theta", "phi", "psi", "gamma", "chi", "mu",
@@ -24,6 +26,12 @@ RATE_NAMES = frozenset({"p", "q", "r", "alpha_dot", "beta_dot", "phi_dot", "thet
 ACCEL_NAMES = frozenset({"pdot", "qdot", "rdot", "p_dot", "q_dot", "r_dot"})
 _SI = {"V": "m/s", "u": "m/s", "v": "m/s", "w": "m/s", "ax": "m/s²", "ay": "m/s²",
        "az": "m/s²", "thrust": "N", "h": "m"}
+
+
+def column(a, j: int) -> np.ndarray:
+    """Column ``j`` of a 2-D array of channels, or the 1-D array itself (one channel)."""
+    a = np.asarray(a)
+    return a if a.ndim == 1 else a[:, j]
 
 
 def display_unit(name: str, units=None) -> tuple[float, str]:

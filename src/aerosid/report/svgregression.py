@@ -15,18 +15,13 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from aerosid.report.series import display_unit, signal_label
+from aerosid.report.series import column, display_unit, signal_label
 from aerosid.report.svg import Figure
 
 __all__ = ["coefficient_fits", "coefficient_psd", "smoothing"]
 
 #: line colours of the data sets of :func:`coefficient_psd`, in order
 _PSD_COLOURS = ("#595959", "tab:red", "tab:blue", "tab:green")
-
-
-def _column(a, j):
-    a = np.asarray(a)
-    return a if a.ndim == 1 else a[:, j]
 
 
 def _sine_coefficients(fig: Figure, p, result, j: int, name: str) -> None:
@@ -39,7 +34,7 @@ def _sine_coefficients(fig: Figure, p, result, j: int, name: str) -> None:
     shown = f <= top
     p.x.lim, p.x.margin = (0.0, float(top)), 0.0
     p.y.log = True
-    p.markers(f[shown], np.maximum(np.abs(_column(result.coefficients, j))[shown], 1e-300), ".",
+    p.markers(f[shown], np.maximum(np.abs(column(result.coefficients, j))[shown], 1e-300), ".",
               colour="#4d4d4d", size=2.0, thin=True)
     p.rule(fc, vertical=True, colour="tab:red", width=1.0)
     entries = [("|b_k|", "#4d4d4d", False, "."), (f"cut-off {fc:.4g} Hz", "tab:red", False, "")]
@@ -49,7 +44,7 @@ def _sine_coefficients(fig: Figure, p, result, j: int, name: str) -> None:
     w = fig.twin(p)
     w.y.lim, w.y.margin = (0.0, 1.05), 0.0
     w.y.ticks = ([0.0, 0.5, 1.0], ["0", "0.5", "1"])
-    w.line(f[shown], _column(result.weights, j)[shown], colour="tab:blue", width=0.9)
+    w.line(f[shown], column(result.weights, j)[shown], colour="tab:blue", width=0.9)
     w.ylabel = "Wiener filter"
     entries.append(("Wiener filter", "tab:blue", False, ""))
     p.ylabel = "|b_k|"
