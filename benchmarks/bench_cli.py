@@ -39,10 +39,13 @@ larger one than 1e-10 fails the run). A scalar (an estimate, a standard deviatio
 metric) is its own scale; a number in a list or matrix is measured against the largest
 magnitude of its list or column (a spectrum's bin against the spectrum, a sample against its
 channel's history), a covariance entry against ``sqrt(C_ii C_jj)``, its bounds' product, and
-an estimate's steps in standard deviations (``step_in_std``) against at least one standard
-deviation: such numbers near zero are differences of large terms and carry rounding of that
-size (the two mirror entries of one covariance differ by it; a converged step of 1e-7 std
-is the rounding of the gradient).
+the numbers in standard deviations or fractions of the cost (:data:`UNIT_SCALED`) against
+at least one: an estimate's steps (``step_in_std``), the multi-start runs' deviations from
+the best estimate (``deviation_std``, ``max_deviation_std``) and their relative cost spread
+(``cost_spread``, (max - min) / min of costs that are compared on their own scale). Such
+numbers near zero are differences of large terms and carry rounding of that size (the two
+mirror entries of one covariance differ by it; a converged step of 1e-7 std is the rounding
+of the gradient; a cost spread of 1e-12 is the rounding of the costs).
 """
 
 from __future__ import annotations
@@ -89,6 +92,9 @@ STUDY_DATA = {
 RTOL = 1e-10
 # keys of result.json that differ between runs by nature (none are estimates)
 _VOLATILE = {"elapsed", "elapsed_s", "file", "source", "generated"}
+#: keys of result.json whose numbers (and those below them) are in standard deviations or
+#: fractions of the cost: their scale is at least one
+UNIT_SCALED = {"step_in_std", "deviation_std", "max_deviation_std", "cost_spread"}
 
 # The warm run: one process runs the case, then again; prints the best repeat's CPU/wall.
 _WARM = """
@@ -203,17 +209,16 @@ def _numbers(tree, path=""):
     The scale is the number's own magnitude for a scalar, the largest magnitude of its list
     for a list of numbers (a spectrum, a time history of one channel, the steps in std),
     of its column for a matrix, and ``sqrt(C_ii C_jj)`` for an entry of a covariance matrix
-    (a key ending in ``covariance``, or ``R``); the steps of an estimate in standard
-    deviations (``step_in_std``) have at least one standard deviation as their scale.
+    (a key ending in ``covariance``, or ``R``); the numbers under a key of
+    :data:`UNIT_SCALED` (in standard deviations, or a fraction of the cost) have at least
+    one as their scale.
     """
     if isinstance(tree, dict):
         for k, v in tree.items():
             if k not in _VOLATILE:
                 yield from _numbers(v, f"{path}/{k}")
     elif isinstance(tree, list) and tree and all(_is_number(v) for v in tree):
-        scale = max(abs(float(v)) for v in tree)
-        if path.endswith("step_in_std"):  # steps in standard deviations: at least one std
-            scale = max(scale, 1.0)
+        scale = max(_unit_floor(path), *(abs(float(v)) for v in tree))
         for i, v in enumerate(tree):
             yield f"{path}[{i}]", float(v), scale
     elif (isinstance(tree, list) and tree and all(isinstance(r, list) and r for r in tree)
@@ -228,7 +233,13 @@ def _numbers(tree, path=""):
         for i, v in enumerate(tree):
             yield from _numbers(v, f"{path}[{i}]")
     elif _is_number(tree):
-        yield path, float(tree), abs(float(tree))
+        yield path, float(tree), max(abs(float(tree)), _unit_floor(path))
+
+
+def _unit_floor(path: str) -> float:
+    """Least scale of the numbers at ``path``: 1 below a key of :data:`UNIT_SCALED`, else 0."""
+    keys = {re.sub(r"\[\d+\]", "", part) for part in path.split("/")}
+    return 1.0 if keys & UNIT_SCALED else 0.0
 
 
 def compare_records(a: dict, b: dict) -> tuple[int, tuple[float, str], tuple[float, str]]:
