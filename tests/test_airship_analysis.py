@@ -88,11 +88,41 @@ def test_sweep_linear_models_equal_the_generic_linearisation(sweep):
     assert lat.states == ("v", "p", "r", "phi") and lat.inputs == ("dr", "da")
 
 
+def test_complex_step_jacobians_are_jax_forward_mode_ones_to_rounding(sweep):
+    """The sweep's A, B, C, D (complex steps on the NumPy model) are JAX's forward-mode
+    Jacobians of the same model at the same point to rounding: 1e-14 of each matrix's
+    largest entry (1e-10 and 1e-12 in the test above)."""
+    import jax
+
+    _, sw, model = sweep
+    for k in (0, 10, 16):
+        p = {n: float(sw.conditions[n][k]) if n in sw.conditions else v
+             for n, v in model.parameters.items()}
+        for fn, (M, N) in ((model.f, (sw.A, sw.B)), (model.h, (sw.C, sw.D))):
+            exact = jax.jacfwd(lambda x, u, fn=fn, p=p: fn(0.0, x, u, p),
+                               argnums=(0, 1))(sw.x[k], sw.u[k])
+            for got, want in zip((M[k], N[k]), exact, strict=True):
+                want = np.asarray(want)
+                assert np.max(np.abs(got - want)) <= 1e-14 * np.max(np.abs(want))
+
+
+def test_a_model_without_the_array_namespace_is_refused():
+    """trim_sweep evaluates f and h with NumPy (``xp``): a model whose equations do not
+    take it is refused with the reason."""
+    from aerosid.errors import ModelError
+    from aerosid.models.model import Model
+
+    model = lotte()
+    bare = Model(states=model.states, inputs=model.inputs, outputs=model.outputs,
+                 parameters=model.parameters, f=lambda t, x, u, p: model.f(t, x, u, p),
+                 h=model.h, name="wrapped")
+    with pytest.raises(ModelError, match="wrapped: trim_sweep needs an airship model"):
+        trim_sweep(bare, 9.5)
+
+
 def test_sweep_without_observations_has_the_same_trim_and_a_b_to_the_bit(sweep):
     """observations=False (the a priori model's sweep) trims and linearises the same: the
-    same x, u, A, B to the last bit, no outputs; its store form round-trips."""
-    from aerosid.analysis.airship import _sweep_from_bytes, _sweep_to_bytes, study_derivatives
-
+    same x, u, A, B to the last bit, no outputs."""
     _, sw, model = sweep
     bare = trim_sweep(model, sw.conditions["u0"], observations=False,
                       parameters={n: sw.conditions[n] for n in ("heaviness", "z_cg")})
@@ -101,10 +131,6 @@ def test_sweep_without_observations_has_the_same_trim_and_a_b_to_the_bit(sweep):
     assert bare.outputs == () and bare.C.shape == (len(sw), 0, 12)
     assert bare.D.shape == (len(sw), 0, len(model.inputs))
     assert bare.subsystem(3, "lateral").outputs == ()
-    again = _sweep_from_bytes(_sweep_to_bytes(bare))
-    assert again.outputs == () and again.C.shape == bare.C.shape
-    for which in ("longitudinal", "lateral"):
-        assert study_derivatives(again, 3, which) == study_derivatives(sw, 3, which)
 
 
 def test_named_modes_follow_the_studys_trends(sweep):

@@ -72,6 +72,20 @@ def test_jax_jit_and_grad():
     assert float(dp) == pytest.approx(-isa(5000.0).density * 9.80665, rel=1e-9)
 
 
+def test_complex_step_gives_the_hydrostatic_derivative():
+    """A complex altitude is computed as it is: Im p(H + ih)/h is dp/dH = -rho g0 to
+    rounding in each layer, the real part the real pressure to rounding; an out-of-range
+    real part is refused."""
+    step = 1e-100
+    for h in (1000.0, 14000.0, 25000.0):
+        s = isa(complex(h, step))
+        assert isinstance(s.pressure, complex)
+        assert s.pressure.imag / step == pytest.approx(-isa(h).density * 9.80665, rel=1e-13)
+        assert s.pressure.real == pytest.approx(isa(h).pressure, rel=1e-14)
+    with pytest.raises(AerosidError, match="ISA altitude"):
+        isa(np.array([40000.0 + 1e-100j]))
+
+
 def test_geopotential_altitude():
     assert geopotential_altitude(0.0) == 0.0
     assert geopotential_altitude(5000.0) == pytest.approx(4996.07, abs=0.01)

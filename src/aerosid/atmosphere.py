@@ -103,7 +103,8 @@ def isa(h):
     h : float or array_like
         Geopotential altitude [m], from −1000 m to 32 000 m. A jax array (also a
         traced one, inside ``jit``/``grad``) is computed with ``jax.numpy`` and not
-        range-checked.
+        range-checked; a complex one (a complex-step derivative) as it is, its real
+        part range-checked.
 
     Returns
     -------
@@ -129,15 +130,18 @@ def isa(h):
         import jax.numpy as jnp
 
         return ISA(*_isa_kernel(h, jnp))
-    h = np.asarray(h, dtype=np.float64)
-    if np.any(~np.isfinite(h)) or np.any(h < -1000.0) or np.any(h > _H_MAX):
+    h = np.asarray(h)
+    scalar = complex if np.iscomplexobj(h) else float
+    h = h.astype(np.complex128 if scalar is complex else np.float64)
+    real = h.real
+    if np.any(~np.isfinite(real)) or np.any(real < -1000.0) or np.any(real > _H_MAX):
         raise AerosidError(
             f"ISA altitude must be finite and within -1000..{_H_MAX:.0f} m, got "
-            f"{h.min() if h.size else h!r}..{h.max() if h.size else h!r}"
+            f"{real.min() if h.size else real!r}..{real.max() if h.size else real!r}"
         )
     out = _isa_kernel(h, np)
     if h.ndim == 0:
-        return ISA(*(float(v) for v in out))
+        return ISA(*(scalar(v) for v in out))
     return ISA(*out)
 
 

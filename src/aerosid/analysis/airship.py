@@ -7,9 +7,13 @@ eq. 3.2-3.3) at many conditions at once: for each forward speed :math:`u_0` it s
 .. math:: \\dot u = \\dot w = \\dot q = 0, \\qquad \\dot z = -u_0\\sin\\theta + w\\cos\\theta = 0
 
 for :math:`w_0, \\theta_0`, the elevator :math:`\\eta_0` and the thrust :math:`T_0` by
-Newton's method with the exact JAX Jacobian, vectorised over the conditions (one
-compiled function per model). The model is then linearised at every trim point
-(exact forward-mode Jacobians) and split into the study's longitudinal
+Newton's method, condition by condition. The model is evaluated with NumPy (its equations
+take the array namespace, :func:`aerosid.models.airship.airship`), so a sweep compiles
+nothing: the Jacobians, the Newton step's and the linear models', are complex-step
+derivatives, :math:`\\partial f/\\partial v_j = \\mathrm{Im}\\,f(v + ih e_j)/h` with
+:math:`h = 10^{-100}`, exact to the rounding of :math:`f`'s own (no difference of nearby
+values). The model is then linearised at every trim point and split into the study's
+longitudinal
 :math:`(\\delta u, \\delta w, \\delta q, \\delta\\theta)` model with inputs
 :math:`(\\eta, T)` (eqs. 3.7-3.11) and the lateral-directional
 :math:`(\\delta v, \\delta p, \\delta r, \\delta\\phi)` model with inputs
@@ -22,12 +26,13 @@ yaw subsidence, roll pendulum) follow from the linear models.
 References
 ----------
 Airship study (seed 000), sect. 3.2-3.3.
+Squire, W., Trapp, G., "Using complex variables to estimate derivatives of real
+functions", SIAM Review 40(1), 1998, pp. 110-112.
 """
 
 from __future__ import annotations
 
-import io
-import weakref
+import inspect
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
@@ -35,12 +40,9 @@ from types import MappingProxyType
 
 import numpy as np
 
-import aerosid.models  # noqa: F401  (enables float64 JAX)
 from aerosid.analysis.modes import ModalAnalysis, RootLocus, modal_analysis, root_locus
 from aerosid.analysis.trim import Linearisation
 from aerosid.errors import ModelError
-from aerosid.models._jax import jax, jnp, structure_digest
-from aerosid.models._store import get_store
 from aerosid.models.airship import LATERAL_NAMES, LONGITUDINAL_NAMES, lotte
 
 __all__ = ["LATERAL", "LONGITUDINAL", "AirshipSweep", "lotte_a_priori", "study_derivatives",
@@ -54,12 +56,6 @@ LATERAL = {"states": ("v", "p", "r", "phi"), "inputs": ("dr", "da"),
 """The study's lateral-directional model: states, inputs and observations (eqs. 3.14, 3.24)."""
 
 _BODY = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x", "y", "z")
-_FREE = ("w", "theta", "de", "thrust")
-_KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-#: the code the a priori model's numbers depend on (the nominal model, its trim, ISA)
-_A_PRIORI_MODULES = ("aerosid.analysis.airship", "aerosid.models.airship", "aerosid.atmosphere",
-                     "aerosid.models.model", "aerosid.models.factory", "aerosid.models._jax")
-_ARRAYS = ("x", "u", "residual", "success", "A", "B", "C", "D")
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,69 +160,88 @@ def _spec(which: str) -> dict:
     raise ModelError(f"subsystem must be 'longitudinal' or 'lateral', got {which!r}")
 
 
-def _kernel(model, observations: bool):
-    """One compiled ``(zv, u0, altitude, p) -> (r, zv_next, x, u, A, B[, C, D])`` per
-    model, vectorised over the conditions: the trim residuals ``r`` of the unknowns
-    ``zv`` = (w, θ, η, T), the Newton step's next iterate ``zv_next`` and the model's
-    Jacobians at ``zv`` (C, D with ``observations``; without, the kernel compiles in
-    about 20 % less time).
+class _ComplexStep:
+    """NumPy as the array namespace of the airship's equations (``xp``), real or complex:
+    ``abs`` is ``-z`` where the real part is negative and ``z`` elsewhere, which keeps the
+    imaginary part a derivative (as JAX differentiates ``abs``, +1 at zero)."""
 
-    The Newton step's Jacobian J is assembled from the columns of A and B (and the
-    climb rate's own derivatives), so one forward-mode pass gives both the step and
-    the linear model: :func:`_newton` calls this one kernel, which compiles in less than
-    half the time of a compiled loop that differentiates the residuals again inside it.
-    The residuals and the linear model are that loop's to the last bit; J may differ
-    from its Jacobian in a last bit, which leaves the iterates the same almost always
-    (16 conditions at 4-12 m/s and B/G 0.85-1.02: one, B/G 0.99, ends an ulp apart).
+    def __getattr__(self, name):
+        return getattr(np, name)
+
+    @staticmethod
+    def cross(a, b):
+        """a × b along the last axis of 3-vectors (NumPy's products, without its axis moves)."""
+        a0, a1, a2, b0, b1, b2 = a[..., 0], a[..., 1], a[..., 2], b[..., 0], b[..., 1], b[..., 2]
+        return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+    @staticmethod
+    def abs(z):
+        return np.where(z.real < 0, -z, z)
+
+
+_XP = _ComplexStep()
+#: the imaginary step of the complex-step derivatives: f(v + ih e_j) = f(v) + ih ∂f/∂v_j
+#: to O(h²), so the derivative comes without a difference of nearby values (to rounding)
+_STEP = 1e-100
+
+
+def _derivatives(fun, v: np.ndarray, columns) -> np.ndarray:
+    """Columns ``columns`` of the Jacobian of ``fun`` at the real ``v``, shape
+    (len(fun(v)), len(columns)), by complex steps (Squire & Trapp 1998)."""
+    out = []
+    for j in columns:
+        w = v.astype(np.complex128)
+        w[j] += 1j * _STEP
+        out.append(np.imag(fun(w)) / _STEP)
+    return np.stack(out, axis=-1)
+
+
+def _trim_point(model, u0: float, altitude: float, p: dict, iterations: int,
+                observations: bool):
+    """Newton's method from zv = (w, θ, η, T) = 0 at one condition (at most
+    ``iterations`` steps, fewer when an iterate repeats); the residuals, state, input and
+    Jacobians A, B (C, D with ``observations``) at its last iterate.
+
+    The step's Jacobian is that of the residuals (u', w', q', climb rate) by the
+    unknowns, by complex steps; the residuals are the real model's.
     """
-    fn = _KERNELS.get(model, {}).get(observations)
-    if fn is not None:
-        return fn
-    nx, nu = model.n_states, model.n_inputs
+    nx = model.n_states
     ix = [model.states.index(n) for n in ("w", "theta")]
     iu = [model.inputs.index(n) for n in ("de", "thrust")]
-    isteady = jnp.array([model.states.index(n) for n in ("u", "w", "q")])
+    isteady = [model.states.index(n) for n in ("u", "w", "q")]
     iu0, iz, ith = model.states.index("u"), model.states.index("z"), model.states.index("theta")
 
-    def assemble(zv, u0, altitude):
-        x = jnp.zeros(nx).at[iu0].set(u0).at[iz].set(-altitude).at[jnp.array(ix)].set(zv[:2])
-        u = jnp.zeros(nu).at[jnp.array(iu)].set(zv[2:])
+    def assemble(zv):
+        x = np.zeros(nx, dtype=zv.dtype)
+        x[iu0], x[iz], x[ix] = u0, -altitude, zv[:2]
+        u = np.zeros(model.n_inputs, dtype=zv.dtype)
+        u[iu] = zv[2:]
         return x, u
 
-    def climb(x):
-        return -x[iu0] * jnp.sin(x[ith]) + x[ix[0]] * jnp.cos(x[ith])
+    def residuals(zv):
+        x, u = assemble(zv)
+        climb = -x[iu0] * np.sin(x[ith]) + x[ix[0]] * np.cos(x[ith])
+        return np.append(model.f(0.0, x, u, p, xp=_XP)[isteady], climb)
 
-    def point(zv, u0, altitude, p):
-        def f(xx, uu):
-            xdot = model.f(0.0, xx, uu, p)
-            return xdot, xdot
-
-        x, u = assemble(zv, u0, altitude)
-        (A, B), xdot = jax.jacfwd(f, argnums=(0, 1), has_aux=True)(x, u)
-        r = jnp.concatenate([xdot[isteady], climb(x)[None]])
-        steady = jnp.concatenate([A[isteady][:, jnp.array(ix)], B[isteady][:, jnp.array(iu)]],
-                                 axis=1)
-        dclimb = jax.grad(climb)(x)[jnp.array(ix)]
-        J = jnp.concatenate([steady, jnp.concatenate([dclimb, jnp.zeros(2)])[None]])
-        step = zv - jnp.linalg.solve(J, r)
-        if not observations:
-            return r, step, x, u, A, B
-        C, D = jax.jacfwd(lambda xx, uu: model.h(0.0, xx, uu, p), argnums=(0, 1))(x, u)
-        return r, step, x, u, A, B, C, D
-
-    fn = jax.jit(jax.vmap(point))
-    _KERNELS.setdefault(model, {})[observations] = fn
-    return fn
-
-
-def _newton(model, u0, altitude, p, iterations: int, observations: bool):
-    """``iterations`` Newton steps from zv = 0 at every condition; the kernel's outputs
-    at the last iterate."""
-    kernel = _kernel(model, observations)
-    zv = jnp.zeros((u0.shape[0], 4))
+    zv = np.zeros(4)
     for _ in range(iterations):
-        zv = kernel(zv, u0, altitude, p)[1]
-    return kernel(zv, u0, altitude, p)
+        try:
+            step = np.linalg.solve(_derivatives(residuals, zv, range(4)), residuals(zv))
+        except np.linalg.LinAlgError:    # a singular Jacobian: not trimmed
+            zv = np.full(4, np.nan)
+            break
+        zv, last = zv - step, zv
+        if np.array_equal(zv, last):
+            break
+    x, u = assemble(zv)
+    xu = np.concatenate([x, u])
+    split = (lambda fn: lambda v: fn(0.0, v[:nx], v[nx:], p, xp=_XP))
+    J = _derivatives(split(model.f), xu, range(xu.size))
+    out = [residuals(zv), x, u, J[:, :nx], J[:, nx:]]
+    if observations:
+        K = _derivatives(split(model.h), xu, range(xu.size))
+        out += [K[:, :nx], K[:, nx:]]
+    return out
 
 
 def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
@@ -238,7 +253,8 @@ def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
     ----------
     model : Model
         An airship model from :func:`aerosid.models.airship.airship` without actuators
-        (states ``u ... z``, inputs ``de, da, dr, thrust, ...``).
+        (states ``u ... z``, inputs ``de, da, dr, thrust, ...``; ``f`` and ``h`` taking
+        the array namespace ``xp``).
     u0 : float or array_like, shape (k,)
         Forward trim speeds [m/s] (the study sweeps 4-12 m/s, fig. 3.4).
     parameters : mapping, optional
@@ -248,18 +264,19 @@ def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
     altitude : float or array_like, optional
         Altitude [m] (default: the model's reference altitude).
     iterations : int
-        Newton iterations (fixed, so that the sweep compiles once).
+        Newton iterations at most (fewer where an iterate repeats itself).
     tol : float
         Residual norm below which a condition counts as trimmed.
     observations : bool
         Also the observation matrices C, D of the model's outputs; False: the sweep has
-        A and B only (no outputs), which compiles quicker.
+        A and B only (no outputs), in about 40 % less time.
 
     Returns
     -------
     AirshipSweep
     """
-    if tuple(model.states) != _BODY or not {"de", "thrust"} <= set(model.inputs):
+    if (tuple(model.states) != _BODY or not {"de", "thrust"} <= set(model.inputs)
+            or not all("xp" in inspect.signature(fn).parameters for fn in (model.f, model.h))):
         raise ModelError(f"{model.name}: trim_sweep needs an airship model without actuator "
                          "states (aerosid.models.airship.airship(actuators=False))")
     pp = dict(model.parameters)
@@ -282,10 +299,11 @@ def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
     full = {n: np.broadcast_to(a, (k,)).copy() for n, a in arrays.items()}
     if np.any(full["u0"] <= 0):
         raise ModelError("trim_sweep: u0 must be positive [m/s]")
-    p = {n: jnp.asarray(full.get(n, np.full(k, v))) for n, v in pp.items()}
-    r, _, x, u, A, B, *CD = (np.asarray(a) for a in _newton(
-        model, jnp.asarray(full["u0"]), jnp.asarray(full["altitude"]), p, int(iterations),
-        bool(observations)))
+    with np.errstate(all="ignore"):      # a condition that does not trim: success False
+        points = [_trim_point(model, float(full["u0"][i]), float(full["altitude"][i]),
+                              {n: float(full[n][i]) if n in full else v for n, v in pp.items()},
+                              int(iterations), bool(observations)) for i in range(k)]
+    r, x, u, A, B, *CD = (np.stack(a) for a in zip(*points, strict=True))
     outputs = tuple(model.outputs) if observations else ()
     C, D = CD or (np.zeros((k, 0, model.n_states)), np.zeros((k, 0, model.n_inputs)))
     res = np.linalg.norm(r, axis=1)
@@ -326,53 +344,7 @@ def _nominal_lotte():
 def lotte_a_priori(u0: float = 9.5, heaviness: float = 0.98) -> AirshipSweep:
     """The a priori model of the study: nominal Lotte trimmed and linearised at ``u0`` [m/s]
     and heaviness B/G (one condition; A and B, without the observations: the study's
-    linear models have their own).
-
-    Cached in the process, and between processes in the kernel store when one is set
-    (:mod:`aerosid.models._store`, as the command line does): the sweep's arrays keyed
-    by the condition and the source of the code they depend on
-    (:data:`_A_PRIORI_MODULES`, the JAX and NumPy versions), so that a later run
-    neither builds, traces nor compiles the nonlinear model. A change of that code
-    changes the key; the numbers are the same either way.
+    linear models have their own). Cached in the process.
     """
-    u0, heaviness = float(u0), float(heaviness)
-    store = get_store()
-    if store is None:
-        return _trim_a_priori(u0, heaviness)
-    key = "airship-a-priori-" + structure_digest(
-        ("lotte_a_priori", repr(u0), repr(heaviness), np.__version__),
-        modules=_A_PRIORI_MODULES)
-    data = store.load(key)
-    if data:
-        try:
-            return _sweep_from_bytes(data)
-        except (ValueError, KeyError, OSError):  # damaged: computed again below
-            pass
-    sweep = _trim_a_priori(u0, heaviness)
-    store.save(key, _sweep_to_bytes(sweep))
-    return sweep
-
-
-def _trim_a_priori(u0: float, heaviness: float) -> AirshipSweep:
-    return trim_sweep(_nominal_lotte(), np.array([u0]), parameters={"heaviness": heaviness},
-                      observations=False)
-
-
-def _sweep_to_bytes(sweep: AirshipSweep) -> bytes:
-    """The sweep as an ``.npz`` archive (exact float64; names as string arrays)."""
-    buffer = io.BytesIO()
-    np.savez(buffer, **{n: getattr(sweep, n) for n in _ARRAYS},
-             **{f"condition_{n}": v for n, v in sweep.conditions.items()},
-             states=np.array(sweep.states), inputs=np.array(sweep.inputs),
-             outputs=np.array(sweep.outputs, dtype=str))
-    return buffer.getvalue()
-
-
-def _sweep_from_bytes(data: bytes) -> AirshipSweep:
-    """The :class:`AirshipSweep` :func:`_sweep_to_bytes` wrote."""
-    with np.load(io.BytesIO(data), allow_pickle=False) as archive:
-        arrays = {n: archive[n] for n in archive.files}
-    conditions = {n.removeprefix("condition_"): v for n, v in arrays.items()
-                  if n.startswith("condition_")}
-    names = {n: tuple(str(v) for v in arrays[n]) for n in ("states", "inputs", "outputs")}
-    return AirshipSweep(MappingProxyType(conditions), *(arrays[n] for n in _ARRAYS), **names)
+    return trim_sweep(_nominal_lotte(), np.array([float(u0)]),
+                      parameters={"heaviness": float(heaviness)}, observations=False)

@@ -213,19 +213,19 @@ def _positive(v, name) -> float:
     return x
 
 
-def _skew(a):
-    return jnp.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+def _skew(a, xp=jnp):
+    return xp.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
 def _point_inertia(r):
     return np.dot(r, r) * np.eye(3) - np.outer(r, r)
 
 
-def _t_fg(phi, theta, psi):
+def _t_fg(phi, theta, psi, xp=jnp):
     """Direction cosine matrix geodetic -> body (eqs. 2.3-2.4)."""
-    cf, sf, ct, st, cp, sp = (jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.sin(theta),
-                              jnp.cos(psi), jnp.sin(psi))
-    return jnp.array([
+    cf, sf, ct, st, cp, sp = (xp.cos(phi), xp.sin(phi), xp.cos(theta), xp.sin(theta),
+                              xp.cos(psi), xp.sin(psi))
+    return xp.array([
         [ct * cp, ct * sp, -st],
         [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
         [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct]])
@@ -280,6 +280,10 @@ def airship(*, geometry: Mapping[str, float] | None = None,
         ``metadata['generalised_mass']`` is the function ``(H, p) -> (M, m, r_CG, I, rho)``
         giving the 6x6 generalised mass matrix (rigid body + apparent masses), the mass
         [kg], CG [m], inertia about CR [kg·m²] and air density [kg/m³] at altitude H [m].
+        ``f(t, x, u, p, xp=jax.numpy)`` and ``h`` (and ``generalised_mass``) compute with
+        the array namespace ``xp``: NumPy evaluates the model without JAX, also on complex
+        arrays given a namespace whose ``abs`` keeps the imaginary part a derivative
+        (the complex-step derivatives of :func:`aerosid.analysis.airship.trim_sweep`).
     """
     geo = dict(LOTTE)
     unknown = set(geometry or {}) - set(geo)
@@ -341,7 +345,7 @@ def airship(*, geometry: Mapping[str, float] | None = None,
     r_b = share * r_bf + (1.0 - share) * r_ba
     I_b = share * _point_inertia(r_bf) + (1.0 - share) * _point_inertia(r_ba)
 
-    def ballonet_mass(temperature, pressure, xp=jnp):
+    def ballonet_mass(temperature, pressure, xp):
         p_gas = pressure + overpressure
         v_he = m_he * R_HELIUM * temperature / p_gas
         return p_gas * xp.maximum(vol - v_he, 0.0) / (R_AIR * temperature)
@@ -350,20 +354,20 @@ def airship(*, geometry: Mapping[str, float] | None = None,
     m_b_ref = ballonet_mass(float(ref.temperature), float(ref.pressure), np)
     rho_ref = float(ref.density)
 
-    def mass_properties(H, p):
+    def mass_properties(H, p, xp):
         """Density, mass, CG and inertia about CR at altitude H (eqs. 2.16-2.18)."""
         m_ref = rho_ref * vol / p["heaviness"]
-        r_ref = jnp.stack([p["x_cg"], 0.0 * p["x_cg"], p["z_cg"]])
-        I_ref = jnp.array([[p["Ixx"], 0.0, p["Ixz"]], [0.0, p["Iyy"], 0.0],
+        r_ref = xp.stack([p["x_cg"], 0.0 * p["x_cg"], p["z_cg"]])
+        I_ref = xp.array([[p["Ixx"], 0.0, p["Ixz"]], [0.0, p["Iyy"], 0.0],
                            [p["Ixz"], 0.0, p["Izz"]]])
         if not ballonets:
             return rho_ref, m_ref, r_ref, I_ref
         atm = isa(H)
-        dm = ballonet_mass(atm.temperature, atm.pressure) - m_b_ref
+        dm = ballonet_mass(atm.temperature, atm.pressure, xp) - m_b_ref
         m = m_ref + dm
         return atm.density, m, (m_ref * r_ref + dm * r_b) / m, I_ref + dm * I_b
 
-    def aerodynamics(Va, Om, defl, rho, p):
+    def aerodynamics(Va, Om, defl, rho, p, xp):
         """Hull (potential + viscous) and fin forces and moments about CR (app. B.4)."""
         ua, va, wa = Va[0], Va[1], Va[2]
         qq, rr = Om[1], Om[2]
@@ -373,91 +377,91 @@ def airship(*, geometry: Mapping[str, float] | None = None,
         dZp = rho * ks * ua * (dA_q * wl - A_q * qq)
         dYp = rho * ks * ua * (dA_q * vl + A_q * rr)
         # cross-flow drag of the same segments
-        cross = jnp.sqrt(vl**2 + wl**2 + eps**2)
+        cross = xp.sqrt(vl**2 + wl**2 + eps**2)
         dYc = -0.5 * rho * p["Cdc_hull"] * 2.0 * r_q * vl * cross
         dZc = -0.5 * rho * p["Cdc_hull"] * 2.0 * r_q * wl * cross
-        Yh = jnp.sum(wq * (p["eta_k"] * dYp + dYc))
-        Zh = jnp.sum(wq * (p["eta_k"] * dZp + dZc))
-        Mh = -jnp.sum(wq * xq * (p["eta_k"] * dZp + dZc))
-        Nh = jnp.sum(wq * xq * (p["eta_k"] * dYp + dYc))
-        Xh = -0.5 * rho * ua * jnp.abs(ua) * p["CD0_hull"] * vol ** (2.0 / 3.0)
-        F = jnp.stack([Xh, Yh, Zh])
-        Q = jnp.stack([0.0 * Xh, Mh, Nh])
+        Yh = xp.sum(wq * (p["eta_k"] * dYp + dYc))
+        Zh = xp.sum(wq * (p["eta_k"] * dZp + dZc))
+        Mh = -xp.sum(wq * xq * (p["eta_k"] * dZp + dZc))
+        Nh = xp.sum(wq * xq * (p["eta_k"] * dYp + dYc))
+        Xh = -0.5 * rho * ua * xp.abs(ua) * p["CD0_hull"] * vol ** (2.0 / 3.0)
+        F = xp.stack([Xh, Yh, Zh])
+        Q = xp.stack([0.0 * Xh, Mh, Nh])
         # fins
-        v_f = Va[None, :] + jnp.cross(jnp.broadcast_to(Om, fin_r.shape), fin_r)
+        v_f = Va[None, :] + xp.cross(xp.broadcast_to(Om, fin_r.shape), fin_r)
         u_f = v_f[:, 0]
-        vn = jnp.sum(v_f * fin_n, axis=1)
-        speed = jnp.sqrt(u_f**2 + vn**2 + eps**2)
+        vn = xp.sum(v_f * fin_n, axis=1)
+        speed = xp.sqrt(u_f**2 + vn**2 + eps**2)
         sa, ca = vn / speed, u_f / speed
-        flap = fin_mix @ jnp.stack([p["tau_de"] * defl[0], p["tau_da"] * defl[1],
+        flap = fin_mix @ xp.stack([p["tau_de"] * defl[0], p["tau_da"] * defl[1],
                                     p["tau_dr"] * defl[2]])
-        se = sa * jnp.cos(flap) + ca * jnp.sin(flap)
-        ce = ca * jnp.cos(flap) - sa * jnp.sin(flap)
+        se = sa * xp.cos(flap) + ca * xp.sin(flap)
+        ce = ca * xp.cos(flap) - sa * xp.sin(flap)
         qf = 0.5 * rho * speed**2 * S_f
-        normal = -qf * p["eta_f"] * (p["CLa_fin"] * se * ce + p["Cdc_fin"] * se * jnp.abs(se))
+        normal = -qf * p["eta_f"] * (p["CLa_fin"] * se * ce + p["Cdc_fin"] * se * xp.abs(se))
         axial = -qf * (p["CD0_fin"] + p["CLa_fin"] ** 2 * se**2 / (math.pi * p["aspect_fin"]))
-        F_f = normal[:, None] * fin_n + axial[:, None] * jnp.array([1.0, 0.0, 0.0])
-        return F + jnp.sum(F_f, axis=0), Q + jnp.sum(jnp.cross(fin_r, F_f), axis=0)
+        F_f = normal[:, None] * fin_n + axial[:, None] * xp.array([1.0, 0.0, 0.0])
+        return F + xp.sum(F_f, axis=0), Q + xp.sum(xp.cross(fin_r, F_f), axis=0)
 
-    def generalised_mass(H, p):
+    def generalised_mass(H, p, xp=jnp):
         """Generalised mass matrix (eq. 2.29, B.16 + 2.28), mass, CG, inertia and density."""
-        rho, m, r_cg, I = mass_properties(H, p)
+        rho, m, r_cg, I = mass_properties(H, p, xp)
         vol_r = rho * vol
-        Mrb = jnp.block([[m * jnp.eye(3), -m * _skew(r_cg)], [m * _skew(r_cg), I]])
-        MA = jnp.diag(jnp.stack([p["k1"] * vol_r, p["k2"] * vol_r, p["k2"] * vol_r,
+        Mrb = xp.block([[m * xp.eye(3), -m * _skew(r_cg, xp)], [m * _skew(r_cg, xp), I]])
+        MA = xp.diag(xp.stack([p["k1"] * vol_r, p["k2"] * vol_r, p["k2"] * vol_r,
                                  0.0 * vol_r, p["k_prime"] * rho * I_vol,
                                  p["k_prime"] * rho * I_vol]))
         return Mrb + MA, m, r_cg, I, rho
 
-    def accelerations(x, u, p):
+    def accelerations(x, u, p, xp):
         """ν̇ (eq. 2.29), plus the pieces the observation equations need."""
         V, Om = x[0:3], x[3:6]
         phi, theta, psi = x[6], x[7], x[8]
         defl = x[12:15] if actuators else u[0:3]
         thrust, wind = u[3], u[4:7]
-        M_gen, m, r_cg, I, rho = generalised_mass(-x[11], p)
+        M_gen, m, r_cg, I, rho = generalised_mass(-x[11], p, xp)
         vol_r = rho * vol
-        Tfg = _t_fg(phi, theta, psi)
+        Tfg = _t_fg(phi, theta, psi, xp)
         g_b = Tfg[:, 2]
-        r_cb = jnp.stack([p["x_cb"], 0.0 * p["x_cb"], p["z_cb"]])
-        r_T = jnp.stack([p["x_T"], 0.0 * p["x_T"], p["z_T"]])
+        r_cb = xp.stack([p["x_cb"], 0.0 * p["x_cb"], p["z_cb"]])
+        r_T = xp.stack([p["x_T"], 0.0 * p["x_T"], p["z_T"]])
         F_G, F_B = m * G0 * g_b, -vol_r * G0 * g_b
-        F_T = jnp.stack([thrust, 0.0 * thrust, 0.0 * thrust])
-        F_A, Q_A = aerodynamics(V - wind, Om, defl, rho, p)
-        dyn_F = -m * (jnp.cross(Om, V) + jnp.cross(Om, jnp.cross(Om, r_cg)))
-        dyn_Q = -jnp.cross(Om, I @ Om) - m * jnp.cross(r_cg, jnp.cross(Om, V))
-        rhs = jnp.concatenate([
+        F_T = xp.stack([thrust, 0.0 * thrust, 0.0 * thrust])
+        F_A, Q_A = aerodynamics(V - wind, Om, defl, rho, p, xp)
+        dyn_F = -m * (xp.cross(Om, V) + xp.cross(Om, xp.cross(Om, r_cg)))
+        dyn_Q = -xp.cross(Om, I @ Om) - m * xp.cross(r_cg, xp.cross(Om, V))
+        rhs = xp.concatenate([
             dyn_F + F_G + F_B + F_T + F_A,
-            dyn_Q + jnp.cross(r_cg, F_G) + jnp.cross(r_cb, F_B) + jnp.cross(r_T, F_T) + Q_A])
-        nudot = jnp.linalg.solve(M_gen, rhs)
+            dyn_Q + xp.cross(r_cg, F_G) + xp.cross(r_cb, F_B) + xp.cross(r_T, F_T) + Q_A])
+        nudot = xp.linalg.solve(M_gen, rhs)
         return nudot, Tfg, defl, wind
 
-    def f(t, x, u, p):
-        nudot, Tfg, _, _ = accelerations(x, u, p)
+    def f(t, x, u, p, xp=jnp):
+        nudot, Tfg, _, _ = accelerations(x, u, p, xp)
         phi, theta = x[6], x[7]
         pp, qq, rr = x[3], x[4], x[5]
-        sf, cf, tt, ct = jnp.sin(phi), jnp.cos(phi), jnp.tan(theta), jnp.cos(theta)
-        euler = jnp.stack([pp + (qq * sf + rr * cf) * tt, qq * cf - rr * sf,
+        sf, cf, tt, ct = xp.sin(phi), xp.cos(phi), xp.tan(theta), xp.cos(theta)
+        euler = xp.stack([pp + (qq * sf + rr * cf) * tt, qq * cf - rr * sf,
                            (qq * sf + rr * cf) / ct])                      # eq. 2.14
         pos = Tfg.T @ x[0:3]                                                # eq. 2.15
         parts = [nudot, euler, pos]
         if actuators:
             parts.append((u[0:3] - x[12:15]) / p["T_servo"])
-        return jnp.concatenate(parts)
+        return xp.concatenate(parts)
 
-    def h(t, x, u, p):
-        nudot, Tfg, defl, wind = accelerations(x, u, p)
+    def h(t, x, u, p, xp=jnp):
+        nudot, Tfg, defl, wind = accelerations(x, u, p, xp)
         V, Om = x[0:3], x[3:6]
         Vdot, Omdot = nudot[0:3], nudot[3:6]
         r_ci, r_cs, r_gps = vectors["r_CI"], vectors["r_CS"], vectors["r_GPS"]
-        acc = (Vdot + jnp.cross(Om, V) + jnp.cross(Omdot, r_ci)
-               + jnp.cross(Om, jnp.cross(Om, r_ci)) - G0 * Tfg[:, 2])      # eq. 2.30
-        air = V + jnp.cross(Om, r_cs) - wind                                # eq. 2.34
-        gps = Tfg.T @ (V + jnp.cross(Om, r_gps))                            # eq. 2.33
+        acc = (Vdot + xp.cross(Om, V) + xp.cross(Omdot, r_ci)
+               + xp.cross(Om, xp.cross(Om, r_ci)) - G0 * Tfg[:, 2])      # eq. 2.30
+        air = V + xp.cross(Om, r_cs) - wind                                # eq. 2.34
+        gps = Tfg.T @ (V + xp.cross(Om, r_gps))                            # eq. 2.33
         parts = [air, Om, x[6:9], acc, gps, -x[11:12]]
         if actuators:
             parts.append(defl)
-        return jnp.concatenate(parts)
+        return xp.concatenate(parts)
 
     states = list(BODY_STATES) + (list(CONTROLS) if actuators else [])
     controls = [f"{c}_cmd" for c in CONTROLS] if actuators else list(CONTROLS)
