@@ -48,7 +48,7 @@ CASES = ("lon_output_error", "lon_reduced_sin_theta", "lon_filter_error",
 
 def root_loci(out: Path) -> None:
     model = lotte()
-    speed = trim_sweep(model, np.linspace(4.0, 12.0, 16))   # one compiled shape
+    speed = trim_sweep(model, np.linspace(4.0, 12.0, 16))
     heavy = trim_sweep(model, np.full(16, 8.0), parameters={"heaviness": np.linspace(0.85, 1, 16)})
     cg = trim_sweep(model, np.full(16, 8.0), parameters={"z_cg": 4.6 * np.linspace(0.2, 0.5, 16)})
     for sw, key, label, name in ((speed, "u0", "u0 [m/s]", "fig3_4_speed"),

@@ -269,7 +269,7 @@ def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
         Residual norm below which a condition counts as trimmed.
     observations : bool
         Also the observation matrices C, D of the model's outputs; False: the sweep has
-        A and B only (no outputs), in about 40 % less time.
+        A and B only (no outputs), in about 15 % less time.
 
     Returns
     -------

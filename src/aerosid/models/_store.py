@@ -1,10 +1,9 @@
-"""Where compiled JAX kernels (and other costly deterministic results) are kept between
-processes: nowhere unless a caller sets a store.
+"""Where compiled JAX kernels are kept between processes: nowhere unless a caller sets a
+store.
 
 The numerical layers know no files: :func:`aerosid.models._jax.stored_jit` asks the
 store set here (by the command line, :mod:`aerosid.cli._cache`) for a serialised
-kernel by its key and hands it new ones; :func:`aerosid.analysis.airship.lotte_a_priori`
-keeps its trim arrays there, keyed on the condition and its code. A store is any object with
+kernel by its key and hands it new ones. A store is any object with
 ``load(key) -> bytes | None`` and ``save(key, data)``. This module imports nothing,
 so setting a store does not import JAX.
 """
@@ -15,7 +14,7 @@ _STORE = None
 
 
 def set_store(store) -> None:
-    """Use ``store`` for the kept kernels and results of this process (None: keep none)."""
+    """Use ``store`` for the kept kernels of this process (None: keep none)."""
     global _STORE
     _STORE = store
 
