@@ -235,13 +235,14 @@ def _trim_point(model, u0: float, altitude: float, p: dict, iterations: int,
             break
     x, u = assemble(zv)
     xu = np.concatenate([x, u])
-    split = (lambda fn: lambda v: fn(0.0, v[:nx], v[nx:], p, xp=_XP))
-    J = _derivatives(split(model.f), xu, range(xu.size))
-    out = [residuals(zv), x, u, J[:, :nx], J[:, nx:]]
-    if observations:
-        K = _derivatives(split(model.h), xu, range(xu.size))
-        out += [K[:, :nx], K[:, nx:]]
-    return out
+
+    def jacobians(fn):
+        """(∂fn/∂x, ∂fn/∂u) at the last iterate."""
+        J = _derivatives(lambda v: fn(0.0, v[:nx], v[nx:], p, xp=_XP), xu, range(xu.size))
+        return [J[:, :nx], J[:, nx:]]
+
+    out = [residuals(zv), x, u, *jacobians(model.f)]
+    return out + jacobians(model.h) if observations else out
 
 
 def trim_sweep(model, u0, *, parameters: Mapping[str, object] | None = None,
