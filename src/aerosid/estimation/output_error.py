@@ -22,6 +22,11 @@ ch. 4; Klein & Morelli 2006, ch. 6):
    directions of the likelihood). A fit worse than a constant model is never
    CONVERGED (status POOR_FIT).
 
+A run from the given start values that does not converge is restarted from a
+stabilised start phase (``start_phase``); one that *creeps*, its step halved at
+least :data:`CREEP_HALVINGS` times in each of ``creep_iterations`` iterations in a
+row, is restarted so at once instead of after ``max_iter`` iterations.
+
 The Cramér–Rao bounds are :math:`\\sqrt{\\operatorname{diag} M^{-1}}` at the
 optimum. Nelder–Mead instead minimises a weighted sum of squared errors
 :math:`\\sum_i w_i \\sum_k e_{ik}^2` (the staged UAV method) and reports the
@@ -49,7 +54,8 @@ from aerosid.estimation.problem import Problem, build_problem
 from aerosid.estimation.progress import iteration_progress
 from aerosid.estimation.results import EstimationResult, ManeuverFit, Status, poor_fit_verdict
 
-__all__ = ["START_GAINS", "output_error", "residual_covariance"]
+__all__ = ["CREEP_HALVINGS", "CREEP_ITERATIONS", "START_GAINS", "output_error",
+           "residual_covariance"]
 
 
 def residual_covariance(residuals: Sequence[np.ndarray], *, full: bool = False) -> np.ndarray:
@@ -159,6 +165,24 @@ def _result(problem, theta, ys, R, cost, costs, thetas, iterations, status, mess
 #: Gains κ of the stabilised start phase (see ``start_phase`` of :func:`output_error`).
 START_GAINS = (1.0, 0.2)
 
+#: A Gauss–Newton iteration *creeps* when its step had to be halved at least this many
+#: times: the step taken is at most 1/8 of the Gauss–Newton step, whose quadratic model of
+#: the cost fails. In the runs of every example case and test that converge, 9 of over
+#: 3000 iterations took three or more halvings, never two in a row.
+CREEP_HALVINGS = 3
+
+#: Default of ``creep_iterations`` of :func:`output_error`: a run whose last this many
+#: iterations all crept is handed to the stabilised restart (the runs of the airship
+#: multi-start that crept until ``max_iter`` did so from their 10th to 14th iteration on).
+CREEP_ITERATIONS = 10
+
+
+def _creep_message(creep_iterations: int, iteration: int) -> str:
+    return (f"creeping: the step was halved {CREEP_HALVINGS} or more times (to at most "
+            f"1/{2 ** CREEP_HALVINGS} of the Gauss-Newton step) in each of the last "
+            f"{creep_iterations} iterations; stopped at iteration {iteration} for the "
+            "stabilised restart")
+
 
 def _finite(problem: Problem, theta) -> bool:
     """True when the simulation at ``theta`` and its cost det R are finite."""
@@ -252,10 +276,15 @@ def _clearly_higher(problem: Problem, trial, cost: float, full_R: bool, attempt:
 
 
 def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol_param, tol_step,
-                         full_R, progress, options, start: _Point | None = None
-                         ) -> EstimationResult:
+                         full_R, progress, options, start: _Point | None = None,
+                         creep_iterations: int = 0) -> EstimationResult:
     """Gauss–Newton or Levenberg–Marquardt iterations from ``problem.theta0``
-    (``start``: its already evaluated :func:`_point`)."""
+    (``start``: its already evaluated :func:`_point`).
+
+    ``creep_iterations`` > 0: stop (status STALLED, ``extras['creeping']`` the
+    iteration) before ``max_iter`` once that many iterations in a row took at least
+    :data:`CREEP_HALVINGS` retries (for Gauss–Newton, halvings of the step).
+    """
     theta = problem.theta0
     lo, hi = problem.lower, problem.upper
     evaluate = partial(_point, problem, full_R=full_R, sensitivities=options["sensitivities"])
@@ -265,7 +294,7 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
         raise EstimationError(_divergence_message(problem, None))
     state = optimizer.init()
     status, message, it = Status.MAX_ITERATIONS, f"stopped after max_iter = {max_iter}", 0
-    retried = False
+    retried, creeping, extras = False, 0, {}
     with iteration_progress("output error", progress) as report:
         report(0, pt.cost)
         while it < max_iter:
@@ -289,6 +318,7 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
                            f"in iteration {it + 1}")
                 break
             it += 1
+            creeping = creeping + 1 if attempt >= CREEP_HALVINGS else 0
             rel_cost = abs(pt.cost - pt_t.cost) / abs(pt_t.cost) if pt_t.cost else 0.0
             rel_param = float(np.max(np.abs(trial - theta) / np.maximum(np.abs(trial), 1e-12)))
             theta, pt = trial, pt_t
@@ -306,8 +336,13 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
                            + f" and remaining Gauss-Newton step {remaining:.2e} std < "
                              f"{tol_step:g}")
                 break
+            if 0 < creep_iterations <= creeping and it < max_iter:
+                status, message = Status.STALLED, _creep_message(creep_iterations, it)
+                extras["creeping"] = it
+                break
     return _result(problem, theta, pt.ys, pt.R, pt.cost, costs, thetas, it, status, message,
-                   "output_error", options, M=pt.M, extras={"step_in_std": np.array(steps)})
+                   "output_error", options, M=pt.M,
+                   extras={"step_in_std": np.array(steps), **extras})
 
 
 def _nelder_mead(problem: Problem, weights, *, max_iter, tol_cost, full_R, progress, options):
@@ -377,6 +412,7 @@ def output_error(
     tol_param: float = 1e-9,
     tol_step: float = TOL_STEP,
     start_phase: str = "auto",
+    creep_iterations: int = CREEP_ITERATIONS,
     integrator: str = "rk4",
     sensitivities: str = "exact",
     stabilization=None,
@@ -456,7 +492,19 @@ def output_error(
         (recorded in ``result.options['start_phase']``). When a run from the
         given start values does not converge, restart it so and keep the better
         of the two; 'stabilized': always start so; 'none': never. Not used with
-        an explicit ``stabilization`` (nor by Nelder–Mead's restart).
+        an explicit ``stabilization`` (nor by Nelder–Mead's restart). Why the
+        phase was run is in ``result.options['start_phase']['reason']``.
+    creep_iterations : int, default :data:`CREEP_ITERATIONS` = 10
+        Gauss–Newton with ``start_phase='auto'``: a run from the given start
+        values whose step had to be halved :data:`CREEP_HALVINGS` = 3 or more
+        times (a step of at most 1/8 of the Gauss–Newton step) in each of this
+        many iterations in a row *creeps*: it is not going to converge within
+        ``max_iter``, and it is restarted from the stabilised start phase at once
+        (the reason names the iteration) instead of after ``max_iter``
+        iterations. A restart that converges is returned, as it would be after
+        ``max_iter``; otherwise the run is continued to ``max_iter`` and the
+        better of the two kept, so the result is the one without the test
+        unless a creeping run would still have converged. 0: never.
     progress : bool or None
         Rich progress on stderr (None: only when stderr is a terminal).
 
@@ -487,6 +535,10 @@ def output_error(
     if not (isinstance(max_iter, int) and max_iter >= 0):
         raise EstimationError(f"max_iter must be a non-negative integer, got {max_iter!r}")
     check_tolerances(tol_cost=tol_cost, tol_param=tol_param, tol_step=tol_step)
+    if not (isinstance(creep_iterations, int) and not isinstance(creep_iterations, bool)
+            and creep_iterations >= 0):
+        raise OptionError(f"creep_iterations must be a non-negative integer, "
+                          f"got {creep_iterations!r}")
     if start_phase not in ("auto", "stabilized", "none"):
         raise OptionError(f"start_phase must be 'auto', 'stabilized' or 'none', "
                           f"got {start_phase!r}")
@@ -499,7 +551,7 @@ def output_error(
                             **setup)
     options = {"optimizer": optimizer, "noise": noise, "max_iter": max_iter,
                "tol_cost": tol_cost, "tol_param": tol_param, "tol_step": tol_step,
-               "integrator": integrator,
+               "creep_iterations": creep_iterations, "integrator": integrator,
                "sensitivities": sensitivities,
                "stabilized": stabilization is not None,
                "stabilization_convention": stabilization_convention,
@@ -520,7 +572,9 @@ def output_error(
         phase = _stabilized_start(model, data, parameters, setup, problem)
         if phase is not None:
             problem = build_problem(model, data, parameters=phase["parameters"], **setup)
-            options["start_phase"] = phase
+            options["start_phase"] = {**phase, "reason": (
+                "start_phase = 'stabilized'" if finite
+                else "the simulation with the given start values is not finite")}
         finite, start = first(problem)
     if not finite:
         raise EstimationError(_divergence_message(problem, phase))
@@ -530,16 +584,25 @@ def output_error(
     run = partial(_gauss_newton_family, optimizer=OPTIMIZERS[optimizer](), max_iter=max_iter,
                   tol_cost=tol_cost, tol_param=tol_param, tol_step=tol_step, full_R=full_R,
                   progress=progress)
-    result = run(problem, options=options, start=start)
-    if result.converged or phase is not None or stabilization is not None \
-            or start_phase != "auto":
+    restarted = phase is None and stabilization is None and start_phase == "auto"
+    creep = creep_iterations if restarted and optimizer == "gauss-newton" else 0
+    result = run(problem, options=options, start=start, creep_iterations=creep)
+    if result.converged or not restarted:
         return result
+
+    def completed(res):  # a run stopped for creeping, run on to max_iter (the same steps)
+        return run(problem, options=options, start=start) if "creeping" in res.extras else res
+
     # not converged from the given start: restart from the stabilised estimates
     phase = _stabilized_start(model, data, parameters, setup, problem)
     if phase is None:
-        return result
+        return completed(result)
     retry = build_problem(model, data, parameters=phase["parameters"], **setup)
     if not _finite(retry, retry.theta0):
-        return result
-    second = run(retry, options={**options, "start_phase": phase})
-    return second if second.converged or second.cost < result.cost else result
+        return completed(result)
+    reason = f"not converged from the given start values: {result.message}"
+    second = run(retry, options={**options, "start_phase": {**phase, "reason": reason}})
+    if second.converged:
+        return second
+    result = completed(result)
+    return second if second.cost < result.cost else result
