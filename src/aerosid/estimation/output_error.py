@@ -167,8 +167,8 @@ START_GAINS = (1.0, 0.2)
 
 #: A Gauss–Newton iteration *creeps* when its step had to be halved at least this many
 #: times: the step taken is at most 1/8 of the Gauss–Newton step, whose quadratic model of
-#: the cost fails. In the runs of every example case and test that converge, 9 of over
-#: 3000 iterations took three or more halvings, never two in a row.
+#: the cost fails. In the 470 runs of the tests and example cases that converge (2162
+#: iterations, none over 25), 9 iterations took three or more halvings, never two in a row.
 CREEP_HALVINGS = 3
 
 #: Default of ``creep_iterations`` of :func:`output_error`: a run whose last this many
