@@ -77,6 +77,21 @@ def test_without_a_restart_the_creeping_run_is_run_on_to_max_iter(creeping, monk
     _assert_same(result, full)
 
 
+def test_a_restart_that_does_not_converge_is_compared_with_the_full_run(creeping, monkeypatch):
+    """A stabilised phase that hands back the start values: the restart creeps through
+    max_iter too and does not beat the first run, which is then run on to max_iter."""
+    model, data, start = creeping
+    phase = {"gains": [], "stages": [], "parameters": dict(start)}
+    monkeypatch.setattr(OE, "_stabilized_start", lambda *args: phase)
+    full, _ = _estimate(creeping, monkeypatch, creep_iterations=0)
+    result, runs = _estimate(creeping, monkeypatch)
+    assert [r.iterations for r in runs] == [14, 60, 60]
+    assert runs[1].options["start_phase"]["reason"].endswith("stopped at iteration 14 for "
+                                                             "the stabilised restart")
+    assert "start_phase" not in result.options and "creeping" not in result.extras
+    _assert_same(result, full)
+
+
 def test_no_creep_test_without_the_restart(creeping, monkeypatch):
     result, runs = _estimate(creeping, monkeypatch, start_phase="none")
     assert [r.iterations for r in runs] == [60]
