@@ -24,7 +24,7 @@ def test_schema_lists_exactly_the_keys_the_parser_accepts():
                                                              "regression")]
     assert sorted(S._TOP) == sorted([*keys["top level"], *tables])
     assert keys["data"] == ["files", *S._DATA_DEFAULTS]
-    assert keys["validation"] == ["files", *S._DATA_DEFAULTS]
+    assert keys["validation"] == list(S._VALIDATION_KEYS)
     assert keys["data.files[]"] == list(S._FILE_KEYS)
     assert keys["model"] == list(S._MODEL_KEYS)
     assert keys["parameters"] == ["<name>", *(f"<name>.{k}" for k in S._PARAMETER_KEYS)]

@@ -8,11 +8,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from aerosid.cases import load_case, run_case
+from aerosid.cases import schema as S
 from aerosid.cases.schema import parse_case
 from aerosid.cli import main
 from aerosid.errors import AerosidError, CaseFileError
@@ -126,6 +128,16 @@ BAD = [
     (_replace('name = "t"', "name = 5"), "name", "must be a string"),
     (_replace('[method]\nname = "output_error"', '[method]\nmax_it = 1'), "[method] name",
      "missing"),
+    (_replace("[method]", '[validation]\nfiles = ["v.asc"]\nreestimate = ["bias"]\n[method]'),
+     "[validation] reestimate[1]", "did you mean 'biases'"),
+    (_replace("[method]", '[validation]\nfiles = ["v.asc"]\nreestimate = "x0"\n[method]'),
+     "[validation] reestimate", "must be a list of strings"),
+    (_replace("[method]", '[validation]\nfiles = ["v.asc"]\nreestimate = ["x0", "x0"]\n'
+                          "[method]"), "[validation] reestimate", "more than once"),
+    (_replace("[method]", "[validation]\nreestimate = []\n[method]"),
+     "[validation] reestimate", "applies to validation files"),
+    (_replace("[method]", '[validation]\nfiles = ["v.asc"]\nreestimat = []\n[method]'),
+     "[validation] reestimat", "did you mean 'reestimate'"),
     ("[data\nfiles = 1\n", "", "invalid TOML"),
     ("a = " + "[" * 5000 + "]" * 5000 + "\n", "", "invalid TOML"),
 ]
@@ -199,6 +211,36 @@ def test_adapter_errors_before_any_estimation(tmp_path):
     assert "2 values, the model has 4 states" in str(info.value)
 
 
+def test_validation_reestimate_is_what_the_prediction_estimates(tmp_path):
+    """Default: x0 re-estimated on the validation maneuver (FVSysID's convention);
+    ``reestimate = []``: the final model simulated from the measured x0, nothing estimated."""
+    from aerosid.models.simulate import simulate
+    from aerosid.validation.prediction import REESTIMABLE
+
+    assert S.VALIDATION_REESTIMABLE == REESTIMABLE
+    shared_file("fvsysid/hfb320_1_10.asc")
+    runs = {}
+    for key, line in (("default", ""), ("none", "reestimate = []\n")):
+        text = _replace("[method]", f'[validation]\nfiles = ["{HFB}"]\n{line}[method]')
+        case = load_case(_write(tmp_path, text))
+        assert case.summary_dict()["validation_reestimate"] == (
+            [] if line else list(REESTIMABLE))
+        runs[key] = run_case(case, progress=False, colored_bounds=False)
+    default, = runs["default"].validation.values()
+    none, = runs["none"].validation.values()
+    model = runs["none"].model
+    states = model.states
+    assert default.options["reestimated"] == [f"x0_{s}" for s in states]
+    assert none.options["reestimated"] == [] and none.iterations == 0
+    fit, = none.maneuvers
+    x0 = [none.values[f"x0_{s}"] for s in states]
+    np.testing.assert_array_equal(x0, [runs["none"].data[0][s][0] for s in states])
+    values = {n: v for n, v in runs["none"].result.values.items() if n in model.parameters}
+    _, y = simulate(model, fit.time, fit.inputs, parameters=values, x0=x0)
+    np.testing.assert_allclose(fit.simulated, y, rtol=1e-12, atol=0)
+    assert default.cost < none.cost          # the re-estimated x0 fits better
+
+
 def test_terms_empty_without_constant(tmp_path):
     data = shared_file("sidpac/swr_demo_data.mat")
     path = _write(tmp_path, f'[data]\nfiles = ["{data}"]\n[regression]\noutput = "z"\n'
@@ -245,6 +287,7 @@ _KEYS = {
     "parameters": ["CD0", "Cm_q"],
     "initial_state": ["values", "free", "from_maneuver"],
     "biases": ["per_maneuver", "outputs"],
+    "validation": ["files", "reestimate"],
     "method": ["name", "tol_cost", "max_iter", "tol_param", "optimizer", "multistart"],
 }
 
@@ -284,6 +327,8 @@ def _check_document(doc) -> None:
     for key in ("tol_cost", "tol_param"):
         if key in case.method.options:
             assert case.method.options[key] > 0 and math.isfinite(case.method.options[key])
+    reest = case.validation_reestimate          # parsed: distinct names predict takes
+    assert set(reest) <= set(S.VALIDATION_REESTIMABLE) and len(set(reest)) == len(reest)
     if "multistart" in case.method.options:       # parsed: n a positive integer
         n = case.method.options["multistart"]["n"]
         assert isinstance(n, int) and not isinstance(n, bool) and n >= 1

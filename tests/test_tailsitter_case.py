@@ -31,6 +31,7 @@ def test_case_files_hold_table_3():
     for name, optimizer in ((GN, None), (NM, "nelder-mead")):
         case = load_case(EXAMPLE / name)
         assert case.stage_passes == 2 and case.reference == dict(CFD)
+        assert case.validation_reestimate == ()     # the study's Fig. 4: pure prediction
         assert len(case.stages) == len(st.STAGES)
         for spec, stage in zip(case.stages, st.STAGES, strict=True):
             assert spec.free == stage.free and spec.outputs == stage.outputs
@@ -69,6 +70,9 @@ def test_seven_stage_case_within_three_bounds(staged):
 def test_seven_stage_case_fits_and_cfd_comparison(staged):
     fits = staged.fit_table()
     assert set(fits) == {"identification", "tailsitter_val.csv"}
+    for prediction in (staged.validation, *staged.stage_validation):   # nothing re-estimated
+        pred = prediction["tailsitter_val.csv"]
+        assert pred.options["reestimated"] == [] and pred.iterations == 0
     for label, per in fits.items():
         assert set(per) == set(st.CHANNELS), label          # every output, by its stage
         # a_x is as small as its noise (fit about 25 %); the others fit well

@@ -9,8 +9,9 @@
 2. runs the ``[method]``, or the ``[[stage]]`` tables in order: each stage
    estimates its ``free`` parameters with all others fixed at the current
    values, and its estimates carry forward to the next stage;
-3. predicts every validation maneuver with the final model (x0 and biases
-   re-estimated) and, for output error, computes the coloured-residual bounds.
+3. predicts every validation maneuver with the final model (re-estimating what
+   ``[validation] reestimate`` names, by default x0 and biases) and, for output
+   error, computes the coloured-residual bounds.
 
 It returns a :class:`CaseRun`; :meth:`CaseRun.to_dict` is the result.json record
 (the final result, one record per stage, the final parameter table with the
@@ -384,16 +385,19 @@ def _naming_the_case(exc: AerosidError, prefix: str) -> AerosidError:
 
 
 def _validate(job: Job, result, model) -> dict:
-    """Predictions of the validation maneuvers; an [initial_state] table (state = value or
-    channel) gives their start x0 as it does for the identification maneuvers."""
+    """Predictions of the validation maneuvers, re-estimating what ``[validation]
+    reestimate`` names; an [initial_state] table (state = value or channel) gives their
+    start x0 (held or the start of its re-estimation) as it does for the identification
+    maneuvers."""
     from aerosid.validation import predict
 
-    x0 = initial_state(job)[0]              # a given x0 is the start of the prediction too
+    x0 = initial_state(job)[0]
     given = isinstance(x0, Mapping) or (isinstance(x0, list) and x0 != []
                                         and not isinstance(x0[0], list))
     x0 = x0 if given else "measured"        # (per-maneuver lists belong to the fitted data)
-    return {label: predict(result, d, model=model, inputs=job.inputs or None,
-                           outputs=job.outputs or None, x0=x0) for label, d in job.validation}
+    return {label: predict(result, d, model=model, reestimate=job.case.validation_reestimate,
+                           inputs=job.inputs or None, outputs=job.outputs or None, x0=x0)
+            for label, d in job.validation}
 
 
 def _fit_different_outputs(case: Case, stages) -> bool:

@@ -38,11 +38,15 @@ _STAGE_KEYS = ("name", "method", "free", "assign", "outputs", "weights", "pseudo
                "options", "regression")
 _READER_KEYS = ("preset", "channel_map", "units", "variable")
 _DATA_DEFAULTS = (*_READER_KEYS, "t_start", "t_end")
+_VALIDATION_KEYS = ("files", "reestimate", *_DATA_DEFAULTS)
 _MODEL_KEYS = ("source", "options", "inputs", "outputs")
 _PARAMETER_KEYS = ("value", "free", "lower", "upper")
 _X0_KEYS = ("values", "free", "from_maneuver")
 _X0_WORDS = ("measured", "smoothed")
 _BIAS_KEYS = ("per_maneuver", "outputs")
+#: what ``[validation] reestimate`` may name: :data:`aerosid.validation.prediction.REESTIMABLE`
+#: (repeated here: importing that module imports numpy)
+VALIDATION_REESTIMABLE = ("x0", "biases")
 # method options checked here for every method (the adapter checks the rest)
 _TOLERANCES = ("tol_cost", "tol_param", "tol_gradient", "tol")
 _COUNTS = ("max_iter",)
@@ -85,8 +89,12 @@ SCHEMA: Mapping[str, Mapping[str, tuple[str, str]]] = MappingProxyType({
     },
     "validation": {
         "files": ("array of strings or tables, optional",
-                  "maneuvers predicted with the final model (x0 and biases re-estimated); "
-                  "entries as in [data] files"),
+                  "maneuvers predicted with the final model (what reestimate names is "
+                  "estimated again on them); entries as in [data] files"),
+        "reestimate": ("array of \"x0\", \"biases\", default [\"x0\", \"biases\"]",
+                       "estimated again on the validation maneuvers with the derivatives "
+                       "frozen; [] predicts with nothing re-estimated (x0 as [initial_state] "
+                       "gives it, or measured)"),
         "preset": ("string, default [data] preset", "reader preset"),
         "channel_map": ("table, default [data] channel_map", "channel map"),
         "units": ("table, default [data] units", "source units"),
@@ -304,6 +312,7 @@ class Case:
     initial_state: InitialStateSpec = InitialStateSpec()
     biases: BiasSpec = BiasSpec()
     validation: tuple[DataFile, ...] = ()
+    validation_reestimate: tuple[str, ...] = VALIDATION_REESTIMABLE
     description: str = ""
     stages: tuple[StageSpec, ...] = ()
     stage_passes: int = 1
@@ -325,6 +334,8 @@ class Case:
                "validation_data": [str(d.path) for d in self.validation],
                "model": None if self.model is None else self.model.source,
                "model_options": {} if self.model is None else dict(self.model.options)}
+        if self.validation:
+            out["validation_reestimate"] = list(self.validation_reestimate)
         if self.pipeline:
             out["pipeline"] = [p.to_dict() for p in self.pipeline]
         if self.constants:
@@ -617,6 +628,19 @@ def _stages(doc: dict, where: Where) -> tuple[StageSpec, ...]:
     return tuple(out)
 
 
+def _reestimate(value, where: Where, has_files: bool) -> tuple[str, ...]:
+    """``[validation] reestimate``: distinct names of :data:`VALIDATION_REESTIMABLE`."""
+    names = where.strings(value, "reestimate")
+    for i, name in enumerate(names):
+        where.string(name, f"reestimate[{i + 1}]", choices=VALIDATION_REESTIMABLE)
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise where.error("reestimate", f"names {dup} more than once")
+    if not has_files:
+        raise where.error("reestimate", "applies to validation files: give files = [...]")
+    return names
+
+
 def _pipeline(doc: dict, where: Where) -> tuple[PipelineStep, ...]:
     out = []
     for k, table in enumerate(_array_of_tables(doc, "pipeline", where)):
@@ -687,14 +711,17 @@ def parse_case(doc: Mapping, path) -> Case:
     defaults = {k: data_table[k] for k in _DATA_DEFAULTS if k in data_table}
     data = _data_files(data_table, base, w, defaults)
     validation: tuple[DataFile, ...] = ()
+    reestimate = VALIDATION_REESTIMABLE
     if "validation" in doc:
         vt = _subtable(doc, "validation", where)
         wv = where.at("validation")
-        wv.keys(vt, ("files", *_DATA_DEFAULTS))
+        wv.keys(vt, _VALIDATION_KEYS)
         if "files" in vt:
             vdefaults = {**{k: v for k, v in defaults.items() if k in _READER_KEYS},
                          **{k: vt[k] for k in _DATA_DEFAULTS if k in vt}}
             validation = _data_files(vt, base, wv, vdefaults)
+        if "reestimate" in vt:
+            reestimate = _reestimate(vt["reestimate"], wv, bool(validation))
     model = _model(doc, where)
     if model is None and needs_model:
         raise where.error("model", f"missing [model] table: method {method.name!r} needs "
@@ -719,7 +746,7 @@ def parse_case(doc: Mapping, path) -> Case:
         reference = {k: wr.number(v, k) for k, v in _subtable(doc, "reference", where).items()}
     return Case(path=path, name=str(doc.get("name", path.stem)), output=output, data=data,
                 method=method, model=model, parameters=parameters, initial_state=x0,
-                biases=biases, validation=validation,
+                biases=biases, validation=validation, validation_reestimate=reestimate,
                 description=str(doc.get("description", "")), stages=stages,
                 stage_passes=passes,
                 pipeline=_pipeline(doc, where) if "pipeline" in doc else (),
