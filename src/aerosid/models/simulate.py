@@ -92,7 +92,7 @@ from aerosid.data import check_uniform_time
 from aerosid.errors import ModelError
 from aerosid.models._jax import StoredJit, cpu_options, jax, jnp, structure_digest
 
-__all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate"]
+__all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate", "simulate_outputs"]
 
 
 #: default longest stretch of a record [steps] whose sensitivities are held at once
@@ -946,6 +946,20 @@ def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str =
     >>> y.shape
     (100, 2)
     """
+    sim, args = _simulation(model, time, inputs, parameters, x0, integrator)
+    return np.asarray(sim.states(*args)), np.asarray(sim.outputs(*args))
+
+
+def simulate_outputs(model, time, inputs, *, parameters=None, x0=None,
+                     integrator: str = "rk4") -> np.ndarray:
+    """The outputs ``y`` (N, n_outputs) of :func:`simulate` alone (its states are not formed:
+    no kernel beyond the outputs one, which the estimators' finite differences share)."""
+    sim, args = _simulation(model, time, inputs, parameters, x0, integrator)
+    return np.asarray(sim.outputs(*args))
+
+
+def _simulation(model, time, inputs, parameters, x0, integrator):
+    """(simulator, (full, t, u, z)) of a :func:`simulate` call, its arguments checked."""
     t = np.asarray(time, dtype=np.float64)
     check_uniform_time(t, f"{model.name}: simulate")
     u = np.asarray(inputs, dtype=np.float64).reshape(t.size, -1)
@@ -964,4 +978,4 @@ def simulate(model, time, inputs, *, parameters=None, x0=None, integrator: str =
     full = jnp.concatenate([jnp.array([pp[n] for n in layout.parameters]),
                             jnp.asarray(x0), jnp.zeros(model.n_outputs)])
     z = jnp.zeros((t.size, model.n_outputs))
-    return np.asarray(sim.states(full, t, u, z)), np.asarray(sim.outputs(full, t, u, z))
+    return sim, (full, t, u, z)

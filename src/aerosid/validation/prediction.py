@@ -93,7 +93,7 @@ def _fixed_prediction(result, model, items, system, x0, inputs, outputs, integra
     from aerosid.estimation.problem import _channel_map, _columns, initial_state_values
     from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
     from aerosid.models.parameters import Parameter
-    from aerosid.models.simulate import simulate
+    from aerosid.models.simulate import simulate_outputs
 
     in_ch = _channel_map(model.inputs, inputs, "inputs")
     out_ch = _channel_map(model.outputs, outputs, "outputs")
@@ -103,7 +103,7 @@ def _fixed_prediction(result, model, items, system, x0, inputs, outputs, integra
         xk = initial_state_values(x0, model, d, out_ch, k)
         u = _columns(d, in_ch, "inputs", k)
         z = _columns(d, out_ch, "outputs", k)
-        _, y = simulate(model, d.time, u, parameters=system, x0=xk, integrator=integrator)
+        y = simulate_outputs(model, d.time, u, parameters=system, x0=xk, integrator=integrator)
         fits.append(ManeuverFit(d.time, z, y + bias, u,
                                 str(d.metadata.get("source", f"maneuver {k + 1}"))))
         sfx = f"@m{k + 1}" if len(items) > 1 else ""
