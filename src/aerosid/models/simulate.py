@@ -695,8 +695,21 @@ class Simulator:
             return self._jac(sub, full, t, u, z, positions=positions)
         if method != "fd":
             raise ModelError(f"sensitivity method must be 'exact' or 'fd', got {method!r}")
+        inert = [a for a, i in enumerate(positions) if i in self._inert_entries]
         return _central_differences(lambda f: np.asarray(self.outputs(f, t, u, z)),
-                                    np.asarray(sub), np.asarray(full), positions, step)
+                                    np.asarray(sub), np.asarray(full), positions, step, inert)
+
+    @functools.cached_property
+    def _inert_entries(self) -> frozenset[int]:
+        """Entries of ``full``, parameters, that no output can depend on
+        (:func:`aerosid.models.dependence.output_parameters`; none with a stabilisation
+        gain, which feeds the outputs back into the states, or the exact discretisation)."""
+        from aerosid.models.dependence import output_parameters
+
+        if self.stabilization is not None or self.integrator == "exact":
+            return frozenset()
+        used = output_parameters(self.model)
+        return frozenset(i for i, n in enumerate(self.layout.parameters) if n not in used)
 
     def output_moments(self, sub, full, t, u, z, positions):
         """Outputs and, per output i, ``Σ_k J_kiᵀ J_ki`` (ny, n, n) and ``Σ_k J_kiᵀ e_ki`` (ny, n).
@@ -778,23 +791,29 @@ class Simulator:
         return np.asarray(y), np.asarray(M), np.asarray(g)
 
 
-def _central_differences(outputs, sub, full, positions, step):
+def _central_differences(outputs, sub, full, positions, step, inert=()):
     """``outputs(full)`` with ``sub`` at ``positions`` and its central differences by ``sub``,
     relative step ``step`` (at least ``step`` absolute): host-side numpy, one compiled
-    simulation per evaluation and no other kernel."""
+    simulation per evaluation and no other kernel. Entries ``inert`` (indices of ``sub``)
+    reach no output: their outputs are those at ``sub`` to the last bit, so their
+    differences are formed from those without simulating."""
     def at(s):
         f = full.copy()
         f[list(positions)] = s
         return outputs(f)
 
+    y = at(sub)
     cols = []
     for a in range(sub.shape[0]):
         h = step * max(1.0, abs(float(sub[a])))
+        if a in inert:
+            cols.append((y - y) * (1.0 / (2.0 * h)))
+            continue
         up, dn = sub.copy(), sub.copy()
         up[a] += h
         dn[a] += -h
         cols.append((at(up) - at(dn)) * (1.0 / (2.0 * h)))  # as XLA divides by a scalar
-    return at(sub), np.stack(cols, axis=-1)
+    return y, np.stack(cols, axis=-1)
 
 
 def _steps(t, u):
