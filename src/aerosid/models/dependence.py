@@ -22,6 +22,8 @@ output unchanged to the last bit.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from jax.extend.core import Literal
 
@@ -37,6 +39,8 @@ _ELEMENTWISE = frozenset({
     "le", "log", "log1p", "logistic", "lt", "max", "min", "mul", "ne", "neg", "nextafter",
     "not", "or", "pow", "reduce_precision", "rem", "round", "rsqrt", "select_n", "sign", "sin",
     "sinh", "sqrt", "square", "stop_gradient", "sub", "tan", "tanh", "xor"})
+#: model -> its output_parameters (read once per model, for all its simulators)
+_USED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def output_parameters(model) -> frozenset[str]:
@@ -54,6 +58,14 @@ def output_parameters(model) -> frozenset[str]:
         of ``f``; changing any other leaves the outputs of a simulation (its
         one-step integrators) unchanged to the last bit.
     """
+    used = _USED.get(model)
+    if used is None:
+        used = _USED[model] = _reachable(model)
+    return used
+
+
+def _reachable(model) -> frozenset[str]:
+    """:func:`output_parameters`, read from the traced equations."""
     names = tuple(model.parameter_names)
     n_x, n_p = model.n_states, len(names)
 
