@@ -69,16 +69,17 @@ def _reachable(model) -> frozenset[str]:
     names = tuple(model.parameter_names)
     n_x, n_p = model.n_states, len(names)
 
-    def one_step(x, u, *values):
+    def one_step(t, x, u, *values):  # traced as the kernels trace it: t, x, u abstract
         p = dict(zip(names, values, strict=True))
-        dx = model.f(0.0, x, u, p) if model.states else jnp.zeros(0)
-        return dx, model.h(0.0, x, u, p)
+        dx = model.f(t, x, u, p) if model.states else jnp.zeros(0)
+        return dx, model.h(t, x, u, p)
 
-    x, u = np.zeros(n_x), np.zeros(model.n_inputs)
-    closed = jax.make_jaxpr(one_step)(x, u, *np.zeros(n_p))
+    closed = jax.make_jaxpr(one_step)(np.zeros(()), np.zeros(n_x), np.zeros(model.n_inputs),
+                                      *np.zeros(n_p))
     n_s = n_x + n_p  # sources: the states, then the parameters
-    sources = [np.eye(n_s, dtype=bool)[:n_x], np.zeros((model.n_inputs, n_s), dtype=bool),
-               *np.eye(n_s, dtype=bool)[n_x:]]
+    eye = np.eye(n_s, dtype=bool)
+    sources = [np.zeros(n_s, dtype=bool), eye[:n_x],
+               np.zeros((model.n_inputs, n_s), dtype=bool), *eye[n_x:]]
     f_dep, h_dep = _read(closed.jaxpr, closed.consts, sources)
     f_dep, h_dep = f_dep.reshape(n_x, n_s), h_dep.reshape(-1, n_s)
     states = f_dep[:, n_x:]                      # D_x: parameters each state depends on
