@@ -553,13 +553,17 @@ class Simulator:
             y, J = self._jacobian(sub, full, t, u, z, positions)
             return y, J, contract(J, z - y, weight, jnp.ones(t.shape[0], dtype=bool))
         idx = _positions(positions)
+        # the states' sensitivities are carried for the entries that can reach the states
+        # alone (the others' are zero, to the last bit): ``moving`` columns of ``sub``
+        moving = self._moving_columns(idx, sub.shape[0])
+        sub_m, idx_m = _columns(sub, moving), _columns_of(idx, moving)
 
         def start(s, _):  # the state observed at sample 0, and the one integrated on from it
-            p, x0, _, _, _ = self._setup(_placed(full, idx, s), t, u)
+            p, x0, _, _, _ = self._setup(_placed(full, idx_m, s), t, u)
             return x0, self._start_state(p, x0, t, u, z)
 
-        (x0, x_start), (S_x0, S0) = _tangents(start, sub, jnp.zeros(0),
-                                              jnp.zeros((0, sub.shape[0])))
+        (x0, x_start), (S_x0, S0) = _tangents(start, sub_m, jnp.zeros(0),
+                                              jnp.zeros((0, sub_m.shape[0])))
         # each stretch observes the first C of its C + 1 samples (all samples through one
         # traced observation); the stretches cover the record and at most C samples more
         n = t.shape[0]
@@ -582,8 +586,8 @@ class Simulator:
         def stretch(carry, piece):
             *start_states, acc = carry
             tc, uc, zc, kc = piece
-            (yc, ends), Jc = self._stretch_tangents(sub, full, idx, *start_states, tc, uc, zc,
-                                                    t[1] - t[0])
+            (yc, ends), Jc = self._stretch_tangents(sub, full, idx, moving, *start_states, tc,
+                                                    uc, zc, t[1] - t[0])
             more = contract(Jc, zc[:-1] - yc, weight, kc if masked else keep[0])
             return (*ends, jax.tree.map(jnp.add, acc, more)), (yc, Jc if whole else None)
 
@@ -595,12 +599,14 @@ class Simulator:
             (window(tp), window(up), window(zp), keep))
         return ys.reshape(n_chunks * C, -1)[:n], None if Js is None else Js[0, :n], acc
 
-    def _stretch_tangents(self, sub, full, idx, x, S, x_seen, S_seen, t, u, z, dt):
+    def _stretch_tangents(self, sub, full, idx, moving, x, S, x_seen, S_seen, t, u, z, dt):
         """Outputs of samples 0..n-2 of a stretch of n samples with their sensitivities to
         ``sub``, and the states at its end: integrated from the state ``x`` at ``t[0]``
-        with its sensitivity ``S`` (n_states, n_sub); ``x_seen`` (and ``S_seen``) is the
-        state observed at ``t[0]`` (the stored one, which FVSysID's stabilisation
-        convention does not carry on). Returns ``(y, (x, S, x_seen, S_seen) at t[-1]), J``.
+        with its sensitivity ``S`` (n_states, n_moving) to the ``moving`` columns of ``sub``
+        (:meth:`_moving_columns`; the states' sensitivities to the others are zero);
+        ``x_seen`` (and ``S_seen``) is the state observed at ``t[0]`` (the stored one, which
+        FVSysID's stabilisation convention does not carry on). Returns ``(y, (x, S, x_seen,
+        S_seen) at t[-1]), J``.
 
         The states come from the plain integration; the sensitivities then from the
         linearised steps, :math:`S_{k+1} = \\Phi_k S_k + \\Gamma_k` with the step's
@@ -614,11 +620,12 @@ class Simulator:
         so that the small part of :math:`\\Phi_k` is not rounded against the identity
         (as in forward mode through the integration).
         """
-        def params(s):
-            p, _, by, _, _ = self._setup(_placed(full, idx, s), t, u)
+        def params(s, positions=idx):
+            p, _, by, _, _ = self._setup(_placed(full, positions, s), t, u)
             return p, by
 
         p, _ = params(sub)
+        sub_m, idx_m = _columns(sub, moving), _columns_of(idx, moving)
         if self._stores_carried:
             carried = stored = self._later_states(p, x, t, u, z, dt)
         else:
@@ -629,9 +636,10 @@ class Simulator:
 
         def step_jacobians(xk, step):  # (∂ carried, ∂ stored) after step k by (x_k, sub)
             def advance(xx, s):
-                return self._advance(params(s)[0], t, u, z, dt, increment=increment)(xx, step)
+                return self._advance(params(s, idx_m)[0], t, u, z, dt,
+                                     increment=increment)(xx, step)
 
-            return jax.jacfwd(advance, argnums=(0, 1))(xk, sub)
+            return jax.jacfwd(advance, argnums=(0, 1))(xk, sub_m)
 
         (Phi, Gam), (Phi_s, Gam_s) = jax.vmap(step_jacobians)(before, _steps(t, u))
 
@@ -655,9 +663,22 @@ class Simulator:
             return self._observe(p, by, t[:-1], xs, u[:-1])
 
         seen = jnp.concatenate([x_seen[None, :], stored[:-1]], axis=0)
-        S_seen_all = jnp.concatenate([S_seen[None], S_stored[:-1]], axis=0)
+        S_seen_all = _widened(jnp.concatenate([S_seen[None], S_stored[:-1]], axis=0), moving,
+                              sub.shape[0])
         y, J = _tangents(observe, sub, seen, S_seen_all)
         return (y, (carried[-1], S_end, stored[-1], S_stored[-1])), J
+
+    def _moving_columns(self, idx, n_sub: int) -> tuple[int, ...]:
+        """The columns of ``sub`` (at positions ``idx`` of ``full``) whose entries can move the
+        states: all but the output biases, which enter the outputs alone (not the dynamics,
+        the initial state or the stabilisation's correction, which compares the measurements
+        with ``h``). All columns where the positions are data (an array)."""
+        if not isinstance(idx, tuple):
+            return tuple(range(n_sub))
+        lay = self.layout
+        first = len(lay.parameters) + len(lay.states)
+        biases = range(first, first + len(lay.outputs))
+        return tuple(a for a, i in enumerate(idx) if i not in biases)
 
     def _moments_joint(self, theta, index, full, t, u, z, positions):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
@@ -870,6 +891,49 @@ def _placed(full, positions, s):
             pieces.append(full[i:j])
         i = j
     return jnp.concatenate(pieces)
+
+
+def _runs(columns):
+    """Runs of consecutive entries of the increasing ``columns``: [(first, past last), ...]."""
+    runs = []
+    for c in columns:
+        if runs and runs[-1][1] == c:
+            runs[-1][1] = c + 1
+        else:
+            runs.append([c, c + 1])
+    return runs
+
+
+def _columns(a, columns):
+    """``a[..., columns]`` (static, increasing) by slices joined end to end: ``a`` itself
+    where they are all of its columns."""
+    if len(columns) == a.shape[-1]:
+        return a
+    return jnp.concatenate([a[..., i:j] for i, j in _runs(columns)], axis=-1)
+
+
+def _columns_of(positions, columns):
+    """The ``columns`` (increasing) of static ``positions`` (a tuple); array positions as
+    they are (they come with all columns: :meth:`Simulator._moving_columns`)."""
+    if not isinstance(positions, tuple):
+        return positions
+    return tuple(positions[a] for a in columns)
+
+
+def _widened(a, columns, n: int):
+    """``a`` (..., len(columns)) as the ``columns`` (increasing) of an (..., n) array whose
+    other columns are zero."""
+    if len(columns) == n:
+        return a
+    pieces, at, done = [], 0, 0
+    for i, j in _runs(columns):
+        if i > done:
+            pieces.append(jnp.zeros((*a.shape[:-1], i - done), a.dtype))
+        pieces.append(a[..., at:at + j - i])
+        at, done = at + j - i, j
+    if done < n:
+        pieces.append(jnp.zeros((*a.shape[:-1], n - done), a.dtype))
+    return jnp.concatenate(pieces, axis=-1)
 
 
 def _padded(positions, index, size):
