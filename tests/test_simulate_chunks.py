@@ -81,22 +81,26 @@ def test_chunked_moments_equal_the_whole_record_at_once(case):
 
 
 
-def test_chunked_moments_with_free_output_biases_equal_the_whole_record_at_once():
+
+@pytest.mark.parametrize("free", ["mixed", "biases"])
+def test_chunked_moments_with_free_output_biases_equal_the_whole_record_at_once(free):
     # output biases among the free entries, out of order: their state sensitivities are not
-    # carried through the stretches (Simulator._moving_columns), their output ones are 1
+    # carried through the stretches (Simulator._moving_columns), their output ones are 1;
+    # a free set of biases alone is carried whole
     model = hfb320_longitudinal()
     layout, full, _, t, u, z = _record(model)
     bias = len(model.parameter_names) + model.n_states
-    positions = (bias + 2, 0, 1, bias, bias - 3, 3, bias + 5)
+    positions, moving = {"mixed": ((bias + 2, 0, 1, bias, bias - 3, 3, bias + 5), (1, 2, 4, 5)),
+                         "biases": ((bias + 2, bias), (0, 1))}[free]
     sub = full[list(positions)]
     want, scale = _unchunked_moments(Simulator(model, layout, chunk=None), full, positions,
                                      t, u, z, np.eye(model.n_outputs))
     sim = Simulator(model, layout, chunk=13)
-    assert sim._moving_columns(positions, len(positions)) == (1, 2, 4, 5)
+    assert sim._moving_columns(positions, len(positions)) == moving
     got = sim.output_moments(sub, full, t, u, z, positions)
     for a, b, s in zip(got, want, scale, strict=False):
         assert a.shape == b.shape
         assert np.all(np.abs(a - b) <= 1e-12 * s)
-    JtJ = got[1]
-    assert JtJ[2, 0, 0] == len(t) and JtJ[0, 3, 3] == len(t)  # dy_i/dbias_i = 1 at every sample
-    assert JtJ[2, 3, 3] == 0.0 and JtJ[0, 0, 0] == 0.0
+    b2 = positions.index(bias + 2)
+    assert got[1][2, b2, b2] == len(t)  # dy_2/dbias_2 = 1 at every sample
+    assert got[1][0, b2, b2] == 0.0

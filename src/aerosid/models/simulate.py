@@ -666,22 +666,31 @@ class Simulator:
             return self._observe(p, by, t[:-1], xs, u[:-1])
 
         seen = jnp.concatenate([x_seen[None, :], stored[:-1]], axis=0)
-        S_seen_all = _widened(jnp.concatenate([S_seen[None], S_stored[:-1]], axis=0), moving,
-                              sub.shape[0])
-        y, J = _tangents(observe, sub, seen, S_seen_all)
+        S_seen_all = jnp.concatenate([S_seen[None], S_stored[:-1]], axis=0)
+        if len(moving) == sub.shape[0]:
+            y, J = _tangents(observe, sub, seen, S_seen_all)
+        else:  # the other columns move the outputs alone: no state tangents come with them
+            rest = tuple(a for a in range(sub.shape[0]) if a not in moving)
+            sub_r = _columns(sub, rest)
+            y, J_m = _tangents(lambda s, xs: observe(_interleaved(s, moving, sub_r), xs), sub_m,
+                               seen, S_seen_all)
+            J_r = jax.jacfwd(lambda s: observe(_interleaved(sub_m, moving, s), seen))(sub_r)
+            J = _interleaved(J_m, moving, J_r)
         return (y, (carried[-1], S_end, stored[-1], S_stored[-1])), J
 
     def _moving_columns(self, idx, n_sub: int) -> tuple[int, ...]:
         """The columns of ``sub`` (at positions ``idx`` of ``full``) whose entries can move the
         states: all but the output biases, which enter the outputs alone (not the dynamics,
         the initial state or the stabilisation's correction, which compares the measurements
-        with ``h``). All columns where the positions are data (an array)."""
+        with ``h``). All columns where the positions are data (an array), or where none
+        would move the states."""
         if not isinstance(idx, tuple):
             return tuple(range(n_sub))
         lay = self.layout
         first = len(lay.parameters) + len(lay.states)
         biases = range(first, first + len(lay.outputs))
-        return tuple(a for a, i in enumerate(idx) if i not in biases)
+        moving = tuple(a for a, i in enumerate(idx) if i not in biases)
+        return moving or tuple(range(n_sub))
 
     def _moments_joint(self, theta, index, full, t, u, z, positions):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
@@ -923,19 +932,19 @@ def _columns_of(positions, columns):
     return tuple(positions[a] for a in columns)
 
 
-def _widened(a, columns, n: int):
-    """``a`` (..., len(columns)) as the ``columns`` (increasing) of an (..., n) array whose
-    other columns are zero."""
-    if len(columns) == n:
-        return a
-    pieces, at, done = [], 0, 0
+def _interleaved(a, columns, b):
+    """The (..., n_a + n_b) array with ``a``'s columns at ``columns`` (increasing) and ``b``'s
+    at the others, in order (slices joined end to end)."""
+    n = a.shape[-1] + b.shape[-1]
+    pieces, at_a, at_b, done = [], 0, 0, 0
     for i, j in _runs(columns):
         if i > done:
-            pieces.append(jnp.zeros((*a.shape[:-1], i - done), a.dtype))
-        pieces.append(a[..., at:at + j - i])
-        at, done = at + j - i, j
+            pieces.append(b[..., at_b:at_b + i - done])
+            at_b += i - done
+        pieces.append(a[..., at_a:at_a + j - i])
+        at_a, done = at_a + j - i, j
     if done < n:
-        pieces.append(jnp.zeros((*a.shape[:-1], n - done), a.dtype))
+        pieces.append(b[..., at_b:])
     return jnp.concatenate(pieces, axis=-1)
 
 
