@@ -639,10 +639,7 @@ class Simulator:
                 return self._advance(params(s, idx_m)[0], t, u, z, dt,
                                      increment=increment)(xx, step)
 
-            # by x_k and by sub apart: each pass leaves out the other's zero tangents
-            (Phi_c, Phi_s), (Gam_c, Gam_s) = (jax.jacfwd(advance, argnums=a)(xk, sub_m)
-                                              for a in (0, 1))
-            return (Phi_c, Gam_c), (Phi_s, Gam_s)
+            return jax.jacfwd(advance, argnums=(0, 1))(xk, sub_m)
 
         (Phi, Gam), (Phi_s, Gam_s) = jax.vmap(step_jacobians)(before, _steps(t, u))
 

@@ -62,7 +62,6 @@ from aerosid.errors import ModelError
 from aerosid.models._jax import jnp
 from aerosid.models.blocks import compose, esc, hammerstein_motor, propeller, servo
 from aerosid.models.factory import model_factory
-from aerosid.models.linear import _times
 from aerosid.models.model import Model
 
 __all__ = [
@@ -213,9 +212,7 @@ def tailsitter_airframe(
         V, alpha, beta, phi, theta = z["V"], z["alpha"], z["beta"], z["phi"], z["theta"]
         ca, sa, cb, sb = jnp.cos(alpha), jnp.sin(alpha), jnp.cos(beta), jnp.sin(beta)
         P, Q, R = omega[0], omega[1], omega[2]
-        # products as elementwise sums (linear._times): a 3 x 3 dot is a call of its own in
-        # the simulation loop, these fuse with the step (outputs pass 17 -> 14 ms, same bits)
-        omega_dot = _times(I_inv, M - jnp.cross(omega, _times(I_j, omega)))
+        omega_dot = I_inv @ (M - jnp.cross(omega, I_j @ omega))
         d = {
             "V": (ca * cb * X + sb * Y + sa * cb * Z) / m,
             "alpha": (-jnp.tan(beta) * (ca * P + sa * R) + Q
