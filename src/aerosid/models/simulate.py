@@ -63,7 +63,10 @@ steps at once (forward mode, vectorised over the stretch) and a second loop
 carries only :math:`S_{k+1} = \\Phi_k S_k + \\Gamma_k`: on the CPU each operation
 inside a loop costs about 0.1 µs whatever its size, and forward mode through the
 integration loop puts every tangent operation of the model there (HFB-320, 601
-samples, one thread: 1.3 ms per pass against 1.65 ms).
+samples, one thread: 1.3 ms per pass against 1.65 ms). The free output biases move
+the outputs alone: their columns are left out of the step Jacobians and of S, and
+their outputs' sensitivities are formed without state tangents (airship longitudinal
+output error, 2 × 1200 samples, 13 derivatives and 5 biases free: 11.3 -> 9.1 ms).
 
 Caching
 -------
