@@ -41,7 +41,7 @@ def test_propagation_is_the_closed_form_of_two_linear_stages():
     S = held_sensitivity(r2, m2, data, ["a"], values=held)
     # b = sum u2 (y2 - a u3) / sum u2^2: db/da = -sum u2 u3 / sum u2^2
     slope = -np.sum(u[:, 1] * u[:, 2]) / np.sum(u[:, 1] ** 2)
-    assert S[0, 0] == pytest.approx(slope, rel=1e-6)
+    assert S[0, 0] == pytest.approx(slope, rel=1e-12)
     cov = StagedCovariance().update(["a"], r1.covariance)
     cov = cov.update(["b"], r2.covariance, ["a"], S)
     var_a, var_b = r1.covariance[0, 0], r2.covariance[0, 0]
@@ -49,6 +49,31 @@ def test_propagation_is_the_closed_form_of_two_linear_stages():
     assert cov.matrix[0, 1] == pytest.approx(slope * var_a, rel=1e-9)
     with pytest.raises(Exception, match="do not fit"):
         cov.update(["b"], r2.covariance, ["a", "b"], S)
+
+
+def test_held_sensitivity_in_groups_is_the_closed_form():
+    """Ten held coefficients, more than one moments pass serves with the free ones (groups
+    of FREE_BUCKET - 3), and one that no output reaches (zero sensitivity, no pass)."""
+    rng = np.random.default_rng(5)
+    t = np.arange(300) * 0.01
+    u = rng.standard_normal((t.size, 13)) + 0.5 * rng.standard_normal((t.size, 1))
+    names = [f"k{i}" for i in range(13)]
+
+    def h(t, x, u, p):
+        return jnp.stack([sum(p[n] * u[i] for i, n in enumerate(names))])
+
+    model = Model(states=[], inputs=[f"u{i}" for i in range(13)], outputs=["y"],
+                  parameters={**{n: 1.0 for n in names}, "unused": 2.0}, f=None, h=h,
+                  name="sum")
+    y = u @ np.linspace(-1.0, 1.0, 13) + 0.05 * rng.standard_normal(t.size)
+    data = FlightData.from_arrays(t, {**{f"u{i}": u[:, i] for i in range(13)}, "y": y})
+    held = [*names[3:], "unused"]
+    r = output_error(model, data, fixed=held, progress=False)
+    S = held_sensitivity(r, model, data, held)
+    M = u.T @ u                                   # the weight 1/R cancels in S
+    expected = -np.linalg.solve(M[:3, :3], M[:3, 3:])
+    np.testing.assert_allclose(S[:, :10], expected, rtol=1e-10, atol=1e-12)
+    assert np.all(S[:, 10] == 0.0)
 
 
 def test_delay_step():

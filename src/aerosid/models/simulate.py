@@ -718,8 +718,7 @@ class Simulator:
         ``positions`` are the indices of ``sub`` inside ``full``. ``method='fd'``
         uses central finite differences with relative step ``step`` through the
         compiled simulation instead of forward-mode differentiation (for
-        comparison, and for the held-value sensitivities of
-        :mod:`aerosid.validation.staged`, where a new exact pass would compile again).
+        comparison with the peers).
         """
         positions = tuple(int(i) for i in positions)
         sub = jnp.asarray(sub, dtype=jnp.float64)
@@ -731,6 +730,11 @@ class Simulator:
         inert = [a for a, i in enumerate(positions) if i in self._inert_entries]
         return _central_differences(lambda f: np.asarray(self.outputs(f, t, u, z)),
                                     np.asarray(sub), np.asarray(full), positions, step, inert)
+
+    @property
+    def inert_parameters(self) -> frozenset[str]:
+        """Model parameters that no output can depend on (see :attr:`_inert_entries`)."""
+        return frozenset(self.layout.parameters[i] for i in self._inert_entries)
 
     @functools.cached_property
     def _inert_entries(self) -> frozenset[int]:

@@ -63,6 +63,8 @@ __all__ = [
     "colored_residual_covariance",
     "corrected_bounds",
     "cross_correlation",
+    "estimate_problem",
+    "information_matrix",
     "sensitivities",
 ]
 
@@ -268,6 +270,27 @@ def sensitivities(result, model, data, *, method: str = "exact", **settings):
     S : list of ndarray, each (N_k, n_outputs, n_free)
     V : list of ndarray, each (N_k, n_outputs)
     """
+    problem, names, theta = estimate_problem(result, model, data, **settings)
+    if method == "exact":  # the estimate's own compiled moments pass hands them out
+        pairs = problem.sensitivities(theta)
+    else:
+        pairs = [_fd_sensitivities(problem, m, theta, method) for m in problem.maneuvers]
+    return (names, [S for _, S in pairs],
+            [m.measured - y for m, (y, _) in zip(problem.maneuvers, pairs, strict=True)])
+
+
+def estimate_problem(result, model, data, **settings):
+    """The estimation problem of ``result`` rebuilt from its settings (see
+    :func:`sensitivities`), with the free parameters and their values at the estimate.
+
+    Returns
+    -------
+    problem : aerosid.estimation.problem.Problem
+    names : tuple of str
+        Its free parameters, in the problem's order.
+    theta : ndarray
+        Their values in ``result.values``.
+    """
     from aerosid.estimation.problem import build_problem
 
     problem_keys = {"inputs", "outputs", "fixed", "bounds", "x0", "x0_free", "per_maneuver",
@@ -288,13 +311,36 @@ def sensitivities(result, model, data, *, method: str = "exact", **settings):
             "sensitivities: the settings do not give the estimation's free parameters "
             f"(result: {list(result.free_names)}, settings: {list(names)}); pass the same "
             "settings the estimation was run with")
-    theta = np.array([values[n] for n in names])
-    if method == "exact":  # the estimate's own compiled moments pass hands them out
-        pairs = problem.sensitivities(theta)
-    else:
-        pairs = [_fd_sensitivities(problem, m, theta, method) for m in problem.maneuvers]
-    return (names, [S for _, S in pairs],
-            [m.measured - y for m, (y, _) in zip(problem.maneuvers, pairs, strict=True)])
+    return problem, names, np.array([values[n] for n in names])
+
+
+def information_matrix(problem, theta, R) -> np.ndarray:
+    """Exact information matrix :math:`M = \\sum_k J_k^T R^{-1} J_k` of ``problem`` at ``theta``.
+
+    With a diagonal R it comes from the estimate's own compiled moments pass
+    (:meth:`~aerosid.estimation.problem.Problem.output_moments`, per-output moments
+    weighted by 1/R_ii: no compilation for a free set the pass serves already); a full R
+    takes the weighted information pass (:meth:`~aerosid.estimation.problem.Problem.information`).
+
+    Parameters
+    ----------
+    problem : aerosid.estimation.problem.Problem
+    theta : array_like, shape (n_free,)
+        Free-parameter values, in the problem's order.
+    R : array_like, shape (n_outputs, n_outputs)
+        Residual covariance (the outputs' units squared).
+
+    Returns
+    -------
+    ndarray, shape (n_free, n_free)
+    """
+    R = np.asarray(R, dtype=float)
+    diagonal = np.diag(np.diag(R))
+    if np.array_equal(R, diagonal):
+        _, JtJ, _ = problem.output_moments(theta)
+        return np.einsum("i,iab->ab", 1.0 / np.diag(R), JtJ)
+    _, M, _ = problem.information(theta, np.linalg.inv(R))
+    return M
 
 
 def _fd_sensitivities(problem, m, theta, method: str):

@@ -40,7 +40,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from aerosid.errors import EstimationError
-from aerosid.validation.bounds import sensitivities
+from aerosid.validation.bounds import estimate_problem, information_matrix
 
 __all__ = ["StagedCovariance", "held_sensitivity"]
 
@@ -72,28 +72,50 @@ def held_sensitivity(result, model, data, held: Sequence[str], *,
 
     Notes
     -----
-    The output sensitivities are central finite differences through the stage's
-    compiled simulation (:func:`aerosid.validation.sensitivities` with
-    ``method='fd'``): no compilation for the enlarged parameter set.
+    The blocks :math:`M_{ff}`, :math:`M_{fh}` are exact (forward-mode output
+    sensitivities, :func:`aerosid.validation.bounds.information_matrix`), from the
+    stage's own compiled moments pass: the held parameters are taken a group at a time
+    with the free ones, each group as large as the pass serves without compiling again
+    (:data:`aerosid.models.simulate.FREE_BUCKET` entries in all; one group when the
+    free set alone is larger). Held parameters that no output can reach
+    (:attr:`aerosid.models.simulate.Simulator.inert_parameters`) have zero sensitivity
+    and take no pass.
     """
+    from aerosid.models.simulate import FREE_BUCKET
+
     held = tuple(held)
     free = tuple(result.free_names)
     unknown = sorted(set(held) - set(model.parameter_names))
     if unknown or set(held) & set(free):
         raise EstimationError(f"held_sensitivity: {unknown or sorted(set(held) & set(free))} "
                               "are not held parameters of the model")
+    S = np.zeros((len(free), len(held)))
     if not held:
-        return np.zeros((len(free), 0))
+        return S
     point = {**dict(model.parameters), **dict(values or {}), **result.values}
-    at = SimpleNamespace(values=point, free_names=free + held)
     settings = dict(settings)
-    fixed = {*settings.pop("fixed", ()), *model.parameter_names} - set(at.free_names)
-    names, S, _ = sensitivities(at, model, data, fixed=sorted(fixed), method="fd", **settings)
-    W = np.linalg.inv(np.asarray(result.R, dtype=float))
-    M = sum(np.einsum("nia,ij,njb->ab", J, W, J) for J in S)
-    f = [names.index(n) for n in free]
-    h = [names.index(n) for n in held]
-    return -np.linalg.solve(M[np.ix_(f, f)], M[np.ix_(f, h)])
+    fixed = set(settings.pop("fixed", ()))
+
+    def information(names: tuple[str, ...]) -> tuple[tuple[str, ...], np.ndarray]:
+        at = SimpleNamespace(values=point, free_names=free + names)
+        rest = {*fixed, *model.parameter_names} - set(at.free_names)
+        problem, order, theta = estimate_problem(at, model, data, fixed=sorted(rest),
+                                                 **settings)
+        return problem, order, information_matrix(problem, theta, result.R)
+
+    problem, order, M = information(())
+    reach = [h for h in held if h not in problem.simulator.inert_parameters]
+    taken = max(len(m.positions) for m in problem.maneuvers)  # entries of one maneuver's pass
+    size = FREE_BUCKET - taken if taken < FREE_BUCKET else max(1, len(reach))
+    f = [order.index(n) for n in free]
+    Mff = M[np.ix_(f, f)]
+    for k in range(0, len(reach), size):
+        group = tuple(reach[k:k + size])
+        _, order, M = information(group)
+        rows = [order.index(n) for n in free]
+        cols = [order.index(n) for n in group]
+        S[:, [held.index(n) for n in group]] = -np.linalg.solve(Mff, M[np.ix_(rows, cols)])
+    return S
 
 
 @dataclass(frozen=True)
