@@ -96,25 +96,22 @@ def held_sensitivity(result, model, data, held: Sequence[str], *,
     settings = dict(settings)
     fixed = set(settings.pop("fixed", ()))
 
-    def information(names: tuple[str, ...]) -> tuple[tuple[str, ...], np.ndarray]:
+    def problem(names: tuple[str, ...]):
         at = SimpleNamespace(values=point, free_names=free + names)
         rest = {*fixed, *model.parameter_names} - set(at.free_names)
-        problem, order, theta = estimate_problem(at, model, data, fixed=sorted(rest),
-                                                 **settings)
-        return problem, order, information_matrix(problem, theta, result.R)
+        return estimate_problem(at, model, data, fixed=sorted(rest), **settings)
 
-    problem, order, M = information(())
-    reach = [h for h in held if h not in problem.simulator.inert_parameters]
-    taken = max(len(m.positions) for m in problem.maneuvers)  # entries of one maneuver's pass
+    stage, _, _ = problem(())
+    reach = [h for h in held if h not in stage.simulator.inert_parameters]
+    taken = max(len(m.positions) for m in stage.maneuvers)  # entries of one maneuver's pass
     size = FREE_BUCKET - taken if taken < FREE_BUCKET else max(1, len(reach))
-    f = [order.index(n) for n in free]
-    Mff = M[np.ix_(f, f)]
     for k in range(0, len(reach), size):
         group = tuple(reach[k:k + size])
-        _, order, M = information(group)
-        rows = [order.index(n) for n in free]
-        cols = [order.index(n) for n in group]
-        S[:, [held.index(n) for n in group]] = -np.linalg.solve(Mff, M[np.ix_(rows, cols)])
+        joint, order, theta = problem(group)
+        M = information_matrix(joint, theta, result.R)
+        f = [order.index(n) for n in free]
+        h = [order.index(n) for n in group]
+        S[:, [held.index(n) for n in group]] = -np.linalg.solve(M[np.ix_(f, f)], M[np.ix_(f, h)])
     return S
 
 
