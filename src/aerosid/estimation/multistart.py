@@ -5,6 +5,16 @@ estimate from start values scattered about the nominal ones (relative normal
 perturbations of size ``spread``, seeded) and reports whether every converged run
 reached the same optimum: the same cost to ``rtol_cost`` and every free parameter
 within ``tol_std`` Cramér–Rao standard deviations of the best run.
+
+The scattered starts are poor by design: a Gauss–Newton run from one of them that
+*creeps* (its step halved at least three times in each of several iterations in a
+row; :func:`aerosid.output_error`'s ``creep_iterations``) is handed to the stabilised
+restart after :data:`PERTURBED_CREEP_ITERATIONS` such iterations instead of the
+estimator's default ten. The restart starts from the stabilised start phase of the
+run's own start values, not from where the creeping run stopped, so a restart that
+converges gives the same estimate either way; in the tests and example cases no run
+that converged ever took two creeping iterations in a row. The nominal start keeps the
+estimator's options as they are.
 """
 
 from __future__ import annotations
@@ -16,7 +26,13 @@ import numpy as np
 
 from aerosid.errors import EstimationError
 
-__all__ = ["MultistartResult", "multistart"]
+__all__ = ["PERTURBED_CREEP_ITERATIONS", "MultistartResult", "multistart"]
+
+#: ``creep_iterations`` of the scattered starts' estimates, where the estimator takes it (the
+#: airship multi-start, sect. 6.5.3: its three creeping runs stop
+#: at iterations 12, 4 and 10 instead of 19, 24 and 17, the estimate the same to the last bit;
+#: 175 -> 139 moments passes and 300 -> 107 plain simulations)
+PERTURBED_CREEP_ITERATIONS = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +57,8 @@ class MultistartResult:
     deviation_std : dict
         Per free parameter of ``best``: the largest |θ_run − θ_best| / σ_best over the
         converged runs (the spread of the parameters in std).
+    creep_iterations : int or None
+        ``creep_iterations`` of the scattered starts' estimates (None: the estimator takes none).
     """
 
     best: object
@@ -52,6 +70,7 @@ class MultistartResult:
     tol_std: float
     reached: tuple = ()
     deviation_std: dict = field(default_factory=dict)
+    creep_iterations: int | None = None
 
     @property
     def costs(self) -> np.ndarray:
@@ -89,13 +108,16 @@ class MultistartResult:
                 "tol_std": self.tol_std, "best": self.results.index(self.best),
                 "costs": self.costs.tolist(), "iterations": [r.iterations for r in self.results],
                 "converged": [r.converged for r in self.results], "reached": list(self.reached),
-                "starts": [dict(s) for s in self.starts]}
+                "starts": [dict(s) for s in self.starts],
+                "creep_iterations": self.creep_iterations}
 
 
 def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 0.3,
                seed=0, parameters: Mapping[str, float] | None = None,
                perturb: Sequence[str] | None = None, rtol_cost: float = 1e-6,
-               tol_std: float = 0.1, nominal_result=None, **options) -> MultistartResult:
+               tol_std: float = 0.1, nominal_result=None,
+               creep_iterations: int = PERTURBED_CREEP_ITERATIONS,
+               **options) -> MultistartResult:
     """Repeat ``estimator(model, data, parameters=start, **options)`` from varied starts.
 
     Parameters
@@ -120,8 +142,11 @@ def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 
     nominal_result : EstimationResult, optional
         The estimate from the nominal start when it is already known (it is then not
         run again).
+    creep_iterations : int, default :data:`PERTURBED_CREEP_ITERATIONS` = 3
+        ``creep_iterations`` of the scattered starts' estimates, where the estimator takes
+        that keyword (see the module notes); the nominal start's is the estimator's own.
     **options
-        Passed to the estimator unchanged.
+        Passed to the estimator: unchanged for the nominal start.
     """
     if not isinstance(n, int) or isinstance(n, bool) or n < 1:
         raise EstimationError(f"multistart: n must be a positive integer, got {n!r}")
@@ -129,6 +154,10 @@ def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 
         raise EstimationError(f"multistart: spread must be positive, got {spread!r}")
     if "parameters" in options:
         raise EstimationError("multistart: pass the nominal start values as parameters=")
+    if not (isinstance(creep_iterations, int) and not isinstance(creep_iterations, bool)
+            and creep_iterations >= 0):
+        raise EstimationError(f"multistart: creep_iterations must be a non-negative integer, "
+                              f"got {creep_iterations!r}")
     nominal = dict(model.parameters)
     unknown = set(parameters or {}) - set(nominal)
     if unknown:
@@ -150,7 +179,8 @@ def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 
         starts.append(s)
     first = (nominal_result if nominal_result is not None
              else estimator(model, data, parameters=starts[0], **options))
-    results = (first, *(estimator(model, data, parameters=s, **options) for s in starts[1:]))
+    scattered = _scattered_options(estimator, options, creep_iterations)
+    results = (first, *(estimator(model, data, parameters=s, **scattered) for s in starts[1:]))
     best = min(results, key=lambda r: r.cost if np.isfinite(r.cost) else np.inf)
     std, vb = best.std, best.values
     deviation = {p: 0.0 for p in best.free_names if std[p] > 0}
@@ -164,4 +194,15 @@ def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 
     ok = all(a for a, r in zip(reached, results, strict=True) if r.converged) and any(reached)
     return MultistartResult(best, results, tuple(starts), bool(ok),
                             float(max(deviation.values(), default=0.0)), float(rtol_cost),
-                            float(tol_std), tuple(reached), deviation)
+                            float(tol_std), tuple(reached), deviation,
+                            scattered.get("creep_iterations"))
+
+
+def _scattered_options(estimator: Callable, options: dict, creep_iterations: int) -> dict:
+    """The options of the scattered starts' estimates: ``options`` with ``creep_iterations``
+    where the estimator takes that keyword."""
+    import inspect
+
+    if "creep_iterations" not in inspect.signature(estimator).parameters:
+        return options
+    return {**options, "creep_iterations": creep_iterations}
