@@ -260,7 +260,13 @@ def _exact_linear_step(matrices, biases, p, dt):
 #: compiles quicker still but runs the pass about 45 % slower). Rounding may differ
 #: (the order of some reductions), not what is computed. One LLVM module instead of
 #: parts compiled in parallel saves each part's set-up (0.95 -> 0.85 s CPU), the same code.
-_MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False, "xla_cpu_parallel_codegen_split_count": 1}
+#: No YNNPACK library fusions (an empty ``xla_cpu_experimental_ynn_fusion_type``): XLA 0.10
+#: hands the vectorised step Jacobians and observations (elementwise products and their
+#: sums) to YNNPACK, whose float64 graphs run them about 5 times slower than XLA's own loops
+#: (airship longitudinal output error, 2 x 1200 samples, 23 free: 16.7 -> 2.9 ms a pass;
+#: the sums of 4 terms rounded in another order, 1e-16 relative).
+_MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False, "xla_cpu_parallel_codegen_split_count": 1,
+                "xla_cpu_experimental_ynn_fusion_type": ""}
 
 
 class Simulator:
