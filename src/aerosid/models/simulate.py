@@ -79,13 +79,19 @@ With a kernel store set (``aerosid run``) the compiled functions are kept betwee
 processes, keyed on the model's structure (:class:`~aerosid.models._jax.StoredJit`),
 so that a later run neither traces nor compiles them. A stabilisation gain K is an
 argument of the kernels, not part of their structure: the simulators of the stabilised
-start phase's gains (1.0 K, 0.2 K) share them through the store.
+start phase's gains (1.0 K, 0.2 K) share them through the store. The sub-models of one
+model (:mod:`aerosid.models.transform`: measured states in place of integrated ones, some
+outputs) share its kernels, where which states are measured and which outputs are given are
+data (:class:`_Lift`): the tail-sitter's seven stages compile one moments pass and one
+simulation instead of seven and eight (the case with an empty cache 68 -> 19 s CPU, one
+thread), each pass then integrating every state (37-66 -> about 95 ms).
 """
 
 from __future__ import annotations
 
 import copy
 import functools
+import inspect
 import weakref
 from dataclasses import dataclass
 
@@ -328,6 +334,9 @@ class Simulator:
                 f"({model.n_states}, {model.n_outputs}), got {K.shape}"
             )
         self.stabilization = K
+        self._kernels: dict = {}  # name -> kernel, for the sub-models served by them
+        # a sub-model: the kernels of the model it was made from (None: its own)
+        self._lift = _Lift.of(self)
         # compiled (and, with a kernel store set, kept between processes: StoredJit)
         self.outputs = self._compiled("outputs", self._outputs)
         self.states = self._compiled("states", self._states)
@@ -354,7 +363,12 @@ class Simulator:
         With a stabilisation gain the kernel takes K as its last array argument (passed
         on by the returned callable): simulators of gains of one shape share its kernels
         (the stabilised start phase's gains, :mod:`aerosid.estimation.output_error`).
+        A sub-model's simulator calls the kernel of the model it was made from
+        (:meth:`_Lift.kernel`).
         """
+        if self._lift is not None:
+            return self._lift.kernel(name, fn)
+
         def key(signature, static_values):
             lay = self.layout
             return structure_digest(
@@ -364,7 +378,8 @@ class Simulator:
                  self.chunk, self.stabilization is not None, self._equations()))
 
         if self.stabilization is None:
-            return StoredJit(fn, key, static, **jit_options)
+            kernel = self._kernels[name] = StoredJit(fn, key, static, **jit_options)
+            return kernel
         kernel = StoredJit(functools.partial(self._with_gain, fn.__name__), key, static,
                            **jit_options)
         gain = self.stabilization
@@ -832,6 +847,124 @@ class Simulator:
         y, _, (M, g) = self._mom(*_device(sub, full, t, u, z), np.asarray(weight, np.float64),
                               positions=tuple(int(i) for i in positions), contract=_weighted)
         return np.asarray(y), np.asarray(M), np.asarray(g)
+
+
+class _Lift:
+    """A sub-model's simulator served by the kernels of the model it was made from
+    (:func:`aerosid.models.transform.measured_form`): its arguments are placed into those of
+    that model with every state measurable, whose one simulator serves all its sub-models.
+
+    The parameter vector ``full`` of the sub-model's layout becomes the measurable model's
+    (the states not integrated at zero, the data entries saying which are measured and
+    which outputs are given), the inputs gain a column per state (its measured value; zero
+    for a state integrated), the free positions move with their entries; the outputs,
+    sensitivities and moments are the sub-model's as they are, the states those it keeps.
+
+    Attributes
+    ----------
+    inner : Simulator
+        The measurable model's simulator.
+    """
+
+    def __init__(self, inner: Simulator, full, constants, entry, columns, states):
+        # full: the index of each measurable entry in [full..., constants...]; entry: the
+        # measurable position of each of the sub-model's (and of its padding, the last);
+        # columns: the sub-model's input of each measurable one (its last + 1: zero)
+        self.inner = inner
+        self._full, self._constants = full, constants
+        self._entry, self._columns, self._states = entry, columns, states
+
+    @classmethod
+    def of(cls, sim: Simulator):
+        """The lift of ``sim``'s sub-model, or None where it has kernels of its own: not a
+        sub-model, or a stabilisation gain, estimable delays, the exact discretisation or
+        a layout other than its parameters, states and outputs."""
+        from aerosid.models.transform import measured_form
+
+        lay, model = sim.layout, sim.model
+        if sim.stabilization is not None or lay.input_delays or lay.output_delays \
+                or sim.integrator == "exact" or (lay.parameters, lay.states, lay.outputs) \
+                != (model.parameter_names, model.states, model.outputs):
+            return None
+        form = measured_form(model)
+        if form is None:
+            return None
+        wide = form.model
+        layout = Layout(wide.parameter_names, wide.states, wide.outputs)
+        own = {name: i for i, name in enumerate(lay.names)}
+        kept = set(model.states)
+        source = [*(own.get(n, form.values.get(n)) for n in wide.parameter_names),
+                  *(own[f"x0_{s}"] if s in kept else 0.0 for s in wide.states),
+                  *(own[f"bias_{o}"] for o in lay.outputs)]
+        constants = [c for c in source if isinstance(c, float)]
+        at = iter(range(lay.size, lay.size + len(constants)))
+        full = np.asarray([c if isinstance(c, int) else next(at) for c in source], np.int32)
+        entry = np.full(lay.size + 1, layout.size, np.int32)  # the last: padding, placed nowhere
+        for e, c in enumerate(source):
+            if isinstance(c, int):
+                entry[c] = e
+        columns = [model.n_inputs if i is None else i for i in form.inputs]
+        return cls(_lifted_simulator(wide, layout, sim), full, np.asarray(constants),
+                   entry, np.asarray(columns, np.int32), np.asarray(form.states, np.int32))
+
+    def full(self, full):
+        """The measurable model's ``full`` (..., n) from the sub-model's."""
+        return _gathered(full, self._constants, self._full)
+
+    def inputs(self, u):
+        """The measurable model's inputs (..., N, m) from the sub-model's."""
+        return _gathered(u, np.zeros(1), self._columns)
+
+    def positions(self, positions):
+        """The measurable model's free positions: a tuple as a tuple, an array as an array."""
+        if isinstance(positions, tuple):
+            return tuple(int(self._entry[i]) for i in positions)
+        return _xp(positions).take(self._entry, positions)
+
+    def kernel(self, name: str, fn):
+        """The measurable model's kernel ``name`` called with the sub-model's arguments:
+        those named ``full``, ``u`` and ``positions`` in ``fn``'s signature placed, the
+        states (kernel ``"states"``) cut to those the sub-model keeps."""
+        kernel = self.inner._kernels[name]
+        names = tuple(inspect.signature(fn).parameters)
+        place = {"full": self.full, "u": self.inputs, "positions": self.positions}
+
+        def call(*args, **static):
+            args = [place[n](a) if n in place else a for n, a in zip(names, args, strict=False)]
+            static = {n: place[n](a) if n in place else a for n, a in static.items()}
+            out = kernel(*args, **static)
+            return _xp(out).take(out, self._states, axis=-1) if name == "states" else out
+
+        return call
+
+
+def _xp(a):
+    """The array module of ``a``: jax.numpy for a JAX array, else numpy."""
+    return jnp if isinstance(a, jax.Array) else np
+
+
+def _gathered(a, constants, index):
+    """``[a..., constants...][..., index]`` along the last axis (numpy, or JAX for a JAX
+    array), an exact copy of the entries."""
+    xp = _xp(a)
+    a = xp.asarray(a, dtype=np.float64)
+    extended = xp.concatenate([a, xp.broadcast_to(xp.asarray(constants, dtype=np.float64),
+                                                  (*a.shape[:-1], len(constants)))], axis=-1)
+    return xp.take(extended, index, axis=-1)
+
+
+#: measurable model -> {(integrator, chunk): its Simulator}
+_LIFTED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _lifted_simulator(model, layout: Layout, sim: Simulator) -> Simulator:
+    """The one simulator of the measurable ``model`` with ``sim``'s integrator and chunk (no
+    stabilisation gain or delays: their conventions do not enter)."""
+    per_model = _LIFTED.setdefault(model, {})
+    key = (sim.integrator, sim.chunk)
+    if key not in per_model:
+        per_model[key] = Simulator(model, layout, integrator=sim.integrator, chunk=sim.chunk)
+    return per_model[key]
 
 
 def _central_differences(outputs, sub, full, positions, step, inert=()):

@@ -1,0 +1,100 @@
+"""Sub-models (measured states, some outputs) simulated by the kernels of the model they were
+made from: the same numbers as their own kernels, one compiled pass for all of them."""
+
+import numpy as np
+import pytest
+
+from aerosid.models.library import hfb320_longitudinal
+from aerosid.models.model import Model
+from aerosid.models.simulate import Layout, Simulator, get_simulator
+from aerosid.models.transform import measured_form, select_outputs, substitute_states
+
+MODEL = hfb320_longitudinal()
+N = 240
+TIME = np.arange(N) * 0.05
+#: the record's measured signals: V, alpha, theta, q of a pitch doublet (made-up smooth data)
+SIGNALS = {"V": 120.0 + 2.0 * np.sin(0.3 * TIME), "alpha": 0.1 + 0.02 * np.sin(1.1 * TIME),
+           "theta": 0.1 + 0.03 * np.sin(0.9 * TIME), "q": 0.05 * np.cos(1.3 * TIME)}
+X0 = {"V": 120.0, "alpha": 0.1, "theta": 0.1, "q": 0.0}
+
+
+def _own(sub):
+    """``sub`` as a model of its own (not known as a sub-model: its own kernels)."""
+    return Model(states=sub.states, inputs=sub.inputs, outputs=sub.outputs,
+                 parameters=dict(sub.parameters), f=sub.f, h=sub.h, name=sub.name)
+
+
+def _arguments(model):
+    """(layout, full, t, u, z) of ``model`` on the record, x0 at the measured start."""
+    layout = Layout(model.parameter_names, model.states, model.outputs)
+    full = np.concatenate([list(model.parameters.values()), [X0[s] for s in model.states],
+                           0.01 * np.arange(1, model.n_outputs + 1)])
+    de = -0.01 + 0.02 * (TIME % 4 < 1)
+    columns = {"de": de, "thrust": np.full(N, 12000.0), **SIGNALS}
+    u = np.column_stack([columns[i] for i in model.inputs])
+    z = 0.1 * np.ones((N, model.n_outputs))
+    return layout, full, TIME, u, z
+
+
+def _free(model, layout, names):
+    return [layout.names.index(n) for n in names]
+
+
+SUBS = [(("V",), ("q", "az")), (("theta", "q"), ("alpha",)), ((), ("ax", "q"))]
+FREE = ["Cm_alpha", "Cm_q", "CL_alpha", "x0_alpha", "bias_"]
+
+
+@pytest.mark.parametrize("measured, outputs", SUBS)
+def test_a_sub_model_gives_the_numbers_of_its_own_kernels(measured, outputs):
+    sub = select_outputs(substitute_states(MODEL, measured), outputs)
+    assert measured_form(sub) is not None and measured_form(_own(sub)) is None
+    layout, full, t, u, z = _arguments(sub)
+    names = [n if n != "bias_" else f"bias_{outputs[-1]}" for n in FREE]
+    free = _free(sub, layout, names)
+    lifted, own = Simulator(sub, layout, chunk=100), Simulator(_own(sub), layout, chunk=100)
+    assert lifted._lift is not None and own._lift is None
+    sub_values = full[free]
+
+    def close(a, b):
+        a, b = np.asarray(a), np.asarray(b)
+        assert a.shape == b.shape
+        assert np.max(np.abs(a - b)) <= 1e-13 * max(np.max(np.abs(b)), 1e-300)
+
+    for kernel in ("outputs", "states"):
+        close(getattr(lifted, kernel)(full, t, u, z), getattr(own, kernel)(full, t, u, z))
+    for a, b in zip(lifted.jacobian(sub_values, full, t, u, z, free),
+                    own.jacobian(sub_values, full, t, u, z, free), strict=True):
+        close(a, b)
+    for a, b in zip(lifted.output_moments(sub_values, full, t, u, z, free),
+                    own.output_moments(sub_values, full, t, u, z, free), strict=True):
+        close(a, b)
+    weight = np.diag(1.0 + np.arange(len(outputs)))
+    for a, b in zip(lifted.information(sub_values, full, t, u, z, weight, free),
+                    own.information(sub_values, full, t, u, z, weight, free), strict=True):
+        close(a, b)
+    # small free sets (entries as data) and large ones (static), two maneuvers
+    index = np.tile(np.arange(len(free)), (2, 1))
+    batch = (np.stack([full, full]), np.stack([t, t]), np.stack([u, 1.01 * u]),
+             np.stack([z, z]))
+    many = free + _free(sub, layout, ["CD0", "CD_alpha", "CL0", "Cm0", "Cm_de"])
+    for positions in (free, many):
+        theta = full[positions]
+        index = np.tile(np.arange(len(positions)), (2, 1))
+        for a, b in zip(lifted.output_moments_batch(theta, index, *batch, positions),
+                        own.output_moments_batch(theta, index, *batch, positions),
+                        strict=True):
+            close(a, b)
+
+
+def test_the_sub_models_of_a_model_compile_one_moments_pass():
+    passes = []
+    for measured, outputs in SUBS[:2]:
+        sub = select_outputs(substitute_states(MODEL, measured), outputs[:1])
+        layout, full, t, u, z = _arguments(sub)
+        sim = get_simulator(sub, layout)
+        free = _free(sub, layout, ["Cm_alpha", "CL_alpha"])
+        sim.output_moments_batch(full[free], np.arange(2)[None], full[None], t[None],
+                                 u[None], z[None], free)
+        passes.append(sim._lift.inner._kernels["moments_joint_small"])
+    assert passes[0] is passes[1]
+    assert passes[0]._plain.jit._cache_size() == 1
