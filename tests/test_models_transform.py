@@ -44,46 +44,63 @@ SUBS = [(("V",), ("q", "az")), (("theta", "q"), ("alpha",)), ((), ("ax", "q"))]
 FREE = ["Cm_alpha", "Cm_q", "CL_alpha", "x0_alpha", "bias_"]
 
 
-@pytest.mark.parametrize("measured, outputs", SUBS)
-def test_a_sub_model_gives_the_numbers_of_its_own_kernels(measured, outputs):
+def _close(a, b):
+    """``a`` equals ``b`` to 1e-13 of ``b``'s largest magnitude (the compiled code differs)."""
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape
+    assert np.max(np.abs(a - b)) <= 1e-13 * max(np.max(np.abs(b)), 1e-300)
+
+
+def _pair(measured, outputs, **options):
+    """(sub-model, its simulator through the kernels it was made from, one of its own,
+    (layout, full, t, u, z), the free positions of FREE)."""
     sub = select_outputs(substitute_states(MODEL, measured), outputs)
-    assert measured_form(sub) is not None and measured_form(_own(sub)) is None
-    layout, full, t, u, z = _arguments(sub)
+    args = _arguments(sub)
     names = [n if n != "bias_" else f"bias_{outputs[-1]}" for n in FREE]
-    free = _free(sub, layout, names)
-    lifted, own = Simulator(sub, layout, chunk=100), Simulator(_own(sub), layout, chunk=100)
+    lifted, own = Simulator(sub, args[0], **options), Simulator(_own(sub), args[0], **options)
     assert lifted._lift is not None and own._lift is None
-    sub_values = full[free]
+    assert measured_form(sub) is not None and measured_form(_own(sub)) is None
+    return sub, lifted, own, args, _free(sub, args[0], names)
 
-    def close(a, b):
-        a, b = np.asarray(a), np.asarray(b)
-        assert a.shape == b.shape
-        assert np.max(np.abs(a - b)) <= 1e-13 * max(np.max(np.abs(b)), 1e-300)
 
-    for kernel in ("outputs", "states"):
-        close(getattr(lifted, kernel)(full, t, u, z), getattr(own, kernel)(full, t, u, z))
-    for a, b in zip(lifted.jacobian(sub_values, full, t, u, z, free),
-                    own.jacobian(sub_values, full, t, u, z, free), strict=True):
-        close(a, b)
-    for a, b in zip(lifted.output_moments(sub_values, full, t, u, z, free),
-                    own.output_moments(sub_values, full, t, u, z, free), strict=True):
-        close(a, b)
-    weight = np.diag(1.0 + np.arange(len(outputs)))
-    for a, b in zip(lifted.information(sub_values, full, t, u, z, weight, free),
-                    own.information(sub_values, full, t, u, z, weight, free), strict=True):
-        close(a, b)
-    # small free sets (entries as data) and large ones (static), two maneuvers
+def _batch(full, t, u, z):
+    """The arrays of two maneuvers of equal length (the second's inputs scaled)."""
+    return (np.stack([full, full]), np.stack([t, t]), np.stack([u, 1.01 * u]),
+            np.stack([z, z]))
+
+
+def test_a_sub_model_gives_the_outputs_and_moments_of_its_own_kernels():
+    sub, lifted, own, (layout, full, t, u, z), free = _pair(("V",), ("q", "az"))
+    _close(lifted.outputs(full, t, u, z), own.outputs(full, t, u, z))
     index = np.tile(np.arange(len(free)), (2, 1))
-    batch = (np.stack([full, full]), np.stack([t, t]), np.stack([u, 1.01 * u]),
-             np.stack([z, z]))
+    for a, b in zip(lifted.output_moments_batch(full[free], index, *_batch(full, t, u, z), free),
+                    own.output_moments_batch(full[free], index, *_batch(full, t, u, z), free),
+                    strict=True):
+        _close(a, b)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("measured, outputs", SUBS)
+def test_every_kernel_of_a_sub_model_gives_the_numbers_of_its_own(measured, outputs):
+    sub, lifted, own, (layout, full, t, u, z), free = _pair(measured, outputs, chunk=100)
+    for kernel in ("outputs", "states"):
+        _close(getattr(lifted, kernel)(full, t, u, z), getattr(own, kernel)(full, t, u, z))
+    for a, b in zip(lifted.jacobian(full[free], full, t, u, z, free),
+                    own.jacobian(full[free], full, t, u, z, free), strict=True):
+        _close(a, b)
+    weight = np.diag(1.0 + np.arange(len(outputs)))
+    for a, b in zip(lifted.information(full[free], full, t, u, z, weight, free),
+                    own.information(full[free], full, t, u, z, weight, free), strict=True):
+        _close(a, b)
+    # small free sets (entries as data) and large ones (static), in stretches of 100 steps
     many = free + _free(sub, layout, ["CD0", "CD_alpha", "CL0", "Cm0", "Cm_de"])
     for positions in (free, many):
-        theta = full[positions]
         index = np.tile(np.arange(len(positions)), (2, 1))
-        for a, b in zip(lifted.output_moments_batch(theta, index, *batch, positions),
-                        own.output_moments_batch(theta, index, *batch, positions),
+        batch = _batch(full, t, u, z)
+        for a, b in zip(lifted.output_moments_batch(full[positions], index, *batch, positions),
+                        own.output_moments_batch(full[positions], index, *batch, positions),
                         strict=True):
-            close(a, b)
+            _close(a, b)
 
 
 def test_the_sub_models_of_a_model_compile_one_moments_pass():
