@@ -591,10 +591,11 @@ class Simulator:
         (x0, x_start), (S_x0, S0) = _tangents(start, sub_m, jnp.zeros(0),
                                               jnp.zeros((0, sub_m.shape[0])))
         # each stretch observes the first C of its C + 1 samples (all samples through one
-        # traced observation); the stretches cover the record and at most C samples more
+        # traced observation); the stretches, of equal length, cover the record and fewer
+        # samples more than there are stretches
         n = t.shape[0]
-        C = min(self.chunk, n)
-        n_chunks = -(-n // C)
+        n_chunks = -(-n // self.chunk)
+        C = -(-n // n_chunks)
         pad = n_chunks * C + 1 - n  # samples past the record's end, held input, masked out
         dt_end = t[-1] - t[-2]
         tp = jnp.concatenate([t, t[-1] + dt_end * jnp.arange(1, pad + 1)])
