@@ -68,7 +68,8 @@ def test_chunked_moments_equal_the_whole_record_at_once(case):
     sub = full[list(positions)]
     want, scale = _unchunked_moments(Simulator(model, layout, chunk=None, **options), full,
                                      positions, t, u, z, weight)
-    sim = Simulator(model, layout, chunk=13, **options)  # 119 steps: 9 stretches + padding
+    # 120 samples in stretches of at most 11 steps: 11 of 11, one padded sample masked out
+    sim = Simulator(model, layout, chunk=11, **options)
     assert sim.chunked
     got = sim.output_moments(sub, full, t, u, z, positions)
     if weighted:  # the information matrix with a full weight, as for the Cramér–Rao bounds
@@ -95,7 +96,7 @@ def test_chunked_moments_with_free_output_biases_equal_the_whole_record_at_once(
     sub = full[list(positions)]
     want, scale = _unchunked_moments(Simulator(model, layout, chunk=None), full, positions,
                                      t, u, z, np.eye(model.n_outputs))
-    sim = Simulator(model, layout, chunk=13)
+    sim = Simulator(model, layout, chunk=13)  # 10 stretches of 12: no padded sample seen
     assert sim._moving_columns(positions, len(positions)) == moving
     got = sim.output_moments(sub, full, t, u, z, positions)
     for a, b, s in zip(got, want, scale, strict=False):

@@ -50,9 +50,10 @@ Long records
 The Gauss–Newton moments (:meth:`Simulator.output_moments`) and the
 information matrix (:meth:`Simulator.information`) are summed inside the
 compiled pass. With a one-step integrator and no estimable delays the record is
-integrated in stretches of at most ``chunk`` steps (:data:`CHUNK` by default):
-each stretch carries the state and its sensitivity ∂x/∂θ on to the next and adds
-its samples' moments, so the memory of a pass does not grow with the record
+integrated in stretches of equal length, at most ``chunk`` steps (:data:`CHUNK` by
+default; 2183 samples: 2 of 1092, not 2 of 2000 with the second padded): each stretch
+carries the state and its sensitivity ∂x/∂θ on to the next and adds its samples'
+moments, so the memory of a pass does not grow with the record
 length beyond the outputs themselves (a 1-hour 100 Hz 6-DoF record: about
 115 MB instead of 2.3 GB; ``benchmarks/bench_memory.py``). The results equal
 those of the whole record at once to rounding. Within a stretch the states come
