@@ -84,10 +84,11 @@ start phase's gains (1.0 K, 0.2 K) share them through the store. The sub-models 
 model (:mod:`aerosid.models.transform`: measured states in place of integrated ones, some
 outputs) share its kernels, where which states are measured and which outputs are given are
 data (:class:`_Lift`): the tail-sitter's seven stages compile one moments pass and one
-simulation instead of seven and eight (``aerosid run`` of the case, one thread: empty cache
-70 -> 19 s CPU, cache filled 11.2 -> 12.1 s), where each pass then carries the
-sensitivities of every state, those of the measured ones zero (37-66 -> about 95 ms; the
-warm estimate 6.1 -> 8.8 s).
+simulation instead of seven and eight (``aerosid run`` of the case, one thread, with the
+equal stretches above: empty cache 71.5 -> 14.9 s CPU, cache filled 9.7 -> 7.7 s, the
+warm estimate 4.6 s either way), where each pass then carries the sensitivities of every
+state, those of the measured ones zero (a stage's pass 23-38 ms with its own kernel,
+52-58 ms with the shared one).
 """
 
 from __future__ import annotations
