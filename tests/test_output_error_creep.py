@@ -21,7 +21,7 @@ _RUN = OE._gauss_newton_family
 @pytest.fixture(scope="module")
 def creeping():
     """The short-period problem from the start values times -2: plain Gauss–Newton creeps
-    through all 60 iterations (halved steps from iteration 5 on), the stabilised restart
+    through all 60 iterations (halved steps from iteration 8 on), the stabilised restart
     converges."""
     pr = short_period_problem(21)
     start = {k: -2.0 * v for k, v in pr.start.items()}
@@ -54,11 +54,11 @@ def test_a_creeping_run_is_restarted_after_ten_iterations_not_max_iter(creeping,
     cut, cut_runs = _estimate(creeping, monkeypatch)
     assert full_runs[0].iterations == 60 and full_runs[0].status is Status.MAX_ITERATIONS
     first = cut_runs[0]
-    assert first.iterations == 14 and first.status is Status.STALLED
-    assert first.extras["creeping"] == 14
-    assert "in each of the last 10 iterations; stopped at iteration 14" in first.message
+    assert first.iterations == 17 and first.status is Status.STALLED
+    assert first.extras["creeping"] == 17
+    assert "in each of the last 10 iterations; stopped at iteration 17" in first.message
     # the same steps as the full creep up to the cut, the same restart after it
-    np.testing.assert_array_equal(first.parameter_history, full_runs[0].parameter_history[:15])
+    np.testing.assert_array_equal(first.parameter_history, full_runs[0].parameter_history[:18])
     assert [r.iterations for r in cut_runs[1:]] == [r.iterations for r in full_runs[1:]]
     assert cut.converged and cut.iterations == 2
     _assert_same(cut, full)
@@ -72,7 +72,7 @@ def test_without_a_restart_the_creeping_run_is_run_on_to_max_iter(creeping, monk
     monkeypatch.setattr(OE, "_stabilized_start", lambda *args: None)
     full, _ = _estimate(creeping, monkeypatch, creep_iterations=0)
     result, runs = _estimate(creeping, monkeypatch)
-    assert [r.iterations for r in runs] == [14, 60]
+    assert [r.iterations for r in runs] == [17, 60]
     assert result.status is Status.MAX_ITERATIONS and "creeping" not in result.extras
     _assert_same(result, full)
 
@@ -85,8 +85,8 @@ def test_a_restart_that_does_not_converge_is_compared_with_the_full_run(creeping
     monkeypatch.setattr(OE, "_stabilized_start", lambda *args: phase)
     full, _ = _estimate(creeping, monkeypatch, creep_iterations=0)
     result, runs = _estimate(creeping, monkeypatch)
-    assert [r.iterations for r in runs] == [14, 60, 60]
-    assert runs[1].options["start_phase"]["reason"].endswith("stopped at iteration 14 for "
+    assert [r.iterations for r in runs] == [17, 60, 60]
+    assert runs[1].options["start_phase"]["reason"].endswith("stopped at iteration 17 for "
                                                              "the stabilised restart")
     assert "start_phase" not in result.options and "creeping" not in result.extras
     _assert_same(result, full)

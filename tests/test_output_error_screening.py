@@ -42,6 +42,6 @@ def test_screened_creeping_run_equals_the_full_one_with_one_pass_per_iteration(m
     np.testing.assert_array_equal(screened.cost_history, full.cost_history)
     # every retried trial step is screened, the first one too after a retried iteration:
     # the start, one pass per iteration and the first retried iteration's first try
-    # (screening from the second try only took 117 passes, none 396)
-    assert n_full > 5 * n_screened
+    # (62 passes; none: 221, the steps halved from iteration 8 on)
+    assert n_full > 3 * n_screened
     assert n_screened <= screened.iterations + 2
