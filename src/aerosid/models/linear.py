@@ -188,15 +188,17 @@ class LinearModel(Model):
         if missing:
             raise ModelError(f"{name}: entries use parameters without start values: {missing}")
 
-        def matrices(p):
-            return tuple(_evaluate(grids[k], p) for k in "ABCD")
+        def matrices(p, keys="ABCD"):
+            return tuple(_evaluate(grids[k], p) for k in keys)
 
+        # f and h evaluate only the matrices they use: tracing the kernels' Runge-Kutta
+        # stages costs one evaluation of the entries each
         def f(t, x, u, p):
-            A_, B_, _, _ = matrices(p)
+            A_, B_ = matrices(p, "AB")
             return _times(A_, x) + _times(B_, u) + _bias(bx, p, len(states))
 
         def h(t, x, u, p):
-            _, _, C_, D_ = matrices(p)
+            C_, D_ = matrices(p, "CD")
             return _times(C_, x) + _times(D_, u) + _bias(by, p, len(outputs))
 
         object.__setattr__(self, "spec", {"grids": grids, "state_bias": bx, "output_bias": by,
