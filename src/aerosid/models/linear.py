@@ -71,9 +71,11 @@ def _bias(entries, p, n: int):
     return jnp.stack([jnp.asarray(e.evaluate(p), dtype=jnp.float64) for e in entries])
 
 
-def _times(M, v):
+def mat_vec(M, v):
     """``M @ v`` as an elementwise product and sum: inside the simulation loops (with
-    sensitivities and over maneuvers at once) XLA runs this far faster than a small dot."""
+    sensitivities and over maneuvers at once) XLA runs this far faster than a small dot.
+    Also the stabilised simulation's correction ``K (z - y)``
+    (:mod:`aerosid.models.simulate`)."""
     return (M * v[None, :]).sum(axis=1)
 
 
@@ -195,11 +197,11 @@ class LinearModel(Model):
         # stages costs one evaluation of the entries each
         def f(t, x, u, p):
             A_, B_ = matrices(p, "AB")
-            return _times(A_, x) + _times(B_, u) + _bias(bx, p, len(states))
+            return mat_vec(A_, x) + mat_vec(B_, u) + _bias(bx, p, len(states))
 
         def h(t, x, u, p):
             C_, D_ = matrices(p, "CD")
-            return _times(C_, x) + _times(D_, u) + _bias(by, p, len(outputs))
+            return mat_vec(C_, x) + mat_vec(D_, u) + _bias(by, p, len(outputs))
 
         object.__setattr__(self, "spec", {"grids": grids, "state_bias": bx, "output_bias": by,
                                           "matrices": matrices})

@@ -94,6 +94,7 @@ import numpy as np
 from aerosid.data import check_uniform_time
 from aerosid.errors import ModelError
 from aerosid.models._jax import StoredJit, cpu_options, jax, jnp, structure_digest
+from aerosid.models.linear import mat_vec
 
 __all__ = ["Layout", "Simulator", "get_simulator", "rk4_step", "simulate", "simulate_outputs"]
 
@@ -268,6 +269,8 @@ def _exact_linear_step(matrices, biases, p, dt):
 _MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False, "xla_cpu_parallel_codegen_split_count": 1,
                 "xla_cpu_experimental_ynn_fusion_type": ""}
 
+_PLAIN_CPU = {"xla_cpu_experimental_ynn_fusion_type": ""}
+
 
 class Simulator:
     """Compiled simulation and sensitivity functions for one model structure.
@@ -329,8 +332,10 @@ class Simulator:
             )
         self.stabilization = K
         # compiled (and, with a kernel store set, kept between processes: StoredJit)
-        self.outputs = self._compiled("outputs", self._outputs)
-        self.states = self._compiled("states", self._states)
+        plain = cpu_options(_PLAIN_CPU)
+        plain = {"compiler_options": plain} if plain else {}
+        self.outputs = self._compiled("outputs", self._outputs, **plain)
+        self.states = self._compiled("states", self._states, **plain)
         # the record's sensitivities J alone (jacobian(); sensitivities_batch() for a
         # record longer than one stretch, whose J the moments passes do not keep)
         self._jac = self._compiled("jacobian", self._jacobian, ("positions",))
@@ -416,7 +421,7 @@ class Simulator:
         h, K = self.model.h, self.stabilization
         if K is None:
             return None
-        return lambda k, x: K @ (z[k] - h(t[k], x, u[k], p))
+        return lambda k, x: mat_vec(K, z[k] - h(t[k], x, u[k], p))  # not a dot: linear.py
 
     def _corrector(self, p, t, u, z):
         """``correct(k, x)``: (state carried on, state stored) at sample k of this stretch."""
