@@ -269,6 +269,8 @@ def _exact_linear_step(matrices, biases, p, dt):
 _MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False, "xla_cpu_parallel_codegen_split_count": 1,
                 "xla_cpu_experimental_ynn_fusion_type": ""}
 
+#: XLA's CPU options of the plain simulations (outputs, states): no YNNPACK library fusions,
+#: as in the moments passes (airship longitudinal, 1200 samples: 0.35 -> 0.25 ms a call)
 _PLAIN_CPU = {"xla_cpu_experimental_ynn_fusion_type": ""}
 
 
