@@ -4,6 +4,13 @@ A thin layer over the library. Each sub-command lives in its own module of this
 package and exposes ``register(subparsers)`` which adds its parser and sets
 ``func``; :func:`main` dispatches and turns every :class:`~aerosid.AerosidError`
 into a one-line message on stderr and exit status 2 (no traceback).
+
+A command-line process gives XLA's CPU client one thread in its pool
+(``PJRT_NPROC=1`` unless the environment sets it): aerosid's kernels are
+sequential scans, and the pool's other threads only spin between their small
+operations (tail-sitter seven-stage case, cache filled: 11.4 -> 8.0 s CPU, wall
+7.7 -> 7.8 s; airship multi-start 1.75 -> 1.55 s CPU; the other example cases
+alike; the same bits).
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``aerosid`` console script; returns the exit status."""
+    os.environ.setdefault("PJRT_NPROC", "1")  # before JAX is imported (module notes)
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
