@@ -9,8 +9,8 @@ A command-line process gives XLA's CPU client one thread in its pool
 (``PJRT_NPROC=1`` unless the environment sets it): aerosid's kernels are
 sequential scans, and the pool's other threads only spin between their small
 operations (tail-sitter seven-stage case, cache filled: 11.4 -> 8.0 s CPU, wall
-7.7 -> 7.8 s; airship multi-start 1.75 -> 1.55 s CPU; the other example cases
-alike; the same bits).
+7.7 -> 7.8 s; airship multi-start 1.75 -> 1.55 s CPU; HFB-320 output and filter
+error unchanged; the same bits).
 """
 
 from __future__ import annotations
