@@ -916,8 +916,9 @@ class _Lift:
             if isinstance(c, int):
                 entry[c] = e
         columns = [model.n_inputs if i is None else i for i in form.inputs]
-        return cls(_lifted_simulator(wide, layout, sim), full, np.asarray(constants),
-                   entry, np.asarray(columns, np.int32), np.asarray(form.states, np.int32))
+        inner = get_simulator(wide, layout, integrator=sim.integrator, chunk=sim.chunk)
+        return cls(inner, full, np.asarray(constants), entry, np.asarray(columns, np.int32),
+                   np.asarray(form.states, np.int32))
 
     def full(self, full):
         """The measurable model's ``full`` (..., n) from the sub-model's."""
@@ -963,20 +964,6 @@ def _gathered(a, constants, index):
     extended = xp.concatenate([a, xp.broadcast_to(xp.asarray(constants, dtype=np.float64),
                                                   (*a.shape[:-1], len(constants)))], axis=-1)
     return xp.take(extended, index, axis=-1)
-
-
-#: measurable model -> {(integrator, chunk): its Simulator}
-_LIFTED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def _lifted_simulator(model, layout: Layout, sim: Simulator) -> Simulator:
-    """The one simulator of the measurable ``model`` with ``sim``'s integrator and chunk (no
-    stabilisation gain or delays: their conventions do not enter)."""
-    per_model = _LIFTED.setdefault(model, {})
-    key = (sim.integrator, sim.chunk)
-    if key not in per_model:
-        per_model[key] = Simulator(model, layout, integrator=sim.integrator, chunk=sim.chunk)
-    return per_model[key]
 
 
 def _central_differences(outputs, sub, full, positions, step, inert=()):
@@ -1150,17 +1137,17 @@ _EQUATIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def get_simulator(model, layout: Layout, *, integrator: str = "rk4", stabilization=None,
                   stabilization_convention: str = "aerosid",
-                  delay_convention: str = "interpolate") -> Simulator:
+                  delay_convention: str = "interpolate", chunk: int | None = CHUNK) -> Simulator:
     """The cached :class:`Simulator` for ``model`` with this layout and options."""
     per_model = _CACHE.setdefault(model, {})
     key = (layout, integrator,
            None if stabilization is None else np.asarray(stabilization, dtype=float).tobytes(),
-           stabilization_convention, delay_convention)
+           stabilization_convention, delay_convention, chunk)
     sim = per_model.get(key)
     if sim is None:
         sim = Simulator(model, layout, integrator=integrator, stabilization=stabilization,
                         stabilization_convention=stabilization_convention,
-                        delay_convention=delay_convention)
+                        delay_convention=delay_convention, chunk=chunk)
         per_model[key] = sim
     return sim
 
