@@ -3,6 +3,7 @@ SI by default, angles in degrees on request; bias sign convention and coloured r
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -81,6 +82,20 @@ def test_summary_shows_units_and_converts_angles_on_request(estimate):
     assert d["M_alpha"]["unit"] == "1/s^2"
     back = type(estimate).from_dict(estimate.to_dict())
     assert back.summary() == si
+
+
+def test_a_prediction_with_nothing_free_round_trips(estimate):
+    """A validation flight predicted with nothing re-estimated has no free parameter: its
+    record (as ``aerosid report`` reads it back) gives the same result."""
+    from aerosid.validation import predict
+
+    p = short_period_problem(1)
+    pred = predict(estimate, list(p.data), model=p.model, reestimate=(), x0=[0.0, 0.0])
+    assert pred.free_names == () and pred.parameter_history.shape[1] == 0
+    back = type(pred).from_dict(json.loads(json.dumps(pred.to_dict())))
+    assert back.parameter_history.shape == pred.parameter_history.shape
+    assert back.summary() == pred.summary()
+    assert {o: pytest.approx(f, rel=1e-12) for o, f in back.fit.items()} == pred.fit
 
 
 def test_coloured_residuals_are_flagged_with_the_corrected_std(estimate):

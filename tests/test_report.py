@@ -59,6 +59,14 @@ def test_report_cli_rebuilds_and_reports_bad_input(hfb320_cli_run, tmp_path, cap
     bad.write_text("{not json")
     assert main(["report", str(bad)]) == 2
     assert "bad.json: not a JSON result file" in capsys.readouterr().err
+    # a malformed validation record is reported as such, naming the file, no traceback
+    record = json.loads((hfb320_cli_run / "result.json").read_text())
+    record["validation"] = {"flight2.asc": {**record, "covariance": [[1.0, 2.0]]}}
+    broken = tmp_path / "broken.json"
+    broken.write_text(json.dumps(record))
+    assert main(["report", str(broken), "-o", str(tmp_path / "broken.html")]) == 2
+    assert "broken.json: result record is incomplete or malformed" in capsys.readouterr().err
+    assert not (tmp_path / "broken.html").exists()
     assert main(["report", str(tmp_path / "missing.json")]) == 2
 
 

@@ -76,8 +76,7 @@ def write_run_report(record: dict, path, *, result=None, validation=None, model=
 
     result = result if result is not None else EstimationResult.from_dict(record)
     if validation is None:
-        validation = {k: EstimationResult.from_dict(v)
-                      for k, v in (record.get("validation") or {}).items()}
+        validation = validation_results(record)
     case = dict(record.get("case") or {})
     figures = record.get("figures")  # written by `aerosid run` with its report
     if model is None and figures is None:
@@ -87,6 +86,13 @@ def write_run_report(record: dict, path, *, result=None, validation=None, model=
                         corrected=colored_bounds_of(record), stages=record.get("stages"),
                         estimates=record.get("estimates"), sections=sections,
                         figures=figures)
+
+
+def validation_results(record: dict) -> dict:
+    """The validation flights' results stored in a run record, by file name."""
+    from aerosid.estimation.results import EstimationResult
+
+    return {k: EstimationResult.from_dict(v) for k, v in (record.get("validation") or {}).items()}
 
 
 def colored_bounds_of(record: dict):
@@ -111,9 +117,10 @@ def run(args) -> int:
         return 0
     try:
         result = EstimationResult.from_dict(record)
+        validation = validation_results(record)
     except (KeyError, TypeError, ValueError) as exc:
         raise DataFileError(f"{src}: result record is incomplete or malformed ({exc!r})") from None
-    path = write_run_report(record, out, result=result)
+    path = write_run_report(record, out, result=result, validation=validation)
     print(f"report written to {path}", file=sys.stderr)
     return 0
 

@@ -289,7 +289,8 @@ class EstimationResult:
             method=d["method"], model=d["model"], parameters=params,
             covariance=np.asarray(d["covariance"]).reshape(n_free, n_free),
             R=np.asarray(d["R"]), cost=d["cost"], cost_history=np.asarray(d["cost_history"]),
-            parameter_history=np.asarray(d["parameter_history"]).reshape(-1, n_free),
+            parameter_history=np.asarray(d["parameter_history"], dtype=np.float64).reshape(
+                len(d["parameter_history"]), n_free),  # (iterations + 1, 0) when nothing is free
             iterations=d["iterations"], status=Status[d["status"]], message=d["message"],
             outputs=tuple(d["outputs"]), inputs=tuple(d["inputs"]),
             maneuvers=tuple(ManeuverFit.from_dict(m) for m in d["maneuvers"]),
