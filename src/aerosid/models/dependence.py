@@ -29,7 +29,7 @@ from jax.extend.core import Literal
 
 from aerosid.models._jax import jax, jnp
 
-__all__ = ["output_parameters"]
+__all__ = ["output_parameters", "state_parameters"]
 
 #: operations whose result entry k is computed from entry k of each operand (or a scalar one)
 _ELEMENTWISE = frozenset({
@@ -39,7 +39,8 @@ _ELEMENTWISE = frozenset({
     "le", "log", "log1p", "logistic", "lt", "max", "min", "mul", "ne", "neg", "nextafter",
     "not", "or", "pow", "reduce_precision", "rem", "round", "rsqrt", "select_n", "sign", "sin",
     "sinh", "sqrt", "square", "stop_gradient", "sub", "tan", "tanh", "xor"})
-#: model -> its output_parameters (read once per model, for all its simulators)
+#: model -> (D_x, D_y): the parameters each state and each output can depend on (read once
+#: per model, for all its simulators)
 _USED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -58,14 +59,34 @@ def output_parameters(model) -> frozenset[str]:
         of ``f``; changing any other leaves the outputs of a simulation (its
         one-step integrators) unchanged to the last bit.
     """
-    used = _USED.get(model)
-    if used is None:
-        used = _USED[model] = _reachable(model)
-    return used
+    outputs = _dependence(model)[1]
+    return frozenset(n for n, used in zip(model.parameter_names, outputs.any(axis=0),
+                                          strict=True) if used)
 
 
-def _reachable(model) -> frozenset[str]:
-    """:func:`output_parameters`, read from the traced equations."""
+def state_parameters(model) -> np.ndarray:
+    """Which parameters each state of ``model`` can depend on (its initial state aside).
+
+    Returns
+    -------
+    ndarray of bool, shape (n_states, n_parameters)
+        ``D_x``: entry (i, j) False where state i of a simulation (its one-step integrators)
+        from a fixed initial state is unchanged to the last bit by parameter j.
+    """
+    return _dependence(model)[0]
+
+
+def _dependence(model) -> tuple[np.ndarray, np.ndarray]:
+    """(D_x, D_y) of ``model``, read once."""
+    found = _USED.get(model)
+    if found is None:
+        found = _USED[model] = _reachable(model)
+    return found
+
+
+def _reachable(model) -> tuple[np.ndarray, np.ndarray]:
+    """(D_x, D_y), (n_states, n_parameters) and (n_outputs, n_parameters), read from the
+    traced equations."""
     names = tuple(model.parameter_names)
     n_x, n_p = model.n_states, len(names)
 
@@ -89,7 +110,7 @@ def _reachable(model) -> frozenset[str]:
             break
         states = grown
     outputs = h_dep[:, n_x:] | (h_dep[:, :n_x].astype(int) @ states.astype(int) > 0)
-    return frozenset(n for n, used in zip(names, outputs.any(axis=0), strict=True) if used)
+    return states, outputs
 
 
 def _read(jaxpr, consts, deps) -> list[np.ndarray]:

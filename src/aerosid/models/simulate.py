@@ -569,7 +569,7 @@ class Simulator:
         return self.chunk is not None and bool(self.model.states) \
             and self.integrator != "ab3" and not (lay.input_delays or lay.output_delays)
 
-    def _moments(self, sub, full, t, u, z, weight, positions, contract):
+    def _moments(self, sub, full, t, u, z, weight, positions, contract, moved=None):
         """Outputs, sensitivities and ``contract``-ed sensitivity moments summed over the record.
 
         ``contract(J, e, weight, keep)`` maps the sensitivities ``J`` (n, ny, n_sub)
@@ -579,6 +579,10 @@ class Simulator:
         at most ``chunk`` steps, the state and its sensitivity carried across
         the stretch boundaries, so that memory does not grow with the record
         length beyond the outputs themselves; otherwise in one pass.
+
+        ``moved`` (an int array, padded with n_states; None: all states) are the states whose
+        sensitivities the free entries can move, the others' zero to the last bit: only they are
+        carried through the stretches (:meth:`_stretch_tangents`).
 
         Returns ``(y, J, moments)``: ``J`` (N, ny, n_sub) is the record's sensitivities
         where the pass holds them at once anyway (one stretch, or not :attr:`chunked`),
@@ -622,8 +626,8 @@ class Simulator:
         def stretch(carry, piece):
             *start_states, acc = carry
             tc, uc, zc, kc = piece
-            (yc, ends), Jc = self._stretch_tangents(sub, full, idx, moving, *start_states, tc,
-                                                    uc, zc, t[1] - t[0])
+            (yc, ends), Jc = self._stretch_tangents(sub, full, idx, moving, moved,
+                                                    *start_states, tc, uc, zc, t[1] - t[0])
             more = contract(Jc, zc[:-1] - yc, weight, kc if masked else keep[0])
             return (*ends, jax.tree.map(jnp.add, acc, more)), (yc, Jc if whole else None)
 
@@ -635,14 +639,17 @@ class Simulator:
             (window(tp), window(up), window(zp), keep))
         return ys.reshape(n_chunks * C, -1)[:n], None if Js is None else Js[0, :n], acc
 
-    def _stretch_tangents(self, sub, full, idx, moving, x, S, x_seen, S_seen, t, u, z, dt):
+    def _stretch_tangents(self, sub, full, idx, moving, moved, x, S, x_seen, S_seen, t, u, z,
+                          dt):
         """Outputs of samples 0..n-2 of a stretch of n samples with their sensitivities to
         ``sub``, and the states at its end: integrated from the state ``x`` at ``t[0]``
         with its sensitivity ``S`` (n_states, n_moving) to the ``moving`` columns of ``sub``
         (:meth:`_moving_columns`; the states' sensitivities to the others are zero);
         ``x_seen`` (and ``S_seen``) is the state observed at ``t[0]`` (the stored one, which
-        FVSysID's stabilisation convention does not carry on). Returns ``(y, (x, S, x_seen,
-        S_seen) at t[-1]), J``.
+        FVSysID's stabilisation convention does not carry on). ``moved`` (None: all states)
+        are the states whose sensitivities can be other than zero (:meth:`_moments`): the
+        step Jacobians are formed along their directions alone and the loop carries their
+        rows of S alone. Returns ``(y, (x, S, x_seen, S_seen) at t[-1]), J``.
 
         The states come from the plain integration; the sensitivities then from the
         linearised steps, :math:`S_{k+1} = \\Phi_k S_k + \\Gamma_k` with the step's
@@ -675,9 +682,14 @@ class Simulator:
                 return self._advance(params(s, idx_m)[0], t, u, z, dt,
                                      increment=increment)(xx, step)
 
-            return jax.jacfwd(advance, argnums=(0, 1))(xk, sub_m)
+            if moved is None:
+                return jax.jacfwd(advance, argnums=(0, 1))(xk, sub_m)
+            return jax.jacfwd(lambda a, s: advance(xk.at[moved].add(a, mode="drop"), s),
+                              argnums=(0, 1))(jnp.zeros(moved.shape[0]), sub_m)
 
-        (Phi, Gam), (Phi_s, Gam_s) = jax.vmap(step_jacobians)(before, _steps(t, u))
+        rows, placed = _moved_rows(moved, x.shape[0])
+        (Phi, Gam), (Phi_s, Gam_s) = jax.tree.map(
+            rows, jax.vmap(step_jacobians)(before, _steps(t, u)))
 
         def linearised(A, Sk, B):  # the step's (or its increment's) A S_k + B, broadcast
             out = jnp.sum(A[..., :, :, None] * Sk[..., None, :, :], axis=-2) + B
@@ -687,12 +699,13 @@ class Simulator:
             Sn = linearised(step[0], Sk, step[1])
             return Sn, Sn
 
-        S_end, S_carried = jax.lax.scan(propagate, S, (Phi, Gam))
+        S_end, S_carried = jax.lax.scan(propagate, rows(S), (Phi, Gam))
         if self._stores_carried:
             S_stored = S_carried
         else:
-            S_before = jnp.concatenate([S[None], S_carried[:-1]], axis=0)
+            S_before = jnp.concatenate([rows(S)[None], S_carried[:-1]], axis=0)
             S_stored = linearised(Phi_s, S_before, Gam_s)
+        S_end, S_stored = placed(S_end), placed(S_stored)
 
         def observe(s, xs):
             p, by = params(s)
@@ -725,13 +738,13 @@ class Simulator:
         moving = tuple(a for a, i in enumerate(idx) if i not in biases)
         return moving or tuple(range(n_sub))
 
-    def _moments_joint(self, theta, index, full, t, u, z, positions):
+    def _moments_joint(self, theta, index, full, t, u, z, positions, moved=None):
         """Per-output moments of M maneuvers of equal length (leading axis), summed into the
         free-parameter vector: maneuver m's entries at ``positions`` are ``theta[index[m]]``
         (static, or an array where a position of ``full.shape[1]`` and an index of -1 are
-        padding: placed nowhere, summed nowhere)."""
+        padding: placed nowhere, summed nowhere); ``moved``: as :meth:`_moments`."""
         def one(*a):
-            return self._moments(*a, _NO_WEIGHT, positions, _per_output)
+            return self._moments(*a, _NO_WEIGHT, positions, _per_output, moved)
 
         sub = theta[index]
         if index.shape[0] == 1:  # one maneuver: the plain pass is faster than a vmap of one
@@ -871,6 +884,9 @@ class _Lift:
     which outputs are given), the inputs gain a column per state (its measured value; zero
     for a state integrated), the free positions move with their entries; the outputs,
     sensitivities and moments are the sub-model's as they are, the states those it keeps.
+    A moments pass whose free positions are data carries the sensitivities of the states
+    these entries can move alone (:meth:`moved`; the measured states' and those of states no
+    free entry reaches, a servo's, are zero), at most :data:`STATE_BUCKET` of them, padded.
 
     Attributes
     ----------
@@ -878,13 +894,16 @@ class _Lift:
         The measurable model's simulator.
     """
 
-    def __init__(self, inner: Simulator, full, constants, entry, columns, states):
+    def __init__(self, inner: Simulator, full, constants, entry, columns, states, reach):
         # full: the index of each measurable entry in [full..., constants...]; entry: the
         # measurable position of each of the sub-model's (and of its padding, the last);
-        # columns: the sub-model's input of each measurable one (its last + 1: zero)
+        # columns: the sub-model's input of each measurable one (its last + 1: zero);
+        # states: the measurable state of each of the sub-model's; reach: the sub-model's
+        # states (rows) each of its entries can move (columns; the padding's, the last: none)
         self.inner = inner
         self._full, self._constants = full, constants
         self._entry, self._columns, self._states = entry, columns, states
+        self._reach = reach
 
     @classmethod
     def of(cls, sim: Simulator):
@@ -918,7 +937,7 @@ class _Lift:
         columns = [model.n_inputs if i is None else i for i in form.inputs]
         inner = get_simulator(wide, layout, integrator=sim.integrator, chunk=sim.chunk)
         return cls(inner, full, np.asarray(constants), entry, np.asarray(columns, np.int32),
-                   np.asarray(form.states, np.int32))
+                   np.asarray(form.states, np.int32), _state_reach(model, lay))
 
     def full(self, full):
         """The measurable model's ``full`` (..., n) from the sub-model's."""
@@ -934,21 +953,50 @@ class _Lift:
             return tuple(int(self._entry[i]) for i in positions)
         return _xp(positions).take(self._entry, positions)
 
+    def moved(self, positions):
+        """The measurable model's states whose sensitivities the free entries at
+        ``positions`` (the sub-model's, an array) can move, padded to :data:`STATE_BUCKET`
+        with ``n_states`` (int32); None (all states) where they are more."""
+        moved = self._states[self._reach[:, np.asarray(positions)].any(axis=1)]
+        if moved.shape[0] > STATE_BUCKET:
+            return None
+        pad = STATE_BUCKET - moved.shape[0]
+        return np.concatenate([moved, np.full(pad, self.inner.model.n_states, np.int32)])
+
     def kernel(self, name: str, fn):
         """The measurable model's kernel ``name`` called with the sub-model's arguments:
         those named ``full``, ``u`` and ``positions`` in ``fn``'s signature placed, the
-        states (kernel ``"states"``) cut to those the sub-model keeps."""
+        states (kernel ``"states"``) cut to those the sub-model keeps; a kernel taking
+        ``moved`` after free positions passed as data is given :meth:`moved`."""
         kernel = self.inner._kernels[name]
         names = tuple(inspect.signature(fn).parameters)
         place = {"full": self.full, "u": self.inputs, "positions": self.positions}
+        given = names.index("moved") if "moved" in names else None
 
         def call(*args, **static):
+            if given is not None and len(args) == given:  # positions among the arrays
+                moved = self.moved(args[names.index("positions")])
+                args = args if moved is None else (*args, moved)
             args = [place[n](a) if n in place else a for n, a in zip(names, args, strict=False)]
             static = {n: place[n](a) if n in place else a for n, a in static.items()}
             out = kernel(*args, **static)
             return _xp(out).take(out, self._states, axis=-1) if name == "states" else out
 
         return call
+
+
+def _state_reach(model, layout: Layout):
+    """The states of ``model`` (rows, bool) each entry of ``layout`` can move in a simulation
+    (columns, and a last for the padding of free positions: none): those its parameters
+    reach (:func:`aerosid.models.dependence.state_parameters`), every state for an initial
+    state, none for an output bias."""
+    from aerosid.models.dependence import state_parameters
+
+    n_p, n_x = len(layout.parameters), len(layout.states)
+    reach = np.zeros((model.n_states, layout.size + 1), dtype=bool)
+    reach[:, :n_p] = state_parameters(model)
+    reach[:, n_p:n_p + n_x] = True
+    return reach
 
 
 def _xp(a):
@@ -996,6 +1044,24 @@ def _steps(t, u):
     return jnp.arange(t.shape[0] - 1), t[:-1], jnp.diff(t), u[:-1], u[1:]
 
 
+def _moved_rows(moved, n_states: int):
+    """``(rows, placed)``: ``rows(a)`` the rows (axis -2) of ``a`` (..., n_states, n) of the
+    states ``moved`` (padding n_states: zero rows), ``placed(b)`` the (..., n_states, n) array
+    with ``b``'s rows at those states and zero elsewhere; both the identity where ``moved`` is
+    None (all states)."""
+    if moved is None:
+        return (lambda a: a), (lambda b: b)
+
+    def rows(a):
+        return jnp.take(a, moved, axis=-2, mode="fill", fill_value=0.0)
+
+    def placed(b):
+        zero = jnp.zeros((*b.shape[:-2], n_states, b.shape[-1]), b.dtype)
+        return zero.at[..., moved, :].set(b, mode="drop")
+
+    return rows, placed
+
+
 def _tangents(fn, sub, primal, carried):
     """``fn(sub, primal)`` and its sensitivities to ``sub`` (last axis), where ``primal``
     depends on ``sub`` by ``carried`` (``primal``'s shape plus the last axis, n_sub)."""
@@ -1013,6 +1079,12 @@ _NO_WEIGHT = np.zeros(0)
 #: small sets of a case's stages and validation steps (ATTAS cross-validation: 8 and 4)
 #: share one compiled kernel
 FREE_BUCKET = 8
+
+#: the states whose sensitivities a sub-model's moments pass carries (:meth:`_Lift.moved`),
+#: padded to this many: the tail-sitter's stages integrate at most 4 of the airframe's
+#: states (its servo and motor states do not move with the aerodynamic coefficients),
+#: so that one kernel serves them all
+STATE_BUCKET = 4
 
 
 def _positions(positions):
