@@ -201,26 +201,6 @@ def _rk4_increment(f, tk, dt, x, uk, uk1, p):
     return dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
 
 
-def _rk4_increment_looped(f, tk, dt, x, uk, uk1, p):
-    """:func:`_rk4_increment` with its four stages as one loop (``lax.scan``) over one stage,
-    the first from a zero slope: the same numbers (``x + 0``, ``0 + 1 s1``), where XLA
-    compiles the model once instead of four times. For the vectorised step Jacobians of a
-    moments pass, where the loop costs next to nothing (tail-sitter: 2.2 -> 1.0 s to
-    compile them, 11.1 -> 11.5 ms a stretch of 1092 steps)."""
-    um = 0.5 * (uk + uk1)
-
-    def stage(carry, data):  # the slope of a stage from the one before, the weighted sum
-        s, total = carry
-        a, w, ua = data
-        s = f(tk + a * dt, x + a * dt * s, ua, p)
-        return (s, total + w * s), None
-
-    (_, total), _ = jax.lax.scan(stage, (jnp.zeros_like(x), jnp.zeros_like(x)),
-                                 (jnp.array([0.0, 0.5, 0.5, 1.0]),
-                                  jnp.array([1.0, 2.0, 2.0, 1.0]), jnp.stack([uk, um, um, uk1])))
-    return dt / 6.0 * total
-
-
 def _rk2_midpoint_increment(f, tk, dt, x, fk, uk, uk1, p):
     """SIDPAC's RK2 (midpoint) step from ``x`` with slope ``fk``, less ``x``; input mean at
     the midpoint."""
@@ -260,8 +240,6 @@ def _ab3_states(f, t, u, x0, p, correct):
 #: one-step integrators: name -> increment(f, tk, dt, x, uk, uk1, p), the state at tk + dt
 #: less x ("rk2": SIDPAC's midpoint scheme of lsims/nldyn, input mean at the midpoint)
 ONE_STEP = {"rk4": _rk4_increment, "rk2": _rk2_increment}
-#: the same, each as the step Jacobians form it (``Simulator._advance(looped=True)``)
-LOOPED_STEP = {**ONE_STEP, "rk4": _rk4_increment_looped}
 INTEGRATOR_NAMES = ("rk4", "exact", "rk2", "ab3")
 
 
@@ -485,15 +463,14 @@ class Simulator:
             return self._corrector(p, t, u, z)(0, x0)[0]
         return x0
 
-    def _advance(self, p, t, u, z, dt, *, increment: bool = False, looped: bool = False):
+    def _advance(self, p, t, u, z, dt, *, increment: bool = False):
         """``advance(x, step)``: (state carried on, state stored) at sample k + 1 of this
         stretch from the state ``x`` carried on at sample k, ``step`` = (k, t_k, Δt_k, u_k,
         u_{k+1}) (one-step integrators; the steps of a stretch: :func:`_steps`).
 
         ``increment`` (the Runge–Kutta schemes; the exact discretisation always gives the
         states): both less ``x``, formed without ``x`` so that their derivatives by ``x`` are
-        those of the step less the identity, not rounded against it. ``looped``: the
-        scheme's stages as one loop (:data:`LOOPED_STEP`; the same numbers).
+        those of the step less the identity, not rounded against it.
         """
         correction = self._correction(p, t, u, z)
         predicted = self.stabilization_convention == "fvsysid"
@@ -506,7 +483,7 @@ class Simulator:
                 return correct(k + 1, one(tk, dtk, x, uk, uk1))
 
             return advance
-        rk, f = (LOOPED_STEP if looped else ONE_STEP)[self.integrator], self.model.f
+        rk, f = ONE_STEP[self.integrator], self.model.f
 
         def advance(x, step):
             k, tk, dtk, uk, uk1 = step
@@ -702,8 +679,8 @@ class Simulator:
 
         def step_jacobians(xk, step):  # (∂ carried, ∂ stored) after step k by (x_k, sub)
             def advance(xx, s):
-                return self._advance(params(s, idx_m)[0], t, u, z, dt, increment=increment,
-                                     looped=True)(xx, step)
+                return self._advance(params(s, idx_m)[0], t, u, z, dt,
+                                     increment=increment)(xx, step)
 
             if moved is None:
                 return jax.jacfwd(advance, argnums=(0, 1))(xk, sub_m)
