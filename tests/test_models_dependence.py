@@ -8,7 +8,7 @@ import pytest
 
 from aerosid.models import Model
 from aerosid.models._jax import jnp
-from aerosid.models.dependence import output_parameters
+from aerosid.models.dependence import output_parameters, state_parameters
 from aerosid.models.simulate import (
     Layout,
     _central_differences,
@@ -50,6 +50,19 @@ def test_alpha_stage_outputs_do_not_depend_on_the_moment_coefficients(alpha_stag
     used = output_parameters(alpha_stage)
     assert set(alpha_stage.parameter_names) - used == MOMENTS | {"C_Q"}
     assert {"CL0", "CL_alpha", "CD0", "CY_beta", "C_T"} <= used
+
+
+def test_the_servo_and_motor_states_depend_on_their_own_parameters_alone(alpha_stage):
+    """A servo follows its command with its own lag, the motor its ESC; α takes them all
+    (deflections, thrust) with the force coefficients, not the moment ones."""
+    names = np.array(alpha_stage.parameter_names)
+    reach = {s: set(names[row]) for s, row in zip(alpha_stage.states,
+                                                 state_parameters(alpha_stage), strict=True)}
+    assert reach["de"] == {"tau_de"}
+    assert reach["Omega"] == reach["Omega_dot"] == {"a_esc", "b_esc", "omega0_motor",
+                                                    "zeta_motor"}
+    assert {"CL_alpha", "CD0", "CY_beta", "tau_de", "a_esc", "C_T"} <= reach["alpha"]
+    assert not reach["alpha"] & (MOMENTS | {"C_Q"})
 
 
 def test_a_parameter_called_unused_leaves_the_outputs_unchanged_to_the_bit(alpha_stage):

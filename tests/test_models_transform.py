@@ -4,9 +4,11 @@ made from: the same numbers as their own kernels, one compiled pass for all of t
 import numpy as np
 import pytest
 
+from aerosid.models import simulate
 from aerosid.models.library import hfb320_longitudinal
 from aerosid.models.model import Model
-from aerosid.models.simulate import Layout, Simulator, get_simulator
+from aerosid.models.simulate import Layout, Simulator, _padded, get_simulator
+from aerosid.models.tailsitter import tailsitter
 from aerosid.models.transform import measured_form, select_outputs, substitute_states
 
 MODEL = hfb320_longitudinal()
@@ -115,3 +117,59 @@ def test_the_sub_models_of_a_model_compile_one_moments_pass():
         passes.append(sim._lift.inner._kernels["moments_joint_small"])
     assert passes[0] is passes[1]
     assert passes[0]._plain.jit._cache_size() == 1
+
+
+#: the tail-sitter's α stage (Table 3 row 1): α integrated with the servo and motor states
+ALPHA_MEASURED = ["V", "beta", "p", "q", "r", "phi", "theta"]
+
+
+def _alpha_stage(n=160):
+    """(sub-model, layout, full, t, u, z) of the tail-sitter's α stage, a made-up record."""
+    sub = select_outputs(substitute_states(tailsitter(), ALPHA_MEASURED), ["az_i"])
+    layout = Layout(sub.parameter_names, sub.states, sub.outputs)
+    rng = np.random.default_rng(0)
+    t = np.arange(n) * 0.01
+    u = 0.05 * rng.standard_normal((n, sub.n_inputs))
+    for name, value in (("V", 15.0), ("V_bat", 16.0), ("dt", 0.5)):
+        u[:, sub.inputs.index(name)] += value
+    x0 = [{"alpha": 0.05, "Omega": 900.0}.get(s, 0.0) for s in sub.states]
+    full = np.concatenate([list(sub.parameters.values()), x0, [0.1]])
+    return sub, layout, full, t, u, 9.0 + 0.1 * np.ones((n, 1))
+
+
+def test_a_stage_pass_carries_the_states_its_free_entries_move():
+    """The aerodynamic coefficients move α alone (not the servo and motor states, integrated
+    too), a servo lag its servo and α, an initial state every state: more than the bucket."""
+    sub, layout, *_ = _alpha_stage()
+    lift = Simulator(sub, layout)._lift
+    wide = lift.inner.model.states
+    n = len(wide)
+
+    def moved(names):
+        positions = [layout.names.index(m) for m in names]
+        return lift.moved(_padded(positions, np.zeros((1, len(positions))), layout.size)[0])
+
+    np.testing.assert_array_equal(moved(["CL0", "CL_alpha", "bias_az_i"]),
+                                  [wide.index("alpha"), n, n, n])
+    np.testing.assert_array_equal(moved(["tau_de", "CD0"]),
+                                  [wide.index("de"), wide.index("alpha"), n, n])
+    assert moved(["CL0", "x0_alpha"]) is None
+
+
+@pytest.mark.slow
+def test_a_stage_pass_of_the_moved_states_gives_the_numbers_of_every_state(monkeypatch):
+    """The moments of the α stage (2 stretches) carrying α alone: those of the pass carrying
+    every state of the model to the last bit, and those of the sub-model's own kernels."""
+    sub, layout, full, t, u, z = _alpha_stage()
+    free = [layout.names.index(m) for m in ("CL0", "CL_alpha", "CD0", "tau_de")]
+    index = np.arange(len(free))[None]
+    batch = (full[None], t[None], u[None], z[None])
+    lifted = Simulator(sub, layout, chunk=80)
+    moved = lifted.output_moments_batch(full[free], index, *batch, free)
+    for a, b in zip(moved, Simulator(_own(sub), layout, chunk=80).output_moments_batch(
+            full[free], index, *batch, free), strict=True):
+        _close(a, b)
+    monkeypatch.setattr(simulate, "STATE_BUCKET", 0)  # more states than the bucket: all
+    for a, b in zip(moved, lifted.output_moments_batch(full[free], index, *batch, free),
+                    strict=True):
+        np.testing.assert_array_equal(a, b)
