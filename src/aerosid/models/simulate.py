@@ -86,9 +86,13 @@ outputs) share its kernels, where which states are measured and which outputs ar
 data (:class:`_Lift`): the tail-sitter's seven stages compile one moments pass and one
 simulation instead of seven and eight (``aerosid run`` of the case, one thread, with the
 equal stretches above: empty cache 71.5 -> 14.9 s CPU, cache filled 9.7 -> 7.7 s, the
-warm estimate 4.6 s either way), where each pass then carries the sensitivities of every
-state, those of the measured ones zero (a stage's pass 23-38 ms with its own kernel,
-52-58 ms with the shared one).
+warm estimate 4.6 s either way). Such a pass carries the sensitivities of the states its
+free entries can move alone, at most :data:`STATE_BUCKET`, which states as data
+(:meth:`_Lift.moved`): not the measured ones nor those no free entry reaches (the
+tail-sitter's servo and motor states, by the aerodynamic coefficients), whose sensitivities
+are zero to the last bit (a stage's pass 23-38 ms with its own kernel; with the shared one
+52-58 ms carrying all 13 states, 37 ms carrying 4; ``aerosid run`` of the case, one thread:
+cache filled 7.4 -> 6.5 s CPU, the warm estimate 5.2 -> 4.0 s, the same bits).
 """
 
 from __future__ import annotations
