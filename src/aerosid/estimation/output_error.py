@@ -210,7 +210,7 @@ def _stabilized_start(model, data, parameters, setup, problem) -> dict | None:
             res = _gauss_newton_family(
                 p, OPTIMIZERS["gauss-newton"](), max_iter=15, tol_cost=1e-3, tol_param=1e-9,
                 tol_step=1.0, full_R=False, progress=False,
-                options={"sensitivities": "exact"})
+                options={"sensitivities": "exact"}, screen=False)
         except EstimationError:
             return None
         values.update({q.name: q.value for q in res.parameters
@@ -277,9 +277,10 @@ def _clearly_higher(problem: Problem, trial, cost: float, full_R: bool, attempt:
 
 def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol_param, tol_step,
                          full_R, progress, options, start: _Point | None = None,
-                         creep_iterations: int = 0) -> EstimationResult:
+                         creep_iterations: int = 0, screen: bool = True) -> EstimationResult:
     """Gauss–Newton or Levenberg–Marquardt iterations from ``problem.theta0``
-    (``start``: its already evaluated :func:`_point`).
+    (``start``: its already evaluated :func:`_point`; ``screen``: trial steps screened by
+    :func:`_clearly_higher`).
 
     ``creep_iterations`` > 0: stop (status STALLED, ``extras['creeping']`` the
     iteration) before ``max_iter`` once that many iterations in a row took at least
@@ -303,8 +304,8 @@ def _gauss_newton_family(problem: Problem, optimizer, *, max_iter, tol_cost, tol
             for attempt in range(optimizer.max_tries):
                 delta = optimizer.step(pt.M, pt.g, active, state, attempt)
                 trial = np.clip(theta + delta, lo, hi)
-                if _clearly_higher(problem, trial, pt.cost, full_R, attempt,
-                                   optimizer.max_tries, retried):
+                if screen and _clearly_higher(problem, trial, pt.cost, full_R, attempt,
+                                              optimizer.max_tries, retried):
                     continue
                 pt_t = evaluate(trial)
                 if pt_t.cost <= pt.cost:
