@@ -280,8 +280,14 @@ _MOMENTS_CPU = {"xla_cpu_use_fusion_emitters": False, "xla_cpu_parallel_codegen_
                 "xla_cpu_experimental_ynn_fusion_type": ""}
 
 #: XLA's CPU options of the plain simulations (outputs, states): no YNNPACK library fusions,
-#: as in the moments passes (airship longitudinal, 1200 samples: 0.35 -> 0.25 ms a call)
-_PLAIN_CPU = {"xla_cpu_experimental_ynn_fusion_type": ""}
+#: as in the moments passes (airship longitudinal, 1200 samples: 0.35 -> 0.25 ms a call),
+#: and the classic loop emitters in one LLVM module, which compile the simulation in about
+#: half the time and run it as fast (airship longitudinal: 0.24 -> 0.13 s CPU, 0.17 ms a call
+#: either way; the tail-sitter's lifted simulation 2.1 -> 0.96 s, 13 -> 11 ms). The outputs
+#: may round differently (3e-16 relative): result.json of the airship, HFB-320, ATTAS and
+#: glider cases the same to the last bit, the tail-sitter's within 2e-16
+_PLAIN_CPU = {"xla_cpu_experimental_ynn_fusion_type": "", "xla_cpu_use_fusion_emitters": False,
+              "xla_cpu_parallel_codegen_split_count": 1}
 
 
 class Simulator:
