@@ -11,7 +11,7 @@ from aerosid import output_error
 from aerosid.testing import short_period_problem
 
 OE = importlib.import_module("aerosid.estimation.output_error")
-_POINT = OE._point
+_POINT, _EVALUATE, _FAMILY = OE._point, OE._evaluate, OE._gauss_newton_family
 
 
 def _creeping_run(monkeypatch, screen):
@@ -45,3 +45,40 @@ def test_screened_creeping_run_equals_the_full_one_with_one_pass_per_iteration(m
     # (62 passes; none: 221, the steps halved from iteration 8 on)
     assert n_full > 3 * n_screened
     assert n_screened <= screened.iterations + 2
+
+
+
+
+def _stabilised_run(monkeypatch, screen_phase):
+    """The short-period problem from the start values times -4 with the stabilised start
+    phase (its trial steps screened as the plain run's where ``screen_phase``), and the
+    plain simulations its stabilised problems were screened with."""
+    screens = []
+
+    def counted(problem, theta, full_R, ys=None):
+        if ys is None and problem.simulator.stabilization is not None:
+            screens.append(1)
+        return _EVALUATE(problem, theta, full_R, ys)
+
+    def screened(*args, screen=True, **kwargs):
+        return _FAMILY(*args, screen=True, **kwargs)
+
+    monkeypatch.setattr(OE, "_evaluate", counted)
+    if screen_phase:
+        monkeypatch.setattr(OE, "_gauss_newton_family", screened)
+    pr = short_period_problem(21)
+    start = {k: -4.0 * v for k, v in pr.start.items()}
+    result = output_error(pr.model, list(pr.data), parameters=start, fixed=("Z0", "M0"),
+                          x0=[0.0, 0.0], start_phase="stabilized")
+    return result, len(screens)
+
+
+def test_stabilised_start_phase_screens_no_trial_step(monkeypatch):
+    # its trial steps are evaluated in full (screens would compile the stabilised
+    # simulation for them alone): the same estimate as with the phase screened (2 screens)
+    result, n_screens = _stabilised_run(monkeypatch, screen_phase=False)
+    screened, n_screened = _stabilised_run(monkeypatch, screen_phase=True)
+    assert n_screens == 0 and n_screened == 2
+    assert result.converged and result.options["start_phase"] == screened.options["start_phase"]
+    assert result.cost == screened.cost
+    np.testing.assert_array_equal(result.parameter_history, screened.parameter_history)
