@@ -117,19 +117,47 @@ def test_sensitivities_come_from_the_moments_pass_and_equal_the_jacobian():
             assert np.all(np.abs(S - S1) <= 1e-11 * scale)
 
 
-def test_sensitivities_of_a_record_in_several_stretches_come_from_a_pass_of_their_own():
-    """A record longer than a stretch: the moments pass does not keep J across stretches,
-    so the sensitivities come from the forward-mode pass (the same numbers)."""
+def _stretched(chunk: int):
+    """HFB-320's record (199 steps) through a simulator of ``chunk``-step stretches, and the
+    arguments of its joint moments pass."""
     from aerosid.models.simulate import Simulator
 
     problem = _hfb320_problem()
     m = problem.maneuvers[0]
-    sim = Simulator(problem.model, problem.layout, chunk=13)  # 199 steps: 16 stretches
-    theta = problem.theta0
-    args = (theta, m.theta_index[None], m.full[None], m.time[None], m.inputs[None],
+    sim = Simulator(problem.model, problem.layout, chunk=chunk)
+    args = (problem.theta0, m.theta_index[None], m.full[None], m.time[None], m.inputs[None],
             m.measured[None], m.positions)
+    return sim, m, args
+
+
+def test_sensitivities_of_a_record_in_several_stretches_come_from_the_moments_pass():
+    """A record longer than a stretch whose J is small (KEPT_SENSITIVITIES): the moments pass
+    keeps J across its 16 stretches and hands it out with the moments it sums; no pass of
+    its own is compiled, and J equals the forward-mode pass of the whole record to rounding."""
+    sim, m, args = _stretched(13)
+    y, J, A, b = sim.sensitivities_batch(*args)
+    assert sim._jac._plain.jit._cache_size() == 0
+    y0, A0, b0 = sim.output_moments_batch(*args)
+    assert np.array_equal(y, y0) and np.array_equal(A, A0) and np.array_equal(b, b0)
+    y1, J1 = sim.jacobian(args[0], m.full, m.time, m.inputs, m.measured, m.positions)
+    J1 = np.asarray(J1)
+    assert J.shape == (1, *J1.shape)
+    assert np.all(np.abs(J[0] - J1) <= 1e-11 * np.max(np.abs(J1), axis=0, keepdims=True))
+    assert np.allclose(y[0], np.asarray(y1), rtol=1e-13, atol=1e-15)
+
+
+def test_sensitivities_of_a_record_past_the_kept_size_come_from_a_pass_of_their_own(
+        monkeypatch):
+    """A record whose J takes more than KEPT_SENSITIVITIES entries: the moments pass does not
+    keep it across stretches (its memory stays that of a stretch), so the sensitivities come
+    from the forward-mode pass (the same numbers)."""
+    import aerosid.models.simulate as simulate_module
+
+    sim, m, args = _stretched(13)
+    entries = m.time.size * len(sim.model.outputs) * len(m.positions)
+    monkeypatch.setattr(simulate_module, "KEPT_SENSITIVITIES", entries - 1)  # one short
     assert sim._moments_batch(*args)[1] is None
-    y, J = sim.sensitivities_batch(*args)
-    y1, J1 = sim.jacobian(theta, m.full, m.time, m.inputs, m.measured, m.positions)
+    y, J, _, _ = sim.sensitivities_batch(*args)
+    y1, J1 = sim.jacobian(args[0], m.full, m.time, m.inputs, m.measured, m.positions)
     assert np.array_equal(J[0], np.asarray(J1))
     assert np.allclose(y[0], np.asarray(y1), rtol=1e-13, atol=1e-15)

@@ -488,8 +488,10 @@ def run_case(case: Case, *, allow_external_model: bool = False, colored_bounds: 
             except AerosidError as exc:
                 message = f"{case.path}: [validation] prediction failed: {exc}"
                 raise StageFailed(message, replace(run, failed=message)) from None
-    bounds = None
-    if colored_bounds and method == "output_error":
+    # a staged run's last stage computed them with its propagation (the same estimate,
+    # model, data and settings, from the passes of its held-value sensitivities)
+    bounds = stages[-1].bounds if stages else None
+    if colored_bounds and method == "output_error" and bounds is None:
         bounds, more = _colored_bounds(final_job, result)
         notes = (*notes, *more)
     return replace(run, model=final_job.model, validation=validation, colored_bounds=bounds,

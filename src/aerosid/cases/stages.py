@@ -26,7 +26,13 @@ __all__ = ["StageResult", "delay_names", "run_stages", "stage_job"]
 
 @dataclass(frozen=True, eq=False)
 class StageResult:
-    """One finished stage: its name, method, free parameters and result."""
+    """One finished stage: its name, method, free parameters and result.
+
+    ``covariance`` is the joint covariance of the estimates so far and ``bounds`` the
+    stage's coloured-residual bounds (:class:`~aerosid.validation.bounds.CorrectedBounds`)
+    that it was propagated from (None for stages other than output error, or when the run
+    was told to propagate the Cramér–Rao ones).
+    """
 
     name: str
     method: str
@@ -34,6 +40,7 @@ class StageResult:
     result: Any
     assigned: Mapping[str, float] = field(default_factory=dict)
     covariance: Any = None
+    bounds: Any = None
 
     @property
     def propagated_std(self) -> dict[str, float]:
@@ -132,23 +139,26 @@ def _assigned(stage, result, known) -> dict[str, float]:
 
 
 def _propagated(sjob: Job, result, covariance, colored: bool):
-    """The joint covariance after an output-error stage (:mod:`aerosid.validation.staged`),
-    from the stage's coloured-residual bounds (``colored``) or its Cramér–Rao ones."""
-    from aerosid.validation.bounds import corrected_bounds
-    from aerosid.validation.staged import held_sensitivity
+    """(joint covariance, coloured-residual bounds) after an output-error stage
+    (:mod:`aerosid.validation.staged`): the covariance propagated from the stage's
+    coloured-residual bounds (``colored``; both from the same passes at the estimate,
+    :func:`~aerosid.validation.staged.staged_bounds`) or from its Cramér–Rao ones (bounds
+    None)."""
+    from aerosid.validation.staged import held_sensitivity, staged_bounds
 
     if sjob.method.name != "output_error" or sjob.model is None:
-        return covariance
+        return covariance, None
     free = tuple(result.free_names)
     held = [n for n in covariance.names if n not in free and n in sjob.model.parameter_names]
     keywords = estimator_keywords(sjob)
     values = keywords.pop("parameters")
     settings = {k: v for k, v in keywords.items() if k in PROBLEM_SETTINGS}
     data = list(sjob.data)
-    S = held_sensitivity(result, sjob.model, data, held, values=values, **settings)
-    C = corrected_bounds(result, sjob.model, data, **settings).covariance if colored \
-        else result.covariance
-    return covariance.update(free, C, held, S)
+    if not colored:
+        S = held_sensitivity(result, sjob.model, data, held, values=values, **settings)
+        return covariance.update(free, result.covariance, held, S), None
+    S, bounds = staged_bounds(result, sjob.model, data, held, values=values, **settings)
+    return covariance.update(free, bounds.covariance, held, S), bounds
 
 
 def run_stages(job: Job, overrides, *,
@@ -185,8 +195,9 @@ def run_stages(job: Job, overrides, *,
                 sjob = stage_job(job, k, current)
                 result = run_adapter(sjob, overrides)
                 assigned = _assigned(stage, result, known)
+                bounds = None
                 if hasattr(result, "covariance") and hasattr(result, "R"):
-                    covariance = _propagated(sjob, result, covariance, colored)
+                    covariance, bounds = _propagated(sjob, result, covariance, colored)
             except AerosidError as exc:
                 text = str(exc).removeprefix(f"{case.path}: ")
                 message = f"{case.path}: [[stage]] {k + 1} ({label!r}, {stage.method.name}) " \
@@ -195,5 +206,5 @@ def run_stages(job: Job, overrides, *,
             current.update(assigned)
             free = tuple(result.free_names) if hasattr(result, "free_names") else ()
             done.append(StageResult(label, stage.method.name, free, result, assigned,
-                                    covariance if covariance.names else None))
+                                    covariance if covariance.names else None, bounds))
     return done[-1].result, tuple(done), ""

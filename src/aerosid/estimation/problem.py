@@ -126,9 +126,39 @@ class Problem(FreeParameters):
         together in one vectorised pass that also sums their moments
         (:meth:`Simulator.output_moments_batch`).
         """
+        return self._moments(theta, sensitivities=False)[:3]
+
+    def sensitivities(self, theta) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Outputs ``y`` (N, ny) and exact sensitivities ``dy/dθ`` (N, ny, n_free) of every
+        maneuver at ``theta`` (:meth:`moments_and_sensitivities`)."""
+        ys, _, _, S = self.moments_and_sensitivities(theta)
+        return list(zip(ys, S, strict=True))
+
+    def moments_and_sensitivities(self, theta):
+        """:meth:`output_moments` and each maneuver's exact ``dy/dθ`` (N, ny, n_free), from
+        one pass.
+
+        The sensitivities come from the moments pass itself (the same groups, the kernel
+        the estimate compiled: :meth:`Simulator.sensitivities_batch`), so that the
+        coloured-residual correction and the held-value sensitivities of a staged estimate
+        compile no pass of their own and share one.
+
+        Returns
+        -------
+        ys : list of ndarray, each (N_k, ny)
+        JtJ : ndarray, shape (ny, n_free, n_free)
+        Jte : ndarray, shape (ny, n_free)
+        S : list of ndarray, each (N_k, ny, n_free)
+        """
+        return self._moments(theta, sensitivities=True)
+
+    def _moments(self, theta, *, sensitivities: bool):
+        """(ys, JtJ, Jte, S): S the list of each maneuver's sensitivities where asked for
+        (else None)."""
         n, ny = len(self.free), len(self.model.outputs)
         JtJ, Jte = np.zeros((ny, n, n)), np.zeros((ny, n))
         ys: list = [None] * len(self.maneuvers)
+        S: list = [None] * len(self.maneuvers)
         theta = np.asarray(theta, dtype=np.float64)
         sim = self.simulator
         for group, (index, full, t, u, z) in self._stacked_groups:
@@ -137,41 +167,21 @@ class Problem(FreeParameters):
                 for k in group:
                     m = self.maneuvers[k]
                     ys[k] = np.asarray(sim.outputs(m.full, m.time, m.inputs, m.measured))
+                    S[k] = np.zeros((m.time.size, ny, n))
                 continue
-            y, A, b = sim.output_moments_batch(theta, index, full, t, u, z, positions)
+            if sensitivities:
+                y, J, A, b = sim.sensitivities_batch(theta, index, full, t, u, z, positions)
+            else:
+                y, A, b = sim.output_moments_batch(theta, index, full, t, u, z, positions)
             JtJ += A
             Jte += b
             for j, k in enumerate(group):
                 ys[k] = y[j]
-        return ys, JtJ, Jte
-
-    def sensitivities(self, theta) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Outputs ``y`` (N, ny) and exact sensitivities ``dy/dθ`` (N, ny, n_free) of every
-        maneuver at ``theta``.
-
-        They come from the moments pass of :meth:`output_moments` (the same groups, the
-        kernel the estimate compiled: :meth:`Simulator.sensitivities_batch`), so that the
-        coloured-residual correction compiles no pass of its own for records of at most
-        ``chunk`` steps.
-        """
-        n, ny = len(self.free), len(self.model.outputs)
-        out: list = [None] * len(self.maneuvers)
-        theta = np.asarray(theta, dtype=np.float64)
-        for group, (index, full, t, u, z) in self._stacked_groups:
-            positions = self.maneuvers[group[0]].positions
-            if positions:
-                y, J = self.simulator.sensitivities_batch(theta, index, full, t, u, z,
-                                                          positions)
-            for j, k in enumerate(group):
-                m = self.maneuvers[k]
-                S = np.zeros((m.time.size, ny, n))
-                if not positions:
-                    out[k] = (np.asarray(self.simulator.outputs(m.full, m.time, m.inputs,
-                                                                m.measured)), S)
-                    continue
-                np.add.at(S, (slice(None), slice(None), m.theta_index), J[j])
-                out[k] = (y[j], S)
-        return out
+                if sensitivities:
+                    m = self.maneuvers[k]
+                    S[k] = np.zeros((m.time.size, ny, n))
+                    np.add.at(S[k], (slice(None), slice(None), m.theta_index), J[j])
+        return ys, JtJ, Jte, (S if sensitivities else None)
 
     def information(self, theta, weight, *, sensitivities: str = "exact"):
         """Outputs, information matrix Σ Jᵀ W J and gradient Σ Jᵀ W e over all maneuvers.

@@ -581,8 +581,19 @@ class Simulator:
         length beyond the outputs themselves; otherwise in one pass.
 
         Returns ``(y, J, moments)``: ``J`` (N, ny, n_sub) is the record's sensitivities
-        where the pass holds them at once anyway (one stretch, or not :attr:`chunked`),
-        else None (they are not kept across stretches).
+        where the pass holds them at once anyway (one stretch, or not :attr:`chunked`) or
+        where they take at most :data:`KEPT_SENSITIVITIES` entries, else None (not kept
+        across stretches).
+
+        Why a size rule: the coloured-residual correction and the held-value sensitivities
+        of a staged estimate (:mod:`aerosid.validation`) need the record's J at the estimate,
+        and the run holds it then anyway (its ``(N, ny, n_free)`` arrays); a pass that keeps
+        it serves them without a pass (and a compiled kernel) of its own, at the cost of
+        writing J out in every pass of the estimate (the tail-sitter's 2183 samples, 2
+        stretches: 0.14 MB a pass). Only a long record's would make the memory of every
+        pass grow with the record length beyond the outputs (the 1-hour 100 Hz 6-DoF record
+        of ``benchmarks/bench_memory.py``: 760 MB): above the limit it is not kept, and a
+        caller that wants it takes a pass of its own (:meth:`sensitivities_batch`).
         """
         if not self.chunked:
             y, J = self._jacobian(sub, full, t, u, z, positions)
@@ -617,7 +628,8 @@ class Simulator:
             return jnp.concatenate([a[:-1].reshape(n_chunks, C, *a.shape[1:]),
                                     a[C::C][:, None]], axis=1)
 
-        whole = n_chunks == 1  # the record's sensitivities are held at once: handed out
+        ny = len(self.model.outputs)
+        kept = n_chunks == 1 or n * ny * sub.shape[0] <= KEPT_SENSITIVITIES  # handed out
 
         def stretch(carry, piece):
             *start_states, acc = carry
@@ -625,15 +637,15 @@ class Simulator:
             (yc, ends), Jc = self._stretch_tangents(sub, full, idx, moving, *start_states, tc,
                                                     uc, zc, t[1] - t[0])
             more = contract(Jc, zc[:-1] - yc, weight, kc if masked else keep[0])
-            return (*ends, jax.tree.map(jnp.add, acc, more)), (yc, Jc if whole else None)
+            return (*ends, jax.tree.map(jnp.add, acc, more)), (yc, Jc if kept else None)
 
-        ny = len(self.model.outputs)
         acc0 = contract(jnp.zeros((1, ny, sub.shape[0])), jnp.zeros((1, ny)), weight,
                         jnp.zeros(1, dtype=bool))  # zeros shaped as the moments
         (*_, acc), (ys, Js) = jax.lax.scan(
             stretch, (x_start, S0, x0, S_x0, acc0),
             (window(tp), window(up), window(zp), keep))
-        return ys.reshape(n_chunks * C, -1)[:n], None if Js is None else Js[0, :n], acc
+        J = None if Js is None else Js.reshape(n_chunks * C, *Js.shape[2:])[:n]
+        return ys.reshape(n_chunks * C, -1)[:n], J, acc
 
     def _stretch_tangents(self, sub, full, idx, moving, x, S, x_seen, S_seen, t, u, z, dt):
         """Outputs of samples 0..n-2 of a stretch of n samples with their sensitivities to
@@ -810,22 +822,24 @@ class Simulator:
         return y, JtJ, Jte
 
     def sensitivities_batch(self, theta, index, full, t, u, z, positions):
-        """Outputs ``y`` (M, N, ny) and sensitivities ``J`` (M, N, ny, n_sub) of M maneuvers of
-        equal length, ``J[m]`` by maneuver m's entries at ``positions`` (arguments as
-        :meth:`output_moments_batch`; numpy arrays).
+        """:meth:`output_moments_batch` with the sensitivities ``J`` (M, N, ny, n_sub) of M
+        maneuvers of equal length, ``J[m]`` by maneuver m's entries at ``positions``
+        (arguments as :meth:`output_moments_batch`): ``(y, J, (JᵀJ)_i, (Jᵀe)_i)``, numpy
+        arrays.
 
         They come from the moments pass of :meth:`output_moments_batch` itself, the kernel the
-        estimate compiled, where it holds a record's sensitivities at once (a record of at
-        most ``chunk`` steps); a longer record's come from a pass of their own, maneuver by
-        maneuver (:meth:`jacobian`), as the moments do not keep them across stretches.
+        estimate compiled, where it keeps a record's sensitivities (a record of one stretch,
+        or whose J takes at most :data:`KEPT_SENSITIVITIES` entries: :meth:`_moments`); a
+        longer record's come from a pass of their own, maneuver by maneuver
+        (:meth:`jacobian`).
         """
-        y, J, _, _ = self._moments_batch(theta, index, full, t, u, z, positions)
+        y, J, JtJ, Jte = self._moments_batch(theta, index, full, t, u, z, positions)
         if J is not None:  # the small sets' kernel has padded entries past the maneuver's
-            return y, np.asarray(J)[..., :len(positions)]
+            return y, np.asarray(J)[..., :len(positions)], JtJ, Jte
         theta = np.asarray(theta, dtype=np.float64)
         Js = [np.asarray(self.jacobian(theta[ix], full[m], t[m], u[m], z[m], positions)[1])
               for m, ix in enumerate(np.asarray(index))]
-        return y, np.stack(Js)
+        return y, np.stack(Js), JtJ, Jte
 
     def _moments_batch(self, theta, index, full, t, u, z, positions):
         """(y, J, (JᵀJ)_i, (Jᵀe)_i) of the joint moments pass: the kernel with static free
@@ -1007,6 +1021,10 @@ def _tangents(fn, sub, primal, carried):
 
 
 _NO_WEIGHT = np.zeros(0)
+
+#: the largest sensitivities of a record, N · n_outputs · n_sub entries (32 MiB of float64),
+#: that the moments pass keeps across its stretches and hands out (:meth:`Simulator._moments`)
+KEPT_SENSITIVITIES = 2**22
 
 #: free sets of at most this many entries go through the joint moments pass whose free
 #: entries are data, padded to this many (a maneuver's at most to the layout's size): the

@@ -60,10 +60,12 @@ from aerosid.errors import EstimationError
 __all__ = [
     "CorrectedBounds",
     "bandwidth_factor",
+    "bounds_from_sensitivities",
     "colored_residual_covariance",
     "corrected_bounds",
     "cross_correlation",
     "estimate_problem",
+    "information_and_sensitivities",
     "information_matrix",
     "sensitivities",
 ]
@@ -335,12 +337,42 @@ def information_matrix(problem, theta, R) -> np.ndarray:
     ndarray, shape (n_free, n_free)
     """
     R = np.asarray(R, dtype=float)
-    diagonal = np.diag(np.diag(R))
-    if np.array_equal(R, diagonal):
+    if _diagonal(R):
         _, JtJ, _ = problem.output_moments(theta)
-        return np.einsum("i,iab->ab", 1.0 / np.diag(R), JtJ)
+        return _weighted(JtJ, R)
     _, M, _ = problem.information(theta, np.linalg.inv(R))
     return M
+
+
+def information_and_sensitivities(problem, theta, R):
+    """:func:`information_matrix` and the outputs and sensitivities of every maneuver
+    (:meth:`~aerosid.estimation.problem.Problem.sensitivities`) at ``theta``.
+
+    With a diagonal R one compiled pass gives both (the moments pass hands out the
+    sensitivities it formed: :meth:`~aerosid.estimation.problem.Problem.moments_and_sensitivities`);
+    a full R takes the weighted information pass and the moments pass. The numbers are
+    those of the two called apart.
+
+    Returns
+    -------
+    M : ndarray, shape (n_free, n_free)
+    pairs : list of (ndarray (N_k, n_outputs), ndarray (N_k, n_outputs, n_free))
+        Outputs and sensitivities of each maneuver, the free parameters in the problem's order.
+    """
+    R = np.asarray(R, dtype=float)
+    if _diagonal(R):
+        ys, JtJ, _, S = problem.moments_and_sensitivities(theta)
+        return _weighted(JtJ, R), list(zip(ys, S, strict=True))
+    return information_matrix(problem, theta, R), problem.sensitivities(theta)
+
+
+def _diagonal(R: np.ndarray) -> bool:
+    return bool(np.array_equal(R, np.diag(np.diag(R))))
+
+
+def _weighted(JtJ: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """``M = Σ_i (JᵀJ)_i / R_ii`` from the per-output moments (diagonal R)."""
+    return np.einsum("i,iab->ab", 1.0 / np.diag(R), JtJ)
 
 
 def _fd_sensitivities(problem, m, theta, method: str):
@@ -376,15 +408,42 @@ def corrected_bounds(result, model, data, *, max_lag: int | None = None,
         In the order of ``result.free_names``.
     """
     names, S, V = sensitivities(result, model, data, **settings)
-    cov, conv = colored_residual_covariance(S, V, result.R, max_lag=max_lag,
-                                            lag_symmetry=lag_symmetry)
+    return bounds_from_sensitivities(result, names, S, V, max_lag=max_lag,
+                                     lag_symmetry=lag_symmetry)
+
+
+def bounds_from_sensitivities(result, names: Sequence[str], sensitivities: Sequence,
+                              residuals: Sequence, *, max_lag: int | None = None,
+                              lag_symmetry: str = "transpose") -> CorrectedBounds:
+    """:func:`corrected_bounds` from the sensitivities and residuals at the estimate that a
+    caller formed already (those :func:`sensitivities` returns, e.g. from a pass it ran at
+    the estimate anyway: :func:`aerosid.validation.staged.staged_bounds`).
+
+    Parameters
+    ----------
+    result : EstimationResult
+        The estimate (its free parameters, R and residuals are used).
+    names : sequence of str
+        The free parameters in the order of the sensitivities' last axis.
+    sensitivities, residuals : sequence of ndarray
+        Of each maneuver, (N_k, n_outputs, n_free) and (N_k, n_outputs).
+    max_lag, lag_symmetry
+        See :func:`colored_residual_covariance`.
+
+    Returns
+    -------
+    CorrectedBounds
+        In the order of ``result.free_names``.
+    """
+    names = tuple(names)
+    cov, conv = colored_residual_covariance(sensitivities, residuals, result.R,
+                                            max_lag=max_lag, lag_symmetry=lag_symmetry)
     order = [names.index(n) for n in result.free_names]
     cov = cov[np.ix_(order, order)]
     conv = conv[np.ix_(order, order)]
     from aerosid.validation.residuals import ljung_box
 
-    residuals = np.concatenate([m.residuals for m in result.maneuvers])
-    tests = ljung_box(residuals)
+    tests = ljung_box(np.concatenate([m.residuals for m in result.maneuvers]))
     tests = tests if isinstance(tests, list) else [tests]
     whiteness = {o: t.pvalue for o, t in zip(result.outputs, tests, strict=True)}
     return CorrectedBounds(tuple(result.free_names), np.sqrt(np.diag(conv)),

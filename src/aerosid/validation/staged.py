@@ -42,7 +42,7 @@ import numpy as np
 from aerosid.errors import EstimationError
 from aerosid.validation.bounds import estimate_problem, information_matrix
 
-__all__ = ["StagedCovariance", "held_sensitivity"]
+__all__ = ["StagedCovariance", "held_sensitivity", "staged_bounds"]
 
 
 def held_sensitivity(result, model, data, held: Sequence[str], *,
@@ -81,7 +81,61 @@ def held_sensitivity(result, model, data, held: Sequence[str], *,
     (:attr:`aerosid.models.simulate.Simulator.inert_parameters`) have zero sensitivity
     and take no pass.
     """
+    return _held_passes(result, model, data, held, values, settings, free_columns=False)[0]
+
+
+def staged_bounds(result, model, data, held: Sequence[str], *,
+                  values: Mapping[str, float] | None = None, max_lag: int | None = None,
+                  lag_symmetry: str = "transpose", **settings):
+    """:func:`held_sensitivity` and the stage's coloured-residual bounds
+    (:func:`aerosid.validation.corrected_bounds`) from the same passes at the estimate.
+
+    Parameters
+    ----------
+    result, model, data, held, values, **settings
+        As for :func:`held_sensitivity`.
+    max_lag, lag_symmetry
+        See :func:`aerosid.validation.bounds.colored_residual_covariance`.
+
+    Returns
+    -------
+    S : ndarray, shape (n_free, n_held)
+        :func:`held_sensitivity`.
+    bounds : CorrectedBounds
+        :func:`aerosid.validation.corrected_bounds` of the stage.
+
+    Notes
+    -----
+    The bounds need the output sensitivities to the free parameters at the estimate,
+    which the first group's pass of :func:`held_sensitivity` forms with the held
+    parameters' (the moments pass hands them out,
+    :func:`aerosid.validation.bounds.information_and_sensitivities`): they are taken
+    from it, so that the bounds take no pass of their own (the stage's own pass only
+    where no held parameter reaches an output). The pass serves the free set and each
+    group with one kernel, the free columns formed as in the stage's own pass: the
+    numbers are those of the two functions called apart.
+    """
+    from aerosid.validation.bounds import bounds_from_sensitivities
+
+    S, stage, pairs = _held_passes(result, model, data, held, values, settings,
+                                   free_columns=True)
+    problem, names, theta = stage
+    if pairs is None:
+        pairs = problem.sensitivities(theta)
+    residuals = [m.measured - y for m, (y, _) in zip(problem.maneuvers, pairs, strict=True)]
+    bounds = bounds_from_sensitivities(result, names, [J for _, J in pairs], residuals,
+                                       max_lag=max_lag, lag_symmetry=lag_symmetry)
+    return S, bounds
+
+
+def _held_passes(result, model, data, held, values, settings, *, free_columns: bool):
+    """(S, stage, pairs) of :func:`held_sensitivity`: ``stage`` the stage's own problem,
+    free parameters and their values (:func:`aerosid.validation.bounds.estimate_problem`);
+    with ``free_columns`` ``pairs`` the outputs and the sensitivities to those free
+    parameters (in ``stage``'s order) of every maneuver from the first group's pass (None
+    where there is none)."""
     from aerosid.models.simulate import FREE_BUCKET
+    from aerosid.validation.bounds import information_and_sensitivities
 
     held = tuple(held)
     free = tuple(result.free_names)
@@ -90,8 +144,6 @@ def held_sensitivity(result, model, data, held: Sequence[str], *,
         raise EstimationError(f"held_sensitivity: {unknown or sorted(set(held) & set(free))} "
                               "are not held parameters of the model")
     S = np.zeros((len(free), len(held)))
-    if not held:
-        return S
     point = {**dict(model.parameters), **dict(values or {}), **result.values}
     settings = dict(settings)
     fixed = set(settings.pop("fixed", ()))
@@ -101,18 +153,28 @@ def held_sensitivity(result, model, data, held: Sequence[str], *,
         rest = {*fixed, *model.parameter_names} - set(at.free_names)
         return estimate_problem(at, model, data, fixed=sorted(rest), **settings)
 
-    stage, _, _ = problem(())
-    reach = [h for h in held if h not in stage.simulator.inert_parameters]
-    taken = max(len(m.positions) for m in stage.maneuvers)  # entries of one maneuver's pass
+    if not held:
+        return S, (problem(()) if free_columns else None), None
+    stage = problem(())
+    reach = [h for h in held if h not in stage[0].simulator.inert_parameters]
+    taken = max(len(m.positions) for m in stage[0].maneuvers)  # entries of one maneuver's pass
     size = FREE_BUCKET - taken if taken < FREE_BUCKET else max(1, len(reach))
+    pairs = None
     for k in range(0, len(reach), size):
         group = tuple(reach[k:k + size])
         joint, order, theta = problem(group)
-        M = information_matrix(joint, theta, result.R)
         f = [order.index(n) for n in free]
         h = [order.index(n) for n in group]
+        if free_columns and pairs is None:
+            M, joint_pairs = information_and_sensitivities(joint, theta, result.R)
+            # the stage's columns, contiguous as its own pass's (the bounds' sums, which
+            # take another path for a strided array, then round alike)
+            columns = [order.index(n) for n in stage[1]]
+            pairs = [(y, np.ascontiguousarray(J[..., columns])) for y, J in joint_pairs]
+        else:
+            M = information_matrix(joint, theta, result.R)
         S[:, [held.index(n) for n in group]] = -np.linalg.solve(M[np.ix_(f, f)], M[np.ix_(f, h)])
-    return S
+    return S, stage, pairs
 
 
 @dataclass(frozen=True)
