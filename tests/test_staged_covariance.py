@@ -12,6 +12,7 @@ from aerosid.cases.pipeline import delay_step
 from aerosid.errors import CaseFileError
 from aerosid.models._jax import jnp
 from aerosid.models.transform import select_outputs
+from aerosid.testing import short_period_problem
 from aerosid.validation.staged import StagedCovariance, held_sensitivity
 from test_cases_stages import SP, _csv
 
@@ -140,3 +141,92 @@ def test_stage_passes_needs_stages(tmp_path):
     path = _sp_case(tmp_path, '[method]\nname = "output_error"\n', "stage_passes = 2\n")
     with pytest.raises(CaseFileError, match="stage_passes: applies to"):
         load_case(path)
+
+
+def _counting(monkeypatch, cls, name: str, counts: dict):
+    """Count the calls of ``cls.name`` in ``counts[name]``."""
+    original = getattr(cls, name)
+
+    def counted(*args, **kwargs):
+        counts[name] = counts.get(name, 0) + 1
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(cls, name, counted)
+
+
+def test_staged_bounds_take_the_held_pass_and_equal_the_two_apart(monkeypatch):
+    """A stage on a record of two stretches (2501 samples): its coloured-residual bounds come
+    from the held-value sensitivities' pass (one moments pass in all, no forward-mode pass of
+    the whole record), the same numbers as held_sensitivity and corrected_bounds called apart
+    (two passes), and those of the whole record's forward-mode sensitivities to 1e-12."""
+    from aerosid.models.simulate import Simulator
+    from aerosid.validation.bounds import (
+        bounds_from_sensitivities,
+        corrected_bounds,
+        estimate_problem,
+    )
+    from aerosid.validation.staged import staged_bounds
+
+    sp = short_period_problem(2, duration=50.0)
+    model, data = sp.model, list(sp.data)
+    held = ["Z_alpha", "Z_q", "Z_de", "M0", "Z0"]
+    values = {**sp.start, **{n: sp.truth[n] for n in held}}
+    r = output_error(model, data, parameters=values, fixed=held, progress=False)
+    counts: dict = {}
+    for name in ("_moments_batch", "jacobian"):
+        _counting(monkeypatch, Simulator, name, counts)
+    S, bounds = staged_bounds(r, model, data, held, values=values, fixed=held)
+    assert counts == {"_moments_batch": 1}
+    counts.clear()
+    S0 = held_sensitivity(r, model, data, held, values=values, fixed=held)
+    apart = corrected_bounds(r, model, data, fixed=held)
+    assert counts == {"_moments_batch": 2}
+    assert np.array_equal(S, S0)
+    for a, b in ((bounds.std, apart.std), (bounds.std_corrected, apart.std_corrected),
+                 (bounds.covariance, apart.covariance)):
+        assert np.array_equal(a, b)
+    # the sensitivities of the whole record at once (Simulator.jacobian)
+    problem, names, theta = estimate_problem(r, model, data, fixed=held)
+    m = problem.maneuvers[0]
+    y, J = problem.simulator.jacobian(theta[m.theta_index], problem.full_vector(m, theta),
+                                      m.time, m.inputs, m.measured, m.positions)
+    whole = bounds_from_sensitivities(r, names, [np.asarray(J)], [m.measured - np.asarray(y)])
+    np.testing.assert_allclose(bounds.std_corrected, whole.std_corrected, rtol=1e-12)
+    np.testing.assert_allclose(bounds.std, whole.std, rtol=1e-12)
+    scale = np.sqrt(np.outer(np.diag(whole.covariance), np.diag(whole.covariance)))
+    assert np.max(np.abs(bounds.covariance - whole.covariance) / scale) < 1e-12
+
+
+def test_staged_run_takes_its_bounds_from_the_held_passes(tmp_path, monkeypatch):
+    """A staged run with the coloured-residual bounds: each stage's propagation takes one
+    moments pass after its estimate (pitch: its own, nothing estimated before; the whole
+    model's: the pass of the pitch estimates it holds, which serves its bounds too) and the
+    final bounds are the last stage's, without a pass of their own."""
+    import aerosid.cases.run as run_module
+    import aerosid.cases.stages as stages_module
+    from aerosid.models.simulate import Simulator
+
+    counts: dict = {}
+    _counting(monkeypatch, Simulator, "_moments_batch", counts)
+    _counting(monkeypatch, run_module, "_colored_bounds", counts)
+    propagated, passes = stages_module._propagated, []
+
+    def counted(*args):
+        before = counts.get("_moments_batch", 0)
+        out = propagated(*args)
+        passes.append(counts["_moments_batch"] - before)
+        return out
+
+    monkeypatch.setattr(stages_module, "_propagated", counted)
+    whole = STAGED.split("[[stage]]\nname = \"heave\"")[0] + (
+        '[[stage]]\nname = "whole"\nmethod = "output_error"\nfree = ["Z_alpha", "Z_q", "Z_de"]\n')
+    run = run_case(load_case(_sp_case(tmp_path, whole)), progress=False)
+    assert passes == [1, 1]
+    assert "_colored_bounds" not in counts
+    pitch, last = run.stages
+    assert run.colored_bounds is last.bounds
+    assert last.bounds.names == last.result.free_names
+    names = last.covariance.names                  # the pitch estimates propagated
+    z = [names.index(n) for n in ("Z_alpha", "Z_q", "Z_de")]
+    m = [names.index(n) for n in ("M_alpha", "M_q", "M_de")]
+    assert np.all(last.covariance.matrix[np.ix_(z, m)] != 0.0)
