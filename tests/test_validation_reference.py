@@ -169,3 +169,32 @@ def test_split_record_predicts_the_second_half():
     assert table["alpha"]["prediction"]["r_squared"] > 0.85
     with pytest.raises(EstimationError, match="split_time"):
         split_record(model, prob.data[0], split_time=99.0)
+
+
+def test_fixed_prediction_takes_the_estimates_compiled_moments_pass():
+    """A prediction with nothing re-estimated on a maneuver of the identification record's
+    length simulates through the moments pass the estimate compiled (no plain simulation
+    kernel compiled for it), the outputs of the plain simulation to rounding; a maneuver of
+    another length through the plain simulation."""
+    from aerosid.models.simulate import Layout, get_simulator, simulate_outputs
+
+    prob = short_period_problem(4, n_maneuvers=2)
+    model = short_period()                       # its own simulator: nothing compiled yet
+    ident = output_error(model, prob.data[0], parameters=prob.start, progress=False,
+                         x0=[0.0, 0.0])
+    sim = get_simulator(model, Layout(model.parameter_names, model.states, model.outputs))
+    plain = sim.outputs._plain.jit._cache_size()
+    frozen = predict(ident, prob.data[1], model=model, reestimate=(), x0=[0.0, 0.0])
+    assert sim.outputs._plain.jit._cache_size() == plain
+    d = prob.data[1]
+    system = {n: ident.values[n] for n in model.parameter_names}
+    want = simulate_outputs(model, d.time, d["de"][:, None], parameters=system,
+                            x0=[0.0, 0.0])
+    got = frozen.maneuvers[0].simulated
+    assert np.all(np.abs(got - want) <= 1e-13 * np.max(np.abs(want), axis=0))
+    plain = sim.outputs._plain.jit._cache_size()
+    shorter = predict(ident, d.slice(0.0, 8.0), model=model, reestimate=(), x0=[0.0, 0.0])
+    assert sim.outputs._plain.jit._cache_size() == plain + 1
+    n = shorter.maneuvers[0].time.size
+    assert np.all(np.abs(shorter.maneuvers[0].simulated - want[:n])
+                  <= 1e-13 * np.max(np.abs(want), axis=0))
