@@ -68,6 +68,11 @@ samples, one thread: 1.3 ms per pass against 1.65 ms). The free output biases mo
 the outputs alone: their columns are left out of the step Jacobians and of S, and
 their outputs' sensitivities are formed without state tangents (airship longitudinal
 output error, 2 × 1200 samples, 13 derivatives and 5 biases free: 11.3 -> 9.1 ms).
+A pass hands out the record's sensitivities J with the moments where they take at most
+:data:`KEPT_SENSITIVITIES` entries (32 MiB; carried across the stretches): the
+coloured-residual bounds take them from a pass that runs anyway (the held-value
+sensitivities' of a staged estimate: :func:`aerosid.validation.staged.staged_bounds`)
+instead of one (and a kernel) of their own.
 
 Caching
 -------
