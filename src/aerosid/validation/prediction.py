@@ -90,19 +90,19 @@ def _output_biases(result) -> dict[str, float]:
 def _fixed_outputs(result, model, t, u, z, system, x0, integrator: str) -> np.ndarray:
     """Outputs (N, n_outputs) of one maneuver with every parameter fixed (no output bias).
 
-    Where ``result`` was estimated on one record of this length alone, from the moments
-    pass of the small free sets with no free entry
-    (:meth:`~aerosid.models.simulate.Simulator.output_moments_batch`): the kernel that
-    estimate compiled, so that the prediction compiles (or loads) no plain simulation
-    of its own (the tail-sitter's validation flight, 2183 samples: about 2.5 s less CPU of
-    an empty cache's run, 40 ms more a maneuver when the kernels are loaded, the same
-    outputs to rounding). Otherwise by the plain simulation
+    Where the estimate of ``result`` compiled the moments pass of the small free sets on
+    one record of this length (:func:`_estimated_by_small_moments`), from that pass with no
+    free entry (:meth:`~aerosid.models.simulate.Simulator.output_moments_batch`), so that
+    the prediction compiles (or loads) no plain simulation of its own: the tail-sitter's
+    validation flight, 2183 samples, one kernel compiled instead of two (the plain
+    simulation: 2.8 s CPU), for about 40 ms more a maneuver once compiled, the same outputs
+    to rounding. Otherwise by the plain simulation
     (:func:`~aerosid.models.simulate.simulate_outputs`), which compiles faster than a
-    moments pass for a new length and runs faster.
+    moments pass and runs faster.
     """
     from aerosid.models.simulate import Layout, get_simulator, simulate_outputs
 
-    if sum(m.time.size == t.size for m in result.maneuvers) != 1:
+    if not _estimated_by_small_moments(result, t.size):
         return simulate_outputs(model, t, u, parameters=system, x0=x0, integrator=integrator)
     check_uniform_time(t, f"{model.name}: predict")
     layout = Layout(model.parameter_names, model.states, model.outputs)
@@ -112,6 +112,20 @@ def _fixed_outputs(result, model, t, u, z, system, x0, integrator: str) -> np.nd
     y, _, _ = sim.output_moments_batch(np.zeros(0), np.zeros((1, 0), np.int32), full[None],
                                        t[None], u[None], z[None], ())
     return y[0]
+
+
+def _estimated_by_small_moments(result, n: int) -> bool:
+    """True when the estimate of ``result`` ran the moments pass of the small free sets
+    (:data:`~aerosid.models.simulate.FREE_BUCKET` free entries at most) on one record of
+    ``n`` samples: Gauss–Newton-family output error with exact sensitivities and a diagonal
+    R (each of its iterations is that pass), one identification maneuver of this length."""
+    from aerosid.models.simulate import FREE_BUCKET
+
+    options = result.options
+    return (result.method == "output_error" and options.get("optimizer") != "nelder-mead"
+            and options.get("sensitivities") == "exact" and options.get("noise") == "diagonal"
+            and len(result.free_names) <= FREE_BUCKET
+            and sum(m.time.size == n for m in result.maneuvers) == 1)
 
 
 def _fixed_prediction(result, model, items, system, x0, inputs, outputs, integrator,
