@@ -29,7 +29,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from aerosid.data import FlightData
+from aerosid.data import FlightData, check_uniform_time
 from aerosid.errors import EstimationError
 from aerosid.validation.metrics import METRIC_NAMES, result_metrics
 
@@ -87,14 +87,53 @@ def _output_biases(result) -> dict[str, float]:
     return {o: float(np.mean(v)) for o, v in vals.items()}
 
 
+def _fixed_outputs(result, model, t, u, z, system, x0, integrator: str) -> np.ndarray:
+    """Outputs (N, n_outputs) of one maneuver with every parameter fixed (no output bias).
+
+    Where the estimate of ``result`` compiled the moments pass of the small free sets on
+    one record of this length (:func:`_estimated_by_small_moments`), from that pass with no
+    free entry (:meth:`~aerosid.models.simulate.Simulator.output_moments_batch`), so that
+    the prediction compiles (or loads) no plain simulation of its own: the tail-sitter's
+    validation flight, 2183 samples, one kernel compiled instead of two (the plain
+    simulation: 2.8 s CPU), for about 40 ms more a maneuver once compiled, the same outputs
+    to rounding. Otherwise by the plain simulation
+    (:func:`~aerosid.models.simulate.simulate_outputs`), which compiles faster than a
+    moments pass and runs faster.
+    """
+    from aerosid.models.simulate import Layout, get_simulator, simulate_outputs
+
+    if not _estimated_by_small_moments(result, t.size):
+        return simulate_outputs(model, t, u, parameters=system, x0=x0, integrator=integrator)
+    check_uniform_time(t, f"{model.name}: predict")
+    layout = Layout(model.parameter_names, model.states, model.outputs)
+    sim = get_simulator(model, layout, integrator=integrator)
+    full = np.concatenate([[system[n] for n in layout.parameters], x0,
+                           np.zeros(model.n_outputs)])
+    y, _, _ = sim.output_moments_batch(np.zeros(0), np.zeros((1, 0), np.int32), full[None],
+                                       t[None], u[None], z[None], ())
+    return y[0]
+
+
+def _estimated_by_small_moments(result, n: int) -> bool:
+    """True when the estimate of ``result`` ran the moments pass of the small free sets
+    (:data:`~aerosid.models.simulate.FREE_BUCKET` free entries at most) on one record of
+    ``n`` samples: Gauss–Newton-family output error with exact sensitivities and a diagonal
+    R (each of its iterations is that pass), one identification maneuver of this length."""
+    from aerosid.models.simulate import FREE_BUCKET
+
+    options = result.options
+    return (result.method == "output_error" and options.get("optimizer") != "nelder-mead"
+            and options.get("sensitivities") == "exact" and options.get("noise") == "diagonal"
+            and len(result.free_names) <= FREE_BUCKET
+            and sum(m.time.size == n for m in result.maneuvers) == 1)
+
+
 def _fixed_prediction(result, model, items, system, x0, inputs, outputs, integrator,
                       out_bias):
     """Simulate every maneuver with all parameters fixed; an EstimationResult of 0 free params."""
     from aerosid.estimation.problem import _channel_map, _columns, initial_state_values
     from aerosid.estimation.results import EstimationResult, ManeuverFit, Status
     from aerosid.models.parameters import Parameter
-    from aerosid.models.simulate import simulate_outputs
-
     in_ch = _channel_map(model.inputs, inputs, "inputs")
     out_ch = _channel_map(model.outputs, outputs, "outputs")
     fits, params = [], [Parameter(n, v, False) for n, v in system.items()]
@@ -103,7 +142,7 @@ def _fixed_prediction(result, model, items, system, x0, inputs, outputs, integra
         xk = initial_state_values(x0, model, d, out_ch, k)
         u = _columns(d, in_ch, "inputs", k)
         z = _columns(d, out_ch, "outputs", k)
-        y = simulate_outputs(model, d.time, u, parameters=system, x0=xk, integrator=integrator)
+        y = _fixed_outputs(result, model, d.time, u, z, system, xk, integrator)
         fits.append(ManeuverFit(d.time, z, y + bias, u,
                                 str(d.metadata.get("source", f"maneuver {k + 1}"))))
         sfx = f"@m{k + 1}" if len(items) > 1 else ""
