@@ -56,3 +56,14 @@ def test_refuses_non_finite(bad, tmp_path):
     with pytest.raises(ValueError):
         write_json(tmp_path / "r.json", bad)
     assert list(tmp_path.iterdir()) == []   # nothing half-written is left behind
+
+
+def test_jsonable_arrays_as_lists_non_finite_as_none():
+    from aerosid.estimation.results import jsonable
+
+    assert jsonable({"a": np.array([[1.5, 2.0]]), 3: (np.int32(4), np.float64(np.inf))}) == \
+        {"a": [[1.5, 2.0]], "3": [4, None]}
+    assert jsonable(np.array([1.0, np.nan, -np.inf])) == [1.0, None, None]
+    assert jsonable(np.array([True, False])) == [True, False]
+    assert jsonable(np.array(["x"])) == ["x"]
+    assert jsonable(np.float64(np.nan)) is None

@@ -341,6 +341,8 @@ def jsonable(obj):
     if isinstance(obj, list | tuple):
         return [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray | np.generic):
+        if obj.dtype.kind in "biu" or (obj.dtype.kind == "f" and np.isfinite(obj).all()):
+            return obj.tolist()  # numbers, every one finite: nothing to replace
         return jsonable(obj.tolist())
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
