@@ -204,6 +204,7 @@ def test_stabilization_gains_of_one_shape_share_a_stored_kernel(store):
     _store.set_store(store)
     stored = [moments(kappa) for kappa in (1.0, 0.2)]
     assert len(store.data) == 1
+    assert store.loads == 1   # the second simulator takes the kernel the first has in use
     for a, b in zip(jax.tree.leaves(plain), jax.tree.leaves(stored), strict=True):
         np.testing.assert_array_equal(a, b)
     assert np.abs(plain[0][0] - plain[1][0]).max() > 1e-4   # the gains act

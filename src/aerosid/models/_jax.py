@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+import weakref
 
 import jax
 import jax.numpy as jnp
@@ -68,11 +69,19 @@ def stored_jit(fn, args, key, **jit_options):
     if store is None:
         return Jit(fn, **jit_options)
     name = _stored_name(key(), jit_options)
-    kernel = _load(store.load(name), fn, jit_options)
+    kernel = _IN_USE.get((store, name))
+    if kernel is None:
+        kernel = _load(store.load(name), fn, jit_options)
     if kernel is None:
         kernel, data = _compile(fn, args, jit_options)
         store.save(name, data)
+    _IN_USE[store, name] = kernel
     return kernel
+
+
+#: the kernels of the store that live in this process, by (store, name): simulators of one
+#: structure (the airship's stabilised ones of two gains) share one, loaded once
+_IN_USE: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 
 
 def _stored_name(key: str, jit_options) -> str:
