@@ -367,7 +367,7 @@ class Simulator:
         self.outputs = self._compiled("outputs", self._outputs, **plain)
         self.states = self._compiled("states", self._states, **plain)
         # the record's sensitivities J alone (jacobian(); sensitivities_batch() for a
-        # record longer than one stretch, whose J the moments passes do not keep)
+        # record whose J is larger than the moments passes keep, KEPT_SENSITIVITIES)
         self._jac = self._compiled("jacobian", self._jacobian, ("positions",))
         # the sensitivity pass with the moments summed inside (long records in stretches),
         # and over maneuvers of equal length at once (leading axis: maneuver): the
