@@ -67,3 +67,11 @@ def test_jsonable_arrays_as_lists_non_finite_as_none():
     assert jsonable(np.array([True, False])) == [True, False]
     assert jsonable(np.array(["x"])) == ["x"]
     assert jsonable(np.float64(np.nan)) is None
+    # lists as tolist gives them, clean or not, and what only the element walk converts
+    assert jsonable([1.0, float("nan"), 2]) == [1.0, None, 2]
+    assert jsonable((1, 2.5, True)) == [1, 2.5, True]
+    assert jsonable([[1.0, 2.0], [float("inf")]]) == [[1.0, 2.0], [None]]
+    assert jsonable([np.float64("nan"), np.float32(1.5), None, "x"]) == [None, 1.5, None, "x"]
+    assert jsonable([10**400, -math.inf]) == [10**400, None]
+    clean = np.linspace(0.0, 1.0, 7).tolist()
+    assert jsonable(clean) == clean and jsonable(clean) is not clean   # a copy, as before

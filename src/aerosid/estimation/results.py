@@ -334,12 +334,27 @@ def _inf(x, sign: int) -> float:
     return sign * math.inf if x is None else float(x)
 
 
+#: the element types a list may hold to be taken by :func:`jsonable` as it is (when finite)
+_PLAIN = frozenset({float, int, bool})
+
+
+def _plain_finite(items) -> bool:
+    """True when ``items`` holds finite Python floats, ints and bools only (nothing to convert:
+    a series as ``tolist`` gives it), checked without a Python call per element."""
+    if not set(map(type, items)) <= _PLAIN:
+        return False
+    try:
+        return all(map(math.isfinite, items))
+    except OverflowError:  # an int beyond a float's range: the element walk takes it as it is
+        return False
+
+
 def jsonable(obj):
     """``obj`` with numpy arrays/scalars as lists/floats and non-finite floats as None."""
     if isinstance(obj, dict):
         return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [jsonable(v) for v in obj]
+        return list(obj) if _plain_finite(obj) else [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray | np.generic):
         if obj.dtype.kind in "biu" or (obj.dtype.kind == "f" and np.isfinite(obj).all()):
             return obj.tolist()  # numbers, every one finite: nothing to replace
