@@ -87,6 +87,34 @@ def test_full_model_and_a_pitch_stage_depend_on_every_coefficient():
     assert MOMENTS <= output_parameters(pitch)
 
 
+@pytest.mark.parametrize("measured, outputs", [
+    (MEASURED, ["az_i"]),                                   # Table 3 row 1: α
+    (["p", "q", "r", "phi", "theta"], ["ay_i", "beta"]),     # α, β and V integrated
+    (["V", "alpha", "beta", "p", "r", "phi", "theta"], ["q"]),
+    ([], ["ax_i", "r"]),                                     # outputs selected only
+])
+def test_a_sub_model_reads_its_dependence_from_the_model_it_was_made_from(
+        measured, outputs, monkeypatch):
+    """A sub-model's one-step dependence is its rows and columns of the full model's (its
+    measured states are inputs): the same as tracing the sub-model itself, without the
+    trace (the seven stages of the UAV study trace the tail-sitter once)."""
+    from aerosid.models import dependence
+
+    full = tailsitter()
+    sub = select_outputs(substitute_states(full, measured), outputs)
+    traced = dependence._traced(sub)
+    dependence._one_step(full)                      # the full model read
+    calls = []
+    monkeypatch.setattr(dependence, "_traced", lambda m: calls.append(m) or traced)
+    derived = dependence._one_step(sub)
+    assert calls == []                              # nothing traced for the sub-model
+    for a, b in zip(derived, traced, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert output_parameters(sub) == {
+        n for n, used in zip(sub.parameter_names, dependence._closed(*traced)[1].any(axis=0),
+                             strict=True) if used}
+
+
 def test_unknown_operations_are_read_conservatively():
     """An operation not followed entry by entry (a cumulative sum) makes its result depend
     on all of its operand: a parameter reaching any entry reaches every output it feeds."""

@@ -42,6 +42,8 @@ _ELEMENTWISE = frozenset({
 #: model -> (D_x, D_y): the parameters each state and each output can depend on (read once
 #: per model, for all its simulators)
 _USED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: model -> (F, H) of one evaluation of its equations (:func:`_one_step`)
+_STEP: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def output_parameters(model) -> frozenset[str]:
@@ -80,13 +82,44 @@ def _dependence(model) -> tuple[np.ndarray, np.ndarray]:
     """(D_x, D_y) of ``model``, read once."""
     found = _USED.get(model)
     if found is None:
-        found = _USED[model] = _reachable(model)
+        found = _USED[model] = _closed(*_one_step(model))
     return found
 
 
-def _reachable(model) -> tuple[np.ndarray, np.ndarray]:
-    """(D_x, D_y), (n_states, n_parameters) and (n_outputs, n_parameters), read from the
-    traced equations."""
+def _one_step(model) -> tuple[np.ndarray, np.ndarray]:
+    """(F, H): the entries of one evaluation of ``f`` (n_states, n_states + n_parameters) and
+    ``h`` (n_outputs, n_states + n_parameters) each computed from the states and parameters
+    (columns: the states, then the parameters), read once per model. A sub-model made by
+    :func:`~aerosid.models.transform.substitute_states` or
+    :func:`~aerosid.models.transform.select_outputs` takes its rows and columns from those
+    of the model it was made from (its measured states are inputs, computed from nothing), so
+    that the seven stages of the UAV study trace the tail-sitter once, not seven times."""
+    found = _STEP.get(model)
+    if found is None:
+        found = _STEP[model] = _made_from(model) or _traced(model)
+    return found
+
+
+def _made_from(model) -> tuple[np.ndarray, np.ndarray] | None:
+    """(F, H) of a sub-model from those of the model it was made from (None for others)."""
+    from aerosid.models.transform import made_from
+
+    made = made_from(model)
+    if made is None:
+        return None
+    origin, measured, outputs = made
+    if tuple(origin.parameter_names) != tuple(model.parameter_names) or not origin.states:
+        return None
+    F, H = _one_step(origin)
+    n_x = origin.n_states
+    kept = [i for i, s in enumerate(origin.states) if s not in measured]
+    columns = [*kept, *range(n_x, F.shape[1])]
+    rows = [origin.outputs.index(o) for o in outputs]
+    return F[np.ix_(kept, columns)], H[np.ix_(rows, columns)]
+
+
+def _traced(model) -> tuple[np.ndarray, np.ndarray]:
+    """(F, H) of :func:`_one_step` read from the traced equations."""
     names = tuple(model.parameter_names)
     n_x, n_p = model.n_states, len(names)
 
@@ -102,7 +135,13 @@ def _reachable(model) -> tuple[np.ndarray, np.ndarray]:
     sources = [np.zeros(n_s, dtype=bool), eye[:n_x],
                np.zeros((model.n_inputs, n_s), dtype=bool), *eye[n_x:]]
     f_dep, h_dep = _read(closed.jaxpr, closed.consts, sources)
-    f_dep, h_dep = f_dep.reshape(n_x, n_s), h_dep.reshape(-1, n_s)
+    return f_dep.reshape(n_x, n_s), h_dep.reshape(-1, n_s)
+
+
+def _closed(f_dep, h_dep) -> tuple[np.ndarray, np.ndarray]:
+    """(D_x, D_y), (n_states, n_parameters) and (n_outputs, n_parameters), closed over the
+    state equations from one step's (F, H)."""
+    n_x = f_dep.shape[0]
     states = f_dep[:, n_x:]                      # D_x: parameters each state depends on
     while True:
         grown = states | (f_dep[:, :n_x].astype(int) @ states.astype(int) > 0)

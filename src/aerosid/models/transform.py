@@ -146,6 +146,12 @@ class MeasuredForm:
     inputs: tuple
 
 
+def made_from(model: Model) -> tuple[Model, tuple[str, ...], tuple[str, ...]] | None:
+    """(the model, the states measured, the outputs given) a sub-model made by
+    :func:`substitute_states` or :func:`select_outputs` was made from (None for any other)."""
+    return _MADE_FROM.get(model)
+
+
 def measured_form(model: Model) -> MeasuredForm | None:
     """The :class:`MeasuredForm` of a sub-model made by :func:`substitute_states` or
     :func:`select_outputs` from a model with states (None for any other model)."""
