@@ -17,7 +17,9 @@ parameters each state can depend on and :math:`D_y` those of each output. The
 reading is conservative: an operation it does not follow entry by entry makes
 each of its results depend on every entry of its operands, so a parameter it
 calls unreachable is one no output is computed from — changing it leaves every
-output unchanged to the last bit.
+output unchanged to the last bit. A sub-model (measured states, selected outputs)
+takes its rows and columns of :math:`F, H` from the model it was made from, whose
+equations are traced once for all its sub-models.
 """
 
 from __future__ import annotations
