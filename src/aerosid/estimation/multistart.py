@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerosid.errors import EstimationError
+from aerosid.estimation.optimizers import check_count
 
 __all__ = ["PERTURBED_CREEP_ITERATIONS", "MultistartResult", "multistart"]
 
@@ -154,10 +155,8 @@ def multistart(estimator: Callable, model, data, *, n: int = 8, spread: float = 
         raise EstimationError(f"multistart: spread must be positive, got {spread!r}")
     if "parameters" in options:
         raise EstimationError("multistart: pass the nominal start values as parameters=")
-    if not (isinstance(creep_iterations, int) and not isinstance(creep_iterations, bool)
-            and creep_iterations >= 0):
-        raise EstimationError(f"multistart: creep_iterations must be a non-negative integer, "
-                              f"got {creep_iterations!r}")
+    check_count("creep_iterations", creep_iterations, error=EstimationError,
+                where="multistart: ")
     nominal = dict(model.parameters)
     unknown = set(parameters or {}) - set(nominal)
     if unknown:

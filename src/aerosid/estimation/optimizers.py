@@ -44,6 +44,13 @@ def solve_step(M: np.ndarray, g: np.ndarray, active: np.ndarray) -> np.ndarray:
     return delta
 
 
+def check_count(name: str, value, *, error: type = OptionError, where: str = "") -> None:
+    """Raise ``error`` (naming ``where``, e.g. ``"multistart: "``) unless ``value`` is a
+    non-negative integer (not a bool)."""
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+        raise error(f"{where}{name} must be a non-negative integer, got {value!r}")
+
+
 def check_tolerances(**tolerances) -> None:
     """Raise :class:`~aerosid.errors.OptionError` unless every tolerance is finite and > 0."""
     for name, value in tolerances.items():

@@ -46,6 +46,7 @@ from aerosid.errors import EstimationError, OptionError
 from aerosid.estimation.optimizers import (
     OPTIMIZERS,
     TOL_STEP,
+    check_count,
     check_tolerances,
     solve_step,
     step_in_std,
@@ -536,10 +537,7 @@ def output_error(
     if not (isinstance(max_iter, int) and max_iter >= 0):
         raise EstimationError(f"max_iter must be a non-negative integer, got {max_iter!r}")
     check_tolerances(tol_cost=tol_cost, tol_param=tol_param, tol_step=tol_step)
-    if not (isinstance(creep_iterations, int) and not isinstance(creep_iterations, bool)
-            and creep_iterations >= 0):
-        raise OptionError(f"creep_iterations must be a non-negative integer, "
-                          f"got {creep_iterations!r}")
+    check_count("creep_iterations", creep_iterations)
     if start_phase not in ("auto", "stabilized", "none"):
         raise OptionError(f"start_phase must be 'auto', 'stabilized' or 'none', "
                           f"got {start_phase!r}")

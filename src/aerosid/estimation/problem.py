@@ -158,7 +158,7 @@ class Problem(FreeParameters):
         n, ny = len(self.free), len(self.model.outputs)
         JtJ, Jte = np.zeros((ny, n, n)), np.zeros((ny, n))
         ys: list = [None] * len(self.maneuvers)
-        S: list = [None] * len(self.maneuvers)
+        S = [np.zeros((m.time.size, ny, n)) for m in self.maneuvers] if sensitivities else None
         theta = np.asarray(theta, dtype=np.float64)
         sim = self.simulator
         for group, (index, full, t, u, z) in self._stacked_groups:
@@ -167,7 +167,6 @@ class Problem(FreeParameters):
                 for k in group:
                     m = self.maneuvers[k]
                     ys[k] = np.asarray(sim.outputs(m.full, m.time, m.inputs, m.measured))
-                    S[k] = np.zeros((m.time.size, ny, n))
                 continue
             if sensitivities:
                 y, J, A, b = sim.sensitivities_batch(theta, index, full, t, u, z, positions)
@@ -177,11 +176,10 @@ class Problem(FreeParameters):
             Jte += b
             for j, k in enumerate(group):
                 ys[k] = y[j]
-                if sensitivities:
-                    m = self.maneuvers[k]
-                    S[k] = np.zeros((m.time.size, ny, n))
-                    np.add.at(S[k], (slice(None), slice(None), m.theta_index), J[j])
-        return ys, JtJ, Jte, (S if sensitivities else None)
+                if S is not None:
+                    index_k = self.maneuvers[k].theta_index
+                    np.add.at(S[k], (slice(None), slice(None), index_k), J[j])
+        return ys, JtJ, Jte, S
 
     def information(self, theta, weight, *, sensitivities: str = "exact"):
         """Outputs, information matrix Σ Jᵀ W J and gradient Σ Jᵀ W e over all maneuvers.

@@ -155,7 +155,7 @@ def made_from(model: Model) -> tuple[Model, tuple[str, ...], tuple[str, ...]] | 
 def measured_form(model: Model) -> MeasuredForm | None:
     """The :class:`MeasuredForm` of a sub-model made by :func:`substitute_states` or
     :func:`select_outputs` from a model with states (None for any other model)."""
-    made = _MADE_FROM.get(model)
+    made = made_from(model)
     if made is None or not made[0].states:
         return None
     origin, measured, outputs = made
